@@ -1,0 +1,39 @@
+"""flapjax — a differentiable blade-element simulator for flapping- and revolving-wing MAVs.
+
+Data flow (every stage a pure function of explicit inputs)::
+
+    controls u ──► kinematics ──► aero (blade elements) ──► wrench on body ──► analysis
+    (named flat    angles, rates    per-strip forces,        F, M about CoM     cycle average,
+     array, SI)    per wing         summed per wing          in body frame B    jacfwd, sweep
+
+Importing flapjax enables JAX's float64 mode (``jax_enable_x64``): every
+result is computed in double precision.  Conventions (frames, signs, units)
+are stated once, in :mod:`flapjax.frames`.
+"""
+
+import jax
+
+jax.config.update("jax_enable_x64", True)
+
+from flapjax import vehicles  # noqa: E402
+from flapjax.aero.wrench import wrench  # noqa: E402
+from flapjax.analysis.averaging import averaged_wrench, cycle_average, quadrature  # noqa: E402
+from flapjax.analysis.effectiveness import Effectiveness, control_effectiveness  # noqa: E402
+from flapjax.analysis.sweep import sweep, sweep_batch  # noqa: E402
+from flapjax.vehicle import Vehicle  # noqa: E402
+from flapjax.vehicles import get as vehicle  # noqa: E402
+
+__all__ = [
+    "Effectiveness",
+    "Vehicle",
+    "averaged_wrench",
+    "control_effectiveness",
+    "cycle_average",
+    "quadrature",
+    "sweep",
+    "sweep_batch",
+    "vehicle",
+    "vehicles",
+    "wrench",
+]
+__version__ = "0.1.0"

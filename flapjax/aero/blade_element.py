@@ -1,0 +1,177 @@
+"""Quasi-steady blade-element forces on one wing, in the wing frame G.
+
+Each strip ``i`` is represented by its pitch-axis point ``(0, r_i, 0)_g``.  Its
+velocity relative to still air, in G, is
+
+    U_i = R_bgᵀ (v_b + ω_b × (h_b + R_bg p_i)) + Ω_g × p_i,
+
+with ``h_b`` the hinge, ``Ω_g`` the wing's angular velocity relative to the
+body; only the chordwise-plane components ``U_c = U·x_g`` (towards the leading
+edge) and ``U_n = U·z_g`` are kept.  Per strip (``q = ½ ρ c Δr |U|``):
+
+* translational: ``f = q [C_L(α) (−U_n, U_c) − C_D(α) (U_c, U_n)]`` in
+  ``(x_g, z_g)``, with the signed angle of attack ``α = atan2(−U_n, U_c)``;
+* rotational (Kramer): ``f_n = C_rot ρ α̇ |U| c² Δr``, ``C_rot = π(0.75 − x̂₀)``,
+  ``α̇ = −Ω_y`` the pitch rate that raises α;
+* added mass (switch): ``f_n = −(π/4) ρ c² Δr · d/dt(U_n)`` at the half chord,
+  the time derivative of the normal velocity seen in the wing frame
+  (Sane & Dickinson's form).
+
+Translational and rotational forces act at the centre of pressure
+(quarter chord unless the model gives ``x̂_cp(α)``), added mass at the half
+chord.  Functions return the force in G and the moment about the hinge in G.
+
+The *factorised* path is exact when the body is at rest: then ``U_i = r_i û``,
+every strip sees the same α, and the span sums collapse onto planform moments
+``S_jk = Σ r^j c^k Δr`` (see :meth:`flapjax.geometry.planform.Wing.moment`).
+"""
+
+from __future__ import annotations
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+
+from flapjax.aero.coefficients import AbstractCoefficients
+from flapjax.geometry.planform import Wing
+from flapjax.kinematics.base import WingMotion
+
+_TINY = 1e-300
+
+
+class QuarterChord(eqx.Module):
+    """Centre of pressure fixed at a chord fraction from the leading edge."""
+
+    position: float = 0.25
+
+    def __call__(self, a):
+        return self.position + 0.0 * a
+
+
+class LinearCentreOfPressure(eqx.Module):
+    """``x̂_cp = offset + slope · a`` with ``a`` the acute angle of attack (rad).
+
+    RoboBee (Dickson et al.; Whitney & Wood): offset 0.05, slope 0.82/π.
+    """
+
+    offset: float = 0.05
+    slope: float = 0.82 / jnp.pi
+
+    def __call__(self, a):
+        return self.offset + self.slope * a
+
+
+class AeroModel(eqx.Module):
+    """Coefficient model, air density (kg/m³), centre of pressure and switches."""
+
+    coefficients: AbstractCoefficients
+    rho: float = 1.225
+    centre_of_pressure: eqx.Module = QuarterChord()
+    rotational: bool = eqx.field(static=True, default=True)
+    added_mass: bool = eqx.field(static=True, default=False)
+
+
+def safe_norm2(x, y):
+    """``sqrt(x² + y²)`` with a zero (not NaN) gradient at the origin."""
+    s = x * x + y * y
+    pos = s > _TINY
+    return jnp.where(pos, jnp.sqrt(jnp.where(pos, s, 1.0)), 0.0)
+
+
+def safe_angle(u_c, u_n):
+    """Signed angle of attack ``atan2(−U_n, U_c)``, gradient-safe at ``U = 0`` (gives 0)."""
+    pos = u_c * u_c + u_n * u_n > _TINY
+    return jnp.arctan2(jnp.where(pos, -u_n, 0.0), jnp.where(pos, u_c, 1.0))
+
+
+def acute_angle(alpha):
+    """Angle between flow and chord line in ``[0, π/2]`` for a signed ``α ∈ [-π, π]``."""
+    a = jnp.abs(alpha)
+    return jnp.where(a > jnp.pi / 2, jnp.pi - a, a)
+
+
+def _strip_translational(aero, u_c, u_n, speed):
+    """Per unit ``½ρ c Δr``: translational force ``(f_c, f_n)`` and the angle."""
+    alpha = safe_angle(u_c, u_n)
+    c_l, c_d = aero.coefficients(alpha)
+    f_c = speed * (-c_l * u_n - c_d * u_c)
+    f_n = speed * (c_l * u_c - c_d * u_n)
+    return f_c, f_n, alpha
+
+
+def strip_forces(wing: Wing, aero: AeroModel, m: WingMotion, hinge_v_s, w_s):
+    """General strip path for a body in steady motion.
+
+    ``hinge_v_s``: velocity of the hinge point due to the body's motion, and
+    ``w_s``: body angular velocity, both in the stroke-plane frame S.
+    Returns ``(F_g, M_g)``: force and moment about the hinge, wing frame.
+    """
+    R = m.R_sg
+    w_g = R.T @ w_s
+    omega = w_g + m.omega_g  # total wing angular velocity, G
+    v_hinge = R.T @ hinge_v_s
+    r, c, dr = wing.r, wing.chord, wing.width
+    u_c = v_hinge[0] - r * omega[2]
+    u_n = v_hinge[2] + r * omega[0]
+    speed = safe_norm2(u_c, u_n)
+    f_c, f_n, alpha = _strip_translational(aero, u_c, u_n, speed)
+    half_rho_cdr = 0.5 * aero.rho * c * dr
+    f_c, f_n = half_rho_cdr * f_c, half_rho_cdr * f_n
+    x_cp = (wing.pitch_axis - aero.centre_of_pressure(acute_angle(alpha))) * c
+    if aero.rotational:
+        c_rot = jnp.pi * (0.75 - wing.pitch_axis)
+        f_rot = c_rot * aero.rho * (-omega[1]) * speed * c**2 * dr
+    else:
+        f_rot = jnp.zeros_like(r)
+    fn_cp = f_n + f_rot
+    force = jnp.stack([jnp.sum(f_c), 0.0 * jnp.sum(f_c), jnp.sum(fn_cp)])
+    moment = jnp.stack([jnp.sum(r * fn_cp), -jnp.sum(x_cp * fn_cp), -jnp.sum(r * f_c)])
+    if aero.added_mass:
+        x_h = (wing.pitch_axis - 0.5) * c
+        p = jnp.stack([x_h, r, jnp.zeros_like(r)])  # (3, n) half-chord points, G
+        # d/dt of the G-frame velocity of the points, the body moving steadily:
+        # d/dt U_g = -Ω×v_h - Ω×(w_g×p) + w_g×(Ω×p) + Ω̇×p  (Ω relative to the body)
+        om, dom = m.omega_g[:, None], m.domega_g[:, None]
+        cross = lambda a, b: jnp.cross(a, b, axis=0)
+        rate = (
+            -cross(om, jnp.broadcast_to(v_hinge[:, None], p.shape))
+            - cross(om, cross(w_g[:, None], p))
+            + cross(w_g[:, None], cross(om, p))
+            + cross(dom, p)
+        )
+        f_am = -0.25 * jnp.pi * aero.rho * c**2 * dr * rate[2]
+        force = force + jnp.stack([0.0, 0.0, jnp.sum(f_am)])
+        moment = moment + jnp.stack([jnp.sum(r * f_am), -jnp.sum(x_h * f_am), 0.0])
+    return force, moment
+
+
+def factorised_forces(wing: Wing, aero: AeroModel, m: WingMotion):
+    """Exact span-factorised path for a body at rest; same result as :func:`strip_forces`."""
+    omega = m.omega_g
+    u_c, u_n = -omega[2], omega[0]  # U_i = r_i (u_c, u_n)
+    speed = safe_norm2(u_c, u_n)
+    # the barrier keeps XLA from recomputing the coefficient fit in every consumer
+    f_c, f_n, alpha, speed = jax.lax.optimization_barrier(
+        _strip_translational(aero, u_c, u_n, speed) + (speed,)
+    )
+    half_rho = 0.5 * aero.rho
+    s = wing.moment
+    d_cp = wing.pitch_axis - aero.centre_of_pressure(acute_angle(alpha))
+    fx = half_rho * s(2, 1) * f_c
+    fz = half_rho * s(2, 1) * f_n
+    mx = half_rho * s(3, 1) * f_n
+    my = -half_rho * d_cp * s(2, 2) * f_n
+    mz = -half_rho * s(3, 1) * f_c
+    if aero.rotational:
+        psi = jnp.pi * (0.75 - wing.pitch_axis) * aero.rho * (-omega[1]) * speed
+        fz = fz + s(1, 2) * psi
+        mx = mx + s(2, 2) * psi
+        my = my - d_cp * s(1, 3) * psi
+    if aero.added_mass:
+        # d/dt U_g = Ω̇ × p: normal component Ω̇_x r − Ω̇_y x_h
+        k_c, k_r = -m.domega_g[1] * (wing.pitch_axis - 0.5), m.domega_g[0]
+        g = -0.25 * jnp.pi * aero.rho
+        fz = fz + g * (k_c * s(0, 3) + k_r * s(1, 2))
+        mx = mx + g * (k_c * s(1, 3) + k_r * s(2, 2))
+        my = my - g * (wing.pitch_axis - 0.5) * (k_c * s(0, 4) + k_r * s(1, 3))
+    return jnp.stack([fx, 0.0 * fx, fz]), jnp.stack([mx, my, mz])

@@ -1,0 +1,121 @@
+"""Quasi-steady force-coefficient models: signed angle of attack α → (C_L, C_D).
+
+The angle of attack handed to every model is *signed*,
+``α = atan2(-U_n, U_c)`` in ``(-π, π]``, with ``(U_c, U_n)`` the strip's velocity
+along the chord (towards the leading edge) and along the wing normal ``z_g``
+(see :mod:`flapjax.aero.blade_element`).  Lift is ``C_L`` times the unit vector
+``U`` turned by +90° in the chordwise plane, drag ``C_D`` opposite ``U``.
+
+Fits published for ``0 ≤ α ≤ 90°`` on a symmetric (flat) wing are extended to
+the whole circle by the flat plate's symmetries: with the acute angle
+``a = min(|α|, π − |α|)`` between flow and chord line,
+``C_L(α) = sign(sin 2α) f_L(a)`` and ``C_D(α) = f_D(a)``.
+A cambered model (bat) uses the signed angle directly.
+
+Models (SPEC §1): :class:`Dickinson1999`, :class:`UsherwoodHawkmoth`,
+:class:`SamaraFlatPlate`, :class:`CamberedThinPlate`; also :class:`ThinPlate`
+(``A sin 2α``, ``B − C cos 2α``), the RoboBee fit.
+"""
+
+from __future__ import annotations
+
+import abc
+
+import equinox as eqx
+import jax.numpy as jnp
+
+_DEG = jnp.pi / 180.0
+
+
+class AbstractCoefficients(eqx.Module):
+    @abc.abstractmethod
+    def __call__(self, alpha):
+        """``(C_L, C_D)`` at signed angle of attack ``alpha`` (rad)."""
+
+
+class AbstractSymmetricFit(AbstractCoefficients):
+    """A fit on ``0 ≤ a ≤ π/2`` extended by flat-plate symmetry."""
+
+    @abc.abstractmethod
+    def fit(self, a):
+        """``(f_L, f_D)`` at the acute angle ``a`` (rad)."""
+
+    def __call__(self, alpha):
+        mag = jnp.abs(alpha)
+        obtuse = mag > jnp.pi / 2
+        f_l, f_d = self.fit(jnp.where(obtuse, jnp.pi - mag, mag))
+        return jnp.sign(alpha) * jnp.where(obtuse, -f_l, f_l), f_d
+
+
+class Dickinson1999(AbstractSymmetricFit):
+    """Robofly fit (Dickinson et al. 1999); α in degrees inside the sines."""
+
+    def fit(self, a):
+        d = a / _DEG
+        c_l = 0.225 + 1.58 * jnp.sin((2.13 * d - 7.20) * _DEG)
+        c_d = 1.92 - 1.55 * jnp.cos((2.04 * d - 9.82) * _DEG)
+        return c_l, c_d
+
+
+class UsherwoodHawkmoth(AbstractSymmetricFit):
+    """Kim & Han's fit to Usherwood's revolving hawkmoth wing; α in degrees."""
+
+    def fit(self, a):
+        d = a / _DEG
+        c_l = 15.84 * jnp.sin(0.04167 * d + 0.0262) + 14.74 * jnp.sin(0.04238 * d - 3.109) + 0.0654
+        c_d = 22.55 * jnp.sin(0.02481 * d + 0.595) + 21.87 * jnp.sin(0.02607 * d + 3.761) + 0.0983
+        return c_l, c_d
+
+
+class SamaraFlatPlate(AbstractSymmetricFit):
+    """Bai et al.'s flat samara wings: ``0.130 + 1.672 sin 2α``, ``0.046 + 1.142(1 − cos 2α)``."""
+
+    def fit(self, a):
+        return 0.130 + 1.672 * jnp.sin(2 * a), 0.046 + 1.142 * (1.0 - jnp.cos(2 * a))
+
+
+class ThinPlate(AbstractCoefficients):
+    """``C_L = A sin 2α``, ``C_D = B − C cos 2α`` (RoboBee: 1.8, 1.9, 1.5)."""
+
+    lift: float = 1.8
+    drag0: float = 1.9
+    drag2: float = 1.5
+
+    def __call__(self, alpha):
+        return self.lift * jnp.sin(2 * alpha), self.drag0 - self.drag2 * jnp.cos(2 * alpha)
+
+
+class CamberedThinPlate(AbstractCoefficients):
+    """``C_L = A sin 2(α − α₀)``, ``C_D = B − C cos 2(α − α₀)``; α₀ the zero-lift angle (rad).
+
+    The defaults for A, B, C are the thin-plate values above; α₀ < 0 for a wing
+    cambered towards ``-z_g`` (lift at zero geometric angle).
+    """
+
+    lift: float = 1.8
+    drag0: float = 1.9
+    drag2: float = 1.5
+    alpha0: float = 0.0
+
+    def __call__(self, alpha):
+        x = 2.0 * (alpha - self.alpha0)
+        return self.lift * jnp.sin(x), self.drag0 - self.drag2 * jnp.cos(x)
+
+
+MODELS = {
+    "dickinson1999": Dickinson1999,
+    "usherwood_hawkmoth": UsherwoodHawkmoth,
+    "samara_flat_plate": SamaraFlatPlate,
+    "cambered_thin_plate": CamberedThinPlate,
+    "thin_plate": ThinPlate,
+}
+
+
+def coefficient_model(name: str, **kwargs) -> AbstractCoefficients:
+    """A coefficient model by name (see ``MODELS``)."""
+    try:
+        return MODELS[name](**kwargs)
+    except KeyError:
+        raise ValueError(
+            f"unknown coefficient model {name!r}; valid: {', '.join(MODELS)}"
+        ) from None

@@ -1,0 +1,119 @@
+"""Batched evaluation of cycle averages over grids of controls.
+
+:func:`sweep_batch` evaluates ``f(u)`` for every row of a ``(m, n)`` control
+array with ``jax.lax.map(..., batch_size=chunk)``: each chunk is vectorised by
+``vmap`` and only one chunk's intermediates are alive at a time, so memory is
+bounded whatever ``m`` (measured: a plain ``vmap`` of 10⁴ blade-element
+Jacobians asked XLA for 17 GB; chunks of a few hundred stay well under 1 GB).
+With several devices the rows are split across them by ``jax.shard_map`` and
+each device maps its own share in chunks.  :func:`sweep` is the one-input
+version along a named input with the others at nominal.
+"""
+
+from __future__ import annotations
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import numpy as np
+from jax.sharding import PartitionSpec
+
+from flapjax.analysis.averaging import DEFAULT_SAMPLES, averaged_wrench_traced
+from flapjax.analysis.effectiveness import effectiveness_traced
+
+DEFAULT_CHUNK = 256
+
+
+def _wrench_fn(vehicle, n_samples, method):
+    return lambda u: averaged_wrench_traced(vehicle, u, n_samples=n_samples, method=method)
+
+
+def _effectiveness_fn(vehicle, n_samples, method):
+    return lambda u: effectiveness_traced(vehicle, u, n_samples=n_samples, method=method)[1]
+
+
+@eqx.filter_jit
+def _mapped(fn, us, chunk):
+    return jax.lax.map(fn, us, batch_size=chunk)
+
+
+def _sharded(fn, us, chunk, devices):
+    mesh = jax.make_mesh((len(devices),), ("batch",), devices=devices,
+                         axis_types=(jax.sharding.AxisType.Auto,))
+    body = jax.shard_map(
+        lambda x: jax.lax.map(fn, x, batch_size=chunk),
+        mesh=mesh, in_specs=PartitionSpec("batch"), out_specs=PartitionSpec("batch"),
+    )
+    return eqx.filter_jit(body)(us)
+
+
+def check_grid(vehicle, us) -> np.ndarray:
+    """Validate a concrete ``(m, n)`` control grid, naming the first bad row."""
+    us = np.asarray(us, dtype=float)
+    n = vehicle.controls.size
+    if us.ndim != 2 or us.shape[1] != n:
+        raise ValueError(f"control grid must have shape (m, {n}), got {us.shape}")
+    for k, row in enumerate(us):
+        try:
+            vehicle.controls.check(row)
+        except ValueError as err:
+            raise ValueError(f"row {k} of the control grid: {err}") from None
+    return us
+
+
+def sweep_batch(
+    vehicle, us, n_samples: int = DEFAULT_SAMPLES, *, chunk: int = DEFAULT_CHUNK,
+    quantity: str = "wrench", method: str = "auto", devices=None, progress=None,
+):
+    """``quantity`` ("wrench" → (m, 6), "effectiveness" → (m, 6, n)) for each control row.
+
+    ``devices``: a list of JAX devices to shard the rows over (default: one).
+    ``progress``: optional callable ``progress(done, total)``; the grid is then
+    evaluated in blocks so the caller can report.
+    """
+    us = check_grid(vehicle, us)
+    makers = {"wrench": _wrench_fn, "effectiveness": _effectiveness_fn}
+    if quantity not in makers:
+        raise ValueError(f"unknown sweep quantity {quantity!r}; use one of {', '.join(makers)}")
+    if chunk < 1:
+        raise ValueError(f"chunk must be ≥ 1, got {chunk}")
+    fn = makers[quantity](vehicle, int(n_samples), method)
+    n_dev = 1 if not devices else len(devices)
+    block = us.shape[0] if progress is None else max(chunk * n_dev * 8, chunk * n_dev)
+    out = []
+    for start in range(0, us.shape[0], block):
+        part = us[start:start + block]
+        pad = (-part.shape[0]) % (n_dev * min(chunk, part.shape[0]))
+        padded = np.concatenate([part, np.repeat(part[-1:], pad, axis=0)]) if pad else part
+        if n_dev > 1:
+            res = _sharded(fn, jnp.asarray(padded), min(chunk, padded.shape[0] // n_dev), devices)
+        else:
+            res = _mapped(fn, jnp.asarray(padded), min(chunk, padded.shape[0]))
+        out.append(np.asarray(res)[: part.shape[0]])
+        if progress is not None:
+            progress(min(start + block, us.shape[0]), us.shape[0])
+    return np.concatenate(out, axis=0)
+
+
+def one_at_a_time(vehicle, name: str, values, u0=None) -> np.ndarray:
+    """Control grid varying input ``name`` over ``values`` (SI), others at ``u0``/nominal."""
+    j = vehicle.controls.index(name)
+    base = np.asarray(vehicle.controls.nominal if u0 is None else u0, dtype=float)
+    values = np.atleast_1d(np.asarray(values, dtype=float))
+    grid = np.repeat(base[None, :], values.shape[0], axis=0)
+    grid[:, j] = values
+    return grid
+
+
+def sweep(vehicle, name: str, values, n_samples: int = DEFAULT_SAMPLES, **kwargs) -> np.ndarray:
+    """Averaged wrench (len(values), 6) as input ``name`` takes ``values`` (SI)."""
+    return sweep_batch(vehicle, one_at_a_time(vehicle, name, values), n_samples, **kwargs)
+
+
+def default_values(vehicle, name: str, step_deg: float = 5.0) -> np.ndarray:
+    """The published sweep range of ``name`` in steps (5° for angles)."""
+    lo, hi = np.asarray(vehicle.controls.ranges[vehicle.controls.index(name)])
+    unit = vehicle.controls.units[vehicle.controls.index(name)]
+    step = np.deg2rad(step_deg) if unit == "rad" else (hi - lo) / 10.0
+    n = int(round((hi - lo) / step)) + 1
+    return np.linspace(lo, hi, n)

@@ -1,0 +1,182 @@
+"""Core commands: ``vehicles``, ``effectiveness``, ``sweep``, ``report``."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from flapjax import report as rp
+from flapjax.controls import display_unit
+
+
+def add_vehicle_arg(p, default="hawkmoth"):
+    p.add_argument("vehicle", nargs="?", default=default, help=f"preset name (default {default})")
+    p.add_argument("--strips", type=int, default=None, help="strips per wing (preset default)")
+    p.add_argument("--samples", type=int, default=128, help="quadrature samples per wingbeat")
+    p.add_argument("--json", action="store_true", help="print a JSON document in SI units")
+
+
+def load_vehicle(args):
+    import flapjax
+
+    kwargs = {} if args.strips is None else {"n_strips": args.strips}
+    return flapjax.vehicle(args.vehicle, **kwargs)
+
+
+def progress_bar(total, desc):
+    from tqdm import tqdm
+
+    return tqdm(total=total, desc=desc, unit="pt", leave=False, dynamic_ncols=True,
+                disable=None)
+
+
+def register(sub):
+    p = sub.add_parser("vehicles", help="list the vehicle presets")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=cmd_vehicles)
+
+    p = sub.add_parser("effectiveness", help="control-effectiveness matrix at nominal controls")
+    add_vehicle_arg(p)
+    p.set_defaults(func=cmd_effectiveness)
+
+    p = sub.add_parser("sweep", help="averaged wrench as one input sweeps its range")
+    add_vehicle_arg(p)
+    p.add_argument("--input", required=True, help="input name (see `flapjax effectiveness`)")
+    p.add_argument("--values", type=float, nargs="+", default=None,
+                   help="values in display units (degrees for angles); default: published range")
+    p.add_argument("--plot", type=Path, default=None, help="write a figure to this file")
+    p.set_defaults(func=cmd_sweep)
+
+    p = sub.add_parser("report", help="effectiveness, sweeps, figures and lift vs weight")
+    add_vehicle_arg(p)
+    p.add_argument("--out", type=Path, default=Path("report"), help="output folder")
+    p.set_defaults(func=cmd_report)
+
+
+def cmd_vehicles(args):
+    import importlib
+
+    from flapjax import vehicles
+
+    rows = []
+    for name in vehicles.names():
+        doc = (importlib.import_module(f"flapjax.vehicles.{name}").__doc__ or "").strip()
+        rows.append((name, doc.splitlines()[0] if doc else ""))
+    if args.json:
+        print(json.dumps({"vehicles": [{"name": n, "title": t} for n, t in rows]}, indent=2))
+    else:
+        print(rp.table(["vehicle", "description"], rows))
+    return 0
+
+
+def cmd_effectiveness(args):
+    import flapjax
+
+    v = load_vehicle(args)
+    eff = flapjax.control_effectiveness(v, n_samples=args.samples)
+    if args.json:
+        print(json.dumps({"vehicle": v.name, **eff.to_dict()}, indent=2))
+        return 0
+    print(f"{v.name}: control effectiveness at nominal controls ({args.samples} samples/beat)")
+    print(rp.effectiveness_table(eff))
+    print()
+    print("averaged wrench at nominal (body frame, about the CoM):")
+    print(rp.wrench_table(eff.wrench0))
+    return 0
+
+
+def _sweep_values(v, name, values_display):
+    from flapjax.analysis.sweep import default_values
+
+    j = v.controls.index(name)
+    if values_display is None:
+        return default_values(v, name)
+    _, k = display_unit(v.controls.units[j])
+    return np.asarray(values_display, dtype=float) / k
+
+
+def cmd_sweep(args):
+    import flapjax
+
+    v = load_vehicle(args)
+    name = args.input
+    j = v.controls.index(name)
+    values = _sweep_values(v, name, args.values)
+    w = flapjax.sweep(v, name, values, n_samples=args.samples)
+    unit = v.controls.units[j]
+    if args.plot is not None:
+        rp.save_figure(rp.sweep_figure(name, unit, values, w, title=f"{v.name}: sweep of {name}"),
+                       args.plot)
+    if args.json:
+        print(json.dumps({"vehicle": v.name, **rp.sweep_doc(name, unit, values, w)}, indent=2))
+    else:
+        print(f"{v.name}: averaged wrench against {name}")
+        print(rp.sweep_table(name, unit, values, w))
+        if args.plot is not None:
+            print(f"figure: {args.plot}")
+    return 0
+
+
+def lift_and_weight(v, wrench_b) -> dict:
+    """World-frame vertical force at the hover attitude beside the weight."""
+    f_w = np.asarray(v.attitude_wb) @ np.asarray(wrench_b)[:3]
+    return {
+        "lift_N": float(f_w[2]),
+        "horizontal_force_N": float(np.hypot(f_w[0], f_w[1])),
+        "weight_N": float(v.weight),
+        "lift_to_weight": float(f_w[2] / v.weight),
+    }
+
+
+def cmd_report(args):
+    import flapjax
+    from flapjax.analysis.sweep import default_values, one_at_a_time
+
+    v = load_vehicle(args)
+    out = args.out
+    eff = flapjax.control_effectiveness(v, n_samples=args.samples)
+    grids = [(n, default_values(v, n)) for n in v.controls.names]
+    total = sum(len(g) for _, g in grids)
+    sweeps = []
+    with progress_bar(total, f"{v.name} sweeps") as bar:
+        for name, values in grids:
+            w = flapjax.sweep_batch(v, one_at_a_time(v, name, values), args.samples)
+            sweeps.append((name, v.controls.units[v.controls.index(name)], values, w))
+            bar.update(len(values))
+    lw = lift_and_weight(v, eff.wrench0)
+    files = {
+        "matrix_csv": rp.write_text(out / "effectiveness.csv", rp.effectiveness_csv(eff)),
+        "matrix_json": rp.write_json(out / "effectiveness.json", {"vehicle": v.name, **eff.to_dict()}),
+        "heatmap": rp.save_figure(rp.heatmap_figure(eff, f"{v.name}: control effectiveness"),
+                                  out / "effectiveness.png"),
+        "sweeps_figure": rp.save_figure(
+            rp.sweep_grid_figure(sweeps, f"{v.name}: one-at-a-time sweeps"), out / "sweeps.png"
+        ),
+        "sweeps_json": rp.write_json(
+            out / "sweeps.json",
+            {"vehicle": v.name, "sweeps": [rp.sweep_doc(*s) for s in sweeps]},
+        ),
+    }
+    summary = {"vehicle": v.name, "samples_per_beat": args.samples, **lw,
+               "wrench_nominal": eff.wrench0.tolist(),
+               "files": {k: str(p) for k, p in files.items()}}
+    files["summary"] = rp.write_json(out / "summary.json", summary)
+    if args.json:
+        summary["files"]["summary"] = str(files["summary"])
+        print(json.dumps(summary, indent=2))
+        return 0
+    print(f"{v.name}: report in {out}/")
+    print(rp.effectiveness_table(eff))
+    print()
+    print(rp.table(
+        ["quantity", "value", "unit"],
+        [("nominal lift (world z)", lw["lift_N"] * 1e3, "mN"),
+         ("weight", lw["weight_N"] * 1e3, "mN"),
+         ("lift / weight", lw["lift_to_weight"], "-"),
+         ("horizontal force", lw["horizontal_force_N"] * 1e3, "mN")],
+    ))
+    for k, pth in files.items():
+        print(f"  {k}: {pth}")
+    return 0

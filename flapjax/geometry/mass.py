@@ -1,0 +1,60 @@
+"""Mass properties of simple bodies and their assemblies (NumPy, set-up time).
+
+Positions in the body frame B (m), masses in kg, inertia tensors in kg·m² about
+each part's own centre of mass unless a name says otherwise.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class Part:
+    """A rigid part: mass (kg), centre of mass (m, in B), inertia about its CoM."""
+
+    name: str
+    mass: float
+    position: np.ndarray
+    inertia: np.ndarray
+
+    def __post_init__(self):
+        if not (np.isfinite(self.mass) and self.mass > 0):
+            raise ValueError(f"part {self.name!r}: mass must be positive, got {self.mass!r} kg")
+
+
+def ellipsoid_of_revolution(name, mass, length, position_x, *, radius=None, density=1100.0):
+    """Prolate ellipsoid along body x: semi-axes ``(L/2, a, a)``.
+
+    Without ``radius`` the radius follows from the mass at ``density`` (kg/m³).
+    """
+    if not (length > 0):
+        raise ValueError(f"part {name!r}: length must be positive, got {length!r} m")
+    a_x = 0.5 * length
+    if radius is None:
+        radius = np.sqrt(mass / (density * 4.0 / 3.0 * np.pi * a_x))
+    ixx = 0.4 * mass * radius**2
+    iyy = 0.2 * mass * (a_x**2 + radius**2)
+    return Part(
+        name,
+        float(mass),
+        np.array([position_x, 0.0, 0.0]),
+        np.diag([ixx, iyy, iyy]),
+    ), float(radius)
+
+
+def point_mass(name, mass, position):
+    return Part(name, float(mass), np.asarray(position, dtype=float), np.zeros((3, 3)))
+
+
+def assemble(parts):
+    """Total mass, centre of mass and inertia about that centre (parallel axis)."""
+    mass = sum(p.mass for p in parts)
+    com = sum(p.mass * p.position for p in parts) / mass
+    inertia = np.zeros((3, 3))
+    for p in parts:
+        d = p.position - com
+        inertia += p.inertia + p.mass * (np.dot(d, d) * np.eye(3) - np.outer(d, d))
+    return mass, com, inertia

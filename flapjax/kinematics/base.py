@@ -1,0 +1,112 @@
+"""Wing kinematics: parameters and phase → wing angles, rates and orientation.
+
+A family subclasses :class:`AbstractKinematics` and defines only
+``angles(phase, params) -> (stroke φ, deviation θ, pitch α)`` in rad for one
+wing (the left-wing convention of :mod:`flapjax.frames`), and
+``frequency(params)`` in Hz.  ``phase = f t`` counts wingbeats (cycles, not
+wrapped); ``phase`` may be an array, in which case the result has shape
+``(3, *phase.shape)``.  ``params`` is the flat per-wing parameter vector named
+by ``param_names``; a :class:`~flapjax.controls.ControlSpace` maps the
+vehicle's control vector onto it.
+
+Time derivatives are exact, from nested ``jax.jvp`` in phase
+(``d/dt = f d/dphase``).  Evaluated on a concrete phase grid (the cycle-average
+quadrature) under :func:`jax.ensure_compile_time_eval`, every function of the
+phase alone — the sine and tanh waveforms — is computed once as a constant
+table, and only the parameter-dependent arithmetic is traced.
+
+``reversal_phases`` lists the phases in [0, 1) at which the stroke reverses for
+every parameter value; the cycle average splits its quadrature there, where
+quasi-steady forces (∝ |U| U) are not smooth.
+"""
+
+from __future__ import annotations
+
+import abc
+from typing import ClassVar
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+
+from flapjax.frames import wing_rotation_sg
+
+
+class WingMotion(eqx.Module):
+    """Orientation and motion of one wing relative to the body.
+
+    ``R_sg`` maps wing into stroke-plane coordinates (the stroke plane is fixed
+    to the body, ``R_bg = R_bs R_sg``); ``omega_g`` is the wing's angular
+    velocity relative to the body and ``domega_g`` its time derivative, both in
+    wing coordinates (rad/s, rad/s²).  (``dR_sg/dt = R_sg skew(omega_g)``.)
+    """
+
+    R_sg: jnp.ndarray
+    omega_g: jnp.ndarray
+    domega_g: jnp.ndarray
+
+
+def relative_omega_g(angles, rates):
+    """Wing angular velocity relative to the body, in G, for ``R_sg = Rz(-φ)Rx(θ)Ry(β)``.
+
+    With ``β = -α - π/2``: ``Ω_g = (R_x R_y)ᵀ(-φ̇ e_z) + R_yᵀ(θ̇ e_x) - α̇ e_y``, i.e.
+    ``(φ̇ cθ sβ + θ̇ cβ, -φ̇ sθ - α̇, -φ̇ cθ cβ + θ̇ sβ)``.
+    """
+    theta, alpha = angles[1], angles[2]
+    dphi, dtheta, dalpha = rates[0], rates[1], rates[2]
+    c_t, s_t = jnp.cos(theta), jnp.sin(theta)
+    c_b, s_b = -jnp.sin(alpha), -jnp.cos(alpha)  # cos, sin of β = -α - π/2
+    return jnp.stack(
+        [
+            dphi * c_t * s_b + dtheta * c_b,
+            -dphi * s_t - dalpha,
+            -dphi * c_t * c_b + dtheta * s_b,
+        ]
+    )
+
+
+class AbstractKinematics(eqx.Module):
+    param_names: ClassVar[tuple[str, ...]] = ()
+    reversal_phases: ClassVar[tuple[float, ...] | None] = None
+
+    @abc.abstractmethod
+    def angles(self, phase, params):
+        """``jnp.stack([stroke, deviation, pitch])`` (rad) at ``phase = f t`` (cycles)."""
+
+    @abc.abstractmethod
+    def frequency(self, params):
+        """Flapping frequency (Hz)."""
+
+    def period(self, params):
+        return 1.0 / self.frequency(params)
+
+    def index(self, name: str) -> int:
+        try:
+            return self.param_names.index(name)
+        except ValueError:
+            raise ValueError(
+                f"unknown kinematic parameter {name!r}; valid: {', '.join(self.param_names)}"
+            ) from None
+
+    def angle_rates(self, phase, params):
+        """``(angles, d/dt angles, d²/dt² angles)`` at ``phase``, by nested ``jax.jvp``."""
+        f = self.frequency(params)
+
+        def first(s):
+            return jax.jvp(lambda x: self.angles(x, params), (s,), (jnp.ones_like(s),))
+
+        (a, da), (_, dda) = jax.jvp(first, (phase,), (jnp.ones_like(phase),))
+        return a, f * da, f * f * dda
+
+    def motion(self, phase, params) -> WingMotion:
+        """Wing orientation in S, relative angular velocity and its rate at ``phase``.
+
+        For an array of phases every leaf gains a trailing sample axis.
+        """
+        a, da, dda = self.angle_rates(phase, params)
+        w, dw = jax.jvp(relative_omega_g, (a, da), (da, dda))
+        return WingMotion(wing_rotation_sg(a[0], a[1], a[2]), w, dw)
+
+    def motion_at_time(self, t, params) -> WingMotion:
+        """:meth:`motion` at time ``t`` (s)."""
+        return self.motion(t * self.frequency(params), params)

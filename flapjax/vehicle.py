@@ -1,0 +1,76 @@
+"""The :class:`Vehicle` pytree: body, wings, kinematics, aerodynamics, controls.
+
+A vehicle carries one left :class:`~flapjax.geometry.planform.Wing`; the right
+wing is its mirror image about the body x–z plane (:mod:`flapjax.frames`).
+Every array leaf is differentiable (``vmap`` over a batch of vehicles works for
+design sweeps); names, switches and the strip count are static.
+
+Units: SI throughout (kg, m, kg·m², rad).  ``hinge_b`` is the left hinge
+relative to the centre of mass in B; ``R_bs`` the left stroke-plane frame;
+``attitude_wb`` the body attitude in hover (``R_wb``), used where gravity
+enters (trim, linearisation).
+"""
+
+from __future__ import annotations
+
+import equinox as eqx
+import jax.numpy as jnp
+import numpy as np
+
+from flapjax.aero.blade_element import AeroModel
+from flapjax.controls import ControlSpace
+from flapjax.geometry.planform import Wing
+from flapjax.kinematics.base import AbstractKinematics
+
+GRAVITY = 9.81  # m/s²
+
+
+class Vehicle(eqx.Module):
+    name: str = eqx.field(static=True)
+    mass: jnp.ndarray  # total mass, kg
+    inertia_b: jnp.ndarray  # (3, 3) about the CoM, kg·m²
+    hinge_b: jnp.ndarray  # (3,) left hinge relative to the CoM, m
+    R_bs: jnp.ndarray  # (3, 3) left stroke plane → body
+    attitude_wb: jnp.ndarray  # (3, 3) hover attitude, body → world
+    wing: Wing
+    kinematics: AbstractKinematics
+    aero: AeroModel
+    controls: ControlSpace
+    wing_mass: jnp.ndarray = eqx.field(default_factory=lambda: jnp.asarray(0.0))  # kg, each
+    gravity: float = GRAVITY
+
+    @property
+    def weight(self):
+        """Weight (N)."""
+        return self.mass * self.gravity
+
+    def check(self) -> Vehicle:
+        """Raise ``ValueError`` naming the field for non-physical concrete values."""
+        mass = np.asarray(self.mass)
+        if not (np.isfinite(mass) and mass > 0):
+            raise ValueError(f"{self.name}: mass must be positive and finite, got {mass} kg")
+        inertia = np.asarray(self.inertia_b)
+        if not np.all(np.isfinite(inertia)) or np.any(np.linalg.eigvalsh(inertia) <= 0):
+            raise ValueError(f"{self.name}: inertia_b must be positive definite, got {inertia}")
+        if not np.all(np.isfinite(np.asarray(self.hinge_b))):
+            raise ValueError(f"{self.name}: hinge_b must be finite, got {self.hinge_b}")
+        rho = float(self.aero.rho)
+        if not (np.isfinite(rho) and rho > 0):
+            raise ValueError(f"{self.name}: air density rho must be positive, got {rho} kg/m^3")
+        self.wing.check(f"{self.name}.wing")
+        p_left, _ = self.controls.wing_params(self.controls.nominal)
+        f = float(self.kinematics.frequency(p_left))
+        if not (np.isfinite(f) and f > 0):
+            raise ValueError(f"{self.name}: flapping frequency must be positive, got {f} Hz")
+        return self
+
+    def replace(self, **fields) -> Vehicle:
+        """A copy with top-level fields replaced (e.g. ``mass=2e-3``)."""
+        names = list(fields)
+        return eqx.tree_at(
+            lambda v: [getattr(v, n) for n in names], self, [fields[n] for n in names]
+        )
+
+
+def as_array(x):
+    return jnp.asarray(x, dtype=float)

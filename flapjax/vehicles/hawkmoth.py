@@ -1,0 +1,145 @@
+"""Hawkmoth *Manduca sexta* (Kim & Han; SPEC §5.1).
+
+Published (Kim & Han): wing mass 48.33 mg, span R = 48.30 mm, mean chord
+18.09 mm, area 883.75 mm², r̂₂ = 0.51; body mass 1456.33 mg (wings included),
+length 40.16 mm, head 34.01 mg, thorax 481.98 mg, abdomen 843.67 mg as
+ellipsoids of revolution; 26 Hz; five strips per wing; nominal
+φ_amp = 55°, α_amp = 45°, θ_amp = 0°, biases 0°; coefficients
+``usherwood_hawkmoth``.
+
+Chosen here (not in the source; every value overridable):
+
+* segment lengths head 5.0 mm, thorax 12.0 mm, abdomen 23.16 mm (summing to the
+  body length), laid head-first along body x; radii from the masses at a tissue
+  density of 1100 kg/m³ (head 1.72 mm, thorax 4.17 mm, abdomen 3.98 mm);
+* wings hinged on the thorax's upper surface at its centre; for the centre of
+  mass the wings count as point masses at their hinges.  This puts the hinge
+  ``hinge_b = (+5.03, ±0, +4.17) mm`` from the CoM (see :func:`vehicle`; the
+  value is computed, not typed in);
+* hover attitude with the body axis 40° nose-up and the stroke plane inclined
+  15° to the horizontal (front edge down), typical of hovering *Manduca*: the
+  stroke plane is tilted 55° nose-down from the body x–y plane;
+* pitch axis at the quarter chord (so ``C_rot = π/2``); β-distribution
+  planform through Ellington's ``r̂₂ = 0.929 r̂₁^0.732``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from flapjax.aero.blade_element import AeroModel
+from flapjax.aero.coefficients import UsherwoodHawkmoth
+from flapjax.controls import symmetric_antisymmetric
+from flapjax.frames import euler_zyx_to_rotmat, rot_y
+from flapjax.geometry import mass as massprops
+from flapjax.geometry.planform import beta_planform
+from flapjax.kinematics.harmonic import HarmonicKinematics
+from flapjax.vehicle import Vehicle, as_array
+
+DEG = np.pi / 180.0
+
+DEFAULTS = dict(
+    mass=1456.33e-6,  # kg, total with wings
+    wing_mass=48.33e-6,  # kg, each
+    wing_length=48.30e-3,  # m
+    wing_area=883.75e-6,  # m²
+    r2_hat=0.51,
+    head_mass=34.01e-6,
+    thorax_mass=481.98e-6,
+    abdomen_mass=843.67e-6,
+    head_length=5.0e-3,
+    thorax_length=12.0e-3,
+    abdomen_length=23.16e-3,
+    tissue_density=1100.0,
+    frequency=26.0,  # Hz
+    body_angle_deg=40.0,  # hover, nose-up
+    stroke_plane_angle_deg=15.0,  # to the horizontal in hover, front edge down
+    pitch_axis=0.25,
+    rho=1.225,
+)
+
+_SYM = ("phi_amp", "phi0", "alpha_amp", "alpha0", "theta_amp", "theta0")
+_NOMINAL_DEG = dict(phi_amp=55.0, alpha_amp=45.0)
+_RANGE_DEG = dict(phi_amp=(30.0, 80.0), alpha_amp=(20.0, 70.0))
+_LIMITS_DEG = dict(phi_amp=(-180.0, 180.0), alpha_amp=(-90.0, 90.0))
+
+
+def _inputs():
+    inputs = {}
+    for name in _SYM:
+        lim = _LIMITS_DEG.get(name, (-180.0, 180.0))
+        inputs[name] = dict(
+            param=name, kind="sym", unit="rad", nominal=_NOMINAL_DEG.get(name, 0.0) * DEG,
+            range=tuple(x * DEG for x in _RANGE_DEG.get(name, (-25.0, 25.0))),
+            limits=tuple(x * DEG for x in lim),
+        )
+    for name in _SYM:
+        lim = _LIMITS_DEG.get(name, (-180.0, 180.0))
+        inputs["d_" + name] = dict(
+            param=name, kind="anti", unit="rad", nominal=0.0,
+            range=(-25.0 * DEG, 25.0 * DEG),
+            limits=(2 * lim[0] * DEG, 2 * lim[1] * DEG),
+        )
+    return inputs
+
+
+def body_parts(p):
+    """Head, thorax, abdomen ellipsoids head-first along x (nose at x = 0) and the thorax radius."""
+    head, _ = massprops.ellipsoid_of_revolution(
+        "head", p["head_mass"], p["head_length"], -0.5 * p["head_length"],
+        density=p["tissue_density"],
+    )
+    x_thorax = -p["head_length"] - 0.5 * p["thorax_length"]
+    thorax, r_thorax = massprops.ellipsoid_of_revolution(
+        "thorax", p["thorax_mass"], p["thorax_length"], x_thorax, density=p["tissue_density"]
+    )
+    x_abd = -p["head_length"] - p["thorax_length"] - 0.5 * p["abdomen_length"]
+    abdomen, _ = massprops.ellipsoid_of_revolution(
+        "abdomen", p["abdomen_mass"], p["abdomen_length"], x_abd, density=p["tissue_density"]
+    )
+    return [head, thorax, abdomen], np.array([x_thorax, 0.0, r_thorax])
+
+
+def vehicle(n_strips: int = 5, **overrides) -> Vehicle:
+    """The hawkmoth preset.  ``overrides`` replace any key of ``DEFAULTS`` (SI)."""
+    unknown = set(overrides) - set(DEFAULTS)
+    if unknown:
+        raise ValueError(
+            f"unknown hawkmoth parameter(s) {sorted(unknown)}; valid: {', '.join(DEFAULTS)}"
+        )
+    p = {**DEFAULTS, **overrides}
+    for key in ("mass", "wing_mass", "wing_length", "wing_area", "frequency", "rho"):
+        if not (np.isfinite(p[key]) and p[key] > 0):
+            raise ValueError(f"hawkmoth: {key} must be positive and finite, got {p[key]!r}")
+    parts, hinge_nose = body_parts(p)
+    segments = sum(part.mass for part in parts)
+    wings_mass = p["mass"] - segments
+    if wings_mass <= 0:
+        raise ValueError(
+            f"hawkmoth: mass {p['mass']!r} kg must exceed the body segments' {segments:.6g} kg"
+        )
+    # wings as point masses at the hinges, both sides
+    left = massprops.point_mass("wings", wings_mass, hinge_nose)
+    _, com, inertia = massprops.assemble([*parts, left])
+    hinge_b = hinge_nose - com
+    hinge_b[1] = 0.0
+    wing = beta_planform(
+        p["wing_length"], p["wing_area"], p["r2_hat"], n_strips=n_strips,
+        pitch_axis=p["pitch_axis"],
+    )
+    tilt = (p["body_angle_deg"] + p["stroke_plane_angle_deg"]) * DEG
+    return Vehicle(
+        name="hawkmoth",
+        mass=as_array(p["mass"]),
+        inertia_b=as_array(inertia),
+        hinge_b=as_array(hinge_b),
+        R_bs=as_array(rot_y(tilt)),
+        attitude_wb=as_array(euler_zyx_to_rotmat(0.0, -p["body_angle_deg"] * DEG, 0.0)),
+        wing=wing,
+        kinematics=HarmonicKinematics(),
+        aero=AeroModel(UsherwoodHawkmoth(), rho=p["rho"]),
+        controls=symmetric_antisymmetric(
+            HarmonicKinematics.param_names, _inputs(), {"frequency": p["frequency"]}
+        ),
+        wing_mass=as_array(p["wing_mass"]),
+    ).check()

@@ -1,0 +1,153 @@
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+import flapjax
+from flapjax.aero import coefficients as co
+from flapjax.aero.blade_element import AeroModel, factorised_forces, strip_forces
+from flapjax.aero.wrench import wing_wrench
+from flapjax.geometry.planform import rectangular
+from flapjax.kinematics.harmonic import HarmonicKinematics
+
+DEG = np.pi / 180
+
+
+def test_coefficient_fits_match_published_formulas():
+    a = 35.0
+    cl, cd = co.Dickinson1999()(a * DEG)
+    np.testing.assert_allclose(cl, 0.225 + 1.58 * np.sin(np.deg2rad(2.13 * a - 7.20)), rtol=1e-14)
+    np.testing.assert_allclose(cd, 1.92 - 1.55 * np.cos(np.deg2rad(2.04 * a - 9.82)), rtol=1e-14)
+    cl, cd = co.UsherwoodHawkmoth()(a * DEG)
+    np.testing.assert_allclose(
+        cl, 15.84 * np.sin(0.04167 * a + 0.0262) + 14.74 * np.sin(0.04238 * a - 3.109) + 0.0654,
+        rtol=1e-14)
+    np.testing.assert_allclose(
+        cd, 22.55 * np.sin(0.02481 * a + 0.595) + 21.87 * np.sin(0.02607 * a + 3.761) + 0.0983,
+        rtol=1e-14)
+    cl, cd = co.SamaraFlatPlate()(a * DEG)
+    np.testing.assert_allclose([cl, cd], [0.130 + 1.672 * np.sin(2 * a * DEG),
+                                          0.046 + 1.142 * (1 - np.cos(2 * a * DEG))], rtol=1e-14)
+    cl, cd = co.CamberedThinPlate(alpha0=-4 * DEG)(a * DEG)
+    np.testing.assert_allclose([cl, cd], [1.8 * np.sin(2 * 39 * DEG), 1.9 - 1.5 * np.cos(2 * 39 * DEG)],
+                               rtol=1e-14)
+
+
+@pytest.mark.parametrize("name", ["dickinson1999", "usherwood_hawkmoth", "samara_flat_plate"])
+def test_symmetric_fits_obey_flat_plate_symmetry(name):
+    m = co.coefficient_model(name)
+    for a in (10.0, 40.0, 80.0):
+        cl, cd = m(a * DEG)
+        for b, sign in ((-a, -1), (180 - a, -1), (a - 180, 1)):
+            cl2, cd2 = m(b * DEG)
+            np.testing.assert_allclose([cl2, cd2], [sign * cl, cd], rtol=1e-13)
+
+
+def test_usherwood_fit_is_a_plausible_lift_curve():
+    a = np.deg2rad(np.arange(0, 91, 1.0))
+    cl, cd = co.UsherwoodHawkmoth()(jnp.asarray(a))
+    assert abs(cl[0]) < 0.01  # no lift at zero incidence
+    assert 30 <= np.argmax(cl) <= 55  # stall-free peak near 45°
+    assert np.all(np.diff(cd[5:]) > 0)  # drag grows with incidence beyond 5°
+
+
+def test_unknown_model_is_named():
+    with pytest.raises(ValueError, match="valid: dickinson1999"):
+        co.coefficient_model("nope")
+
+
+def _frozen_wing_vehicle(alpha_deg, coefficients, n_strips=1):
+    """Body-fixed wing (zero amplitudes) on a rectangular one-strip planform."""
+    v = flapjax.vehicle("hawkmoth")
+    wing = rectangular(0.02, 0.02 * 0.005, n_strips=n_strips, root_offset=0.01)
+    v = eqx.tree_at(lambda v: (v.wing, v.aero, v.R_bs), v,
+                    (wing, AeroModel(coefficients), jnp.eye(3)))
+    p = jnp.array([0.0, 0.0, 0.0, -alpha_deg * DEG, 0.0, 0.0, 26.0])  # α = α₀ fixed
+    return v, p
+
+
+@pytest.mark.parametrize("alpha_deg", [10.0, 30.0, 55.0])
+def test_single_strip_steady_translation_gives_analytic_lift(alpha_deg):
+    model = co.Dickinson1999()
+    v, p = _frozen_wing_vehicle(alpha_deg, model)
+    speed = 3.0
+    # the body flies forward: the wing (chord 90° - α from the stroke plane... ) sees -x air
+    w = wing_wrench(v, 0.0, p, v_b=jnp.array([speed, 0.0, 0.0]), w_b=jnp.zeros(3))
+    # geometric angle of attack: chord at -α₀ from the normal → 90° - α_deg to the flow
+    aoa = (90.0 - alpha_deg) * DEG
+    cl, cd = model(aoa)
+    q = 0.5 * 1.225 * speed**2 * float(v.wing.chord[0] * v.wing.width[0])
+    force = np.asarray(w[:3])
+    np.testing.assert_allclose(force[2], q * cl, rtol=1e-12)  # lift ⟂ flow, up
+    np.testing.assert_allclose(-force[0], q * cd, rtol=1e-12)  # drag opposes motion
+    np.testing.assert_allclose(force[1], 0.0, atol=1e-15)
+
+
+def _random_motion(seed=0):
+    kin = HarmonicKinematics()
+    p = jnp.array([1.0, 0.1, 0.7, -0.05, 0.15, 0.05, 26.0])
+    return kin.motion(jnp.asarray(0.137 + 0.2 * seed), p)
+
+
+@pytest.mark.parametrize("added_mass", [False, True])
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_factorised_path_equals_strip_path_at_rest(added_mass, seed):
+    wing = flapjax.vehicle("hawkmoth", n_strips=7).wing
+    aero = AeroModel(co.UsherwoodHawkmoth(), added_mass=added_mass)
+    m = _random_motion(seed)
+    f1, m1 = factorised_forces(wing, aero, m)
+    f2, m2 = strip_forces(wing, aero, m, jnp.zeros(3), jnp.zeros(3))
+    np.testing.assert_allclose(f1, f2, rtol=1e-12, atol=1e-18)
+    np.testing.assert_allclose(m1, m2, rtol=1e-12, atol=1e-20)
+
+
+def test_added_mass_uses_rate_of_normal_velocity():
+    """f_am = -(π/4) ρ c² Δr d/dt(U_n at the half chord), checked by differencing U_n(t)."""
+    v = flapjax.vehicle("hawkmoth", n_strips=3)
+    aero_on = AeroModel(co.UsherwoodHawkmoth(), rotational=False, added_mass=True)
+    aero_off = AeroModel(co.UsherwoodHawkmoth(), rotational=False, added_mass=False)
+    kin, wing = v.kinematics, v.wing
+    p = jnp.array([1.0, 0.1, 0.7, -0.05, 0.15, 0.05, 26.0])
+    s = 0.137
+    m = kin.motion(jnp.asarray(s), p)
+    fz = factorised_forces(wing, aero_on, m)[0][2] - factorised_forces(wing, aero_off, m)[0][2]
+
+    def u_normal(x):  # normal velocity of each half-chord point, wing frame
+        mm = kin.motion(jnp.asarray(x), p)
+        pts = jnp.stack([(wing.pitch_axis - 0.5) * wing.chord, wing.r, 0 * wing.r])
+        return np.asarray(jnp.cross(mm.omega_g[:, None], pts, axis=0)[2])
+
+    h = 1e-6
+    rate = (u_normal(s + h) - u_normal(s - h)) / (2 * h) * 26.0
+    expected = -0.25 * np.pi * 1.225 * np.sum(wing.chord**2 * wing.width * rate)
+    np.testing.assert_allclose(fz, expected, rtol=1e-6)
+
+
+def test_rotational_force_coefficient():
+    """A wing only pitching (no translation) at the hinge has U = 0: no rotational force;
+    with translation, f_rot = π(0.75 - x̂₀) ρ α̇ |U| c² Δr."""
+    v, p = _frozen_wing_vehicle(30.0, co.ThinPlate(lift=0.0, drag0=0.0, drag2=0.0))
+    # feather at a constant rate via the wing's angular velocity: use the strip path directly
+    m = v.kinematics.motion(jnp.asarray(0.0), p)
+    m = eqx.tree_at(lambda m: m.omega_g, m, jnp.array([0.0, -5.0, 0.0]))  # α̇ = +5 rad/s
+    speed = 2.0
+    f, _ = strip_forces(v.wing, v.aero, m, m.R_sg @ jnp.array([0.0, 0, 0]) + jnp.array([speed, 0, 0]),
+                        jnp.zeros(3))
+    u_g = m.R_sg.T @ jnp.array([speed, 0.0, 0.0])
+    u_perp = float(jnp.hypot(u_g[0], u_g[2]))
+    c, dr = float(v.wing.chord[0]), float(v.wing.width[0])
+    expected = np.pi * (0.75 - v.wing.pitch_axis) * 1.225 * 5.0 * u_perp * c**2 * dr
+    np.testing.assert_allclose(f[2], expected, rtol=1e-12)
+    np.testing.assert_allclose(f[0], 0.0, atol=1e-18)
+
+
+def test_gradients_finite_at_zero_airspeed(hawkmoth):
+    """The trapezoid grid samples stroke reversal exactly (U = 0): gradients stay finite."""
+    from flapjax.analysis.averaging import averaged_wrench_traced
+
+    f = lambda u: averaged_wrench_traced(hawkmoth, u, n_samples=8, method="trapezoid")
+    j = jax.jacfwd(f)(hawkmoth.controls.nominal)
+    assert np.all(np.isfinite(j))
+    g = jax.grad(lambda u: f(u)[2])(hawkmoth.controls.nominal)
+    assert np.all(np.isfinite(g))
