@@ -40,6 +40,14 @@ about the axes of this frame convention.  Because y points left and z up,
 wing down).  Presets name nose-up angles explicitly
 (``body_angle_deg``) and convert.
 
+Wing pairs
+----------
+A vehicle's second wing is made from its first by a *pairing*: ``"mirror"``
+(flappers: the right wing is the mirror image of the left) or ``"rotor"``
+(revolving wings: the second blade is the first turned by π about body z and
+half a cycle later).  :func:`pair_vector`, :func:`pair_pseudovector`,
+:func:`pair_wrench` and :data:`PAIR_PHASE` apply either; both are involutions.
+
 Mirroring
 ---------
 The right wing is the mirror image of the left about the body x–z plane,
@@ -216,3 +224,33 @@ def mirror_rotation(r):
     """Mirror a rotation matrix left ↔ right: ``M R M``."""
     m = jnp.asarray(MIRROR)
     return m @ r @ m
+
+
+# --- wing pairs ------------------------------------------------------------------------------
+
+_PAIR_VECTOR = {"mirror": np.array([1.0, -1.0, 1.0]), "rotor": np.array([-1.0, -1.0, 1.0])}
+_PAIR_PSEUDO = {"mirror": np.array([-1.0, 1.0, -1.0]), "rotor": np.array([-1.0, -1.0, 1.0])}
+PAIR_PHASE = {"mirror": 0.0, "rotor": 0.5}
+"""Phase lag (cycles) of the second wing behind the first."""
+
+
+def _pairing(pairing: str) -> str:
+    if pairing not in PAIR_PHASE:
+        raise ValueError(f"unknown wing pairing {pairing!r}; use 'mirror' or 'rotor'")
+    return pairing
+
+
+def pair_vector(pairing: str, v):
+    """First-wing ↔ second-wing map of a polar vector."""
+    return v * _PAIR_VECTOR[_pairing(pairing)]
+
+
+def pair_pseudovector(pairing: str, m):
+    """First-wing ↔ second-wing map of a pseudo-vector."""
+    return m * _PAIR_PSEUDO[_pairing(pairing)]
+
+
+def pair_wrench(pairing: str, w):
+    """First-wing ↔ second-wing map of a wrench (…, 6)."""
+    k = np.concatenate([_PAIR_VECTOR[_pairing(pairing)], _PAIR_PSEUDO[pairing]])
+    return w * k

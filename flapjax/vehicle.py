@@ -1,7 +1,9 @@
 """The :class:`Vehicle` pytree: body, wings, kinematics, aerodynamics, controls.
 
-A vehicle carries one left :class:`~flapjax.geometry.planform.Wing`; the right
-wing is its mirror image about the body x–z plane (:mod:`flapjax.frames`).
+A vehicle carries one left :class:`~flapjax.geometry.planform.Wing`; the second
+wing is made from it by the vehicle's ``pairing`` — the mirror image about the
+body x–z plane for flappers, the blade turned by π about z for a rotor
+(:mod:`flapjax.frames`).
 Every array leaf is differentiable (``vmap`` over a batch of vehicles works for
 design sweeps); names, switches and the strip count are static.
 
@@ -38,6 +40,12 @@ class Vehicle(eqx.Module):
     controls: ControlSpace
     wing_mass: jnp.ndarray = eqx.field(default_factory=lambda: jnp.asarray(0.0))  # kg, each
     gravity: float = GRAVITY
+    # how the second wing is made from the first: "mirror" (flappers) or "rotor"
+    pairing: str = eqx.field(static=True, default="mirror")
+    # optional non-wing force generators (propellers …): a Module with
+    # ``wrench(vehicle, t, u, v_b, w_b)`` and ``averaged_wrench(vehicle, u, v_b, w_b)``,
+    # both (6,) in B about the CoM
+    thrusters: eqx.Module | None = None
 
     @property
     def weight(self):

@@ -8,10 +8,13 @@ stroke plane is fixed to the body, so the move to B about the CoM,
 
 is linear and is applied once, after any averaging.
 
-The left wing is evaluated directly; the right wing is the left-wing formula
-evaluated in the mirrored world (body velocity and rate mirrored, right-wing
-parameters), then mirrored back, so left/right symmetry is exact to round-off
-for any body state.  ``v_b``/``w_b`` ``None`` means the body is at rest; then the
+The first (left) wing is evaluated directly; the second is the first-wing
+formula evaluated in the paired world (body velocity and rate mapped by the
+vehicle's pairing, second-wing parameters, half a cycle later for a rotor),
+then mapped back (:mod:`flapjax.frames`, "Wing pairs"), so left/right
+symmetry is exact to round-off for any body state.  A vehicle's optional
+``thrusters`` (propellers and other non-wing force generators) add their own
+wrench.  ``v_b``/``w_b`` ``None`` means the body is at rest; then the
 exact factorised span integral is used, otherwise every strip is evaluated.
 """
 
@@ -21,7 +24,7 @@ import jax
 import jax.numpy as jnp
 
 from flapjax.aero.blade_element import factorised_forces, strip_forces
-from flapjax.frames import mirror_pseudovector, mirror_vector, mirror_wrench
+from flapjax.frames import PAIR_PHASE, pair_pseudovector, pair_vector, pair_wrench
 
 
 def _rotate(r, v):
@@ -56,14 +59,23 @@ def wing_wrench(vehicle, t, params, v_b=None, w_b=None):
     return to_body(vehicle, stroke_wrench(vehicle, motion, v_b, w_b))
 
 
+def paired_state(vehicle, v_b, w_b):
+    """Body velocity and rate as the second wing's formula sees them."""
+    mv = None if v_b is None else pair_vector(vehicle.pairing, v_b)
+    mw = None if w_b is None else pair_pseudovector(vehicle.pairing, w_b)
+    return mv, mw
+
+
 def wrench(vehicle, t, u, v_b=None, w_b=None):
-    """Instantaneous aerodynamic wrench of both wings at time ``t`` (s) for controls ``u``."""
+    """Instantaneous wrench of both wings (and thrusters) at time ``t`` (s) for controls ``u``."""
     p_left, p_right = vehicle.controls.wing_params(u)
     left = wing_wrench(vehicle, t, p_left, v_b, w_b)
-    mv = None if v_b is None else mirror_vector(v_b)
-    mw = None if w_b is None else mirror_pseudovector(w_b)
-    right = mirror_wrench(wing_wrench(vehicle, t, p_right, mv, mw))
-    return left + right
+    lag = PAIR_PHASE[vehicle.pairing] / vehicle.kinematics.frequency(p_right)
+    right = wing_wrench(vehicle, t + lag, p_right, *paired_state(vehicle, v_b, w_b))
+    total = left + pair_wrench(vehicle.pairing, right)
+    if vehicle.thrusters is not None:
+        total = total + vehicle.thrusters.wrench(vehicle, t, u, v_b, w_b)
+    return total
 
 
 def wrench_history(vehicle, times, u, v_b=None, w_b=None):

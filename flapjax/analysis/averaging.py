@@ -25,8 +25,8 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from flapjax.aero.wrench import stroke_wrench, to_body
-from flapjax.frames import mirror_pseudovector, mirror_vector, mirror_wrench
+from flapjax.aero.wrench import paired_state, stroke_wrench, to_body
+from flapjax.frames import PAIR_PHASE, pair_wrench
 
 DEFAULT_SAMPLES = 128
 
@@ -84,10 +84,13 @@ def wing_motions(vehicle, params, phase):
 
 
 def averaged_wrench_traced(vehicle, u, v_b=None, w_b=None, *, n_samples, method="auto"):
-    """Traceable cycle-averaged aerodynamic wrench (6,) — the analyses' building block."""
+    """Traceable cycle-averaged wrench (6,) of wings and thrusters — the analyses' building block."""
     phase, weight = rule_for(vehicle, n_samples, method)
     p_left, p_right = vehicle.controls.wing_params(u)
-    return averaged_wing_wrench(vehicle, p_left, p_right, phase, weight, v_b, w_b)
+    total = averaged_wing_wrench(vehicle, p_left, p_right, phase, weight, v_b, w_b)
+    if vehicle.thrusters is not None:
+        total = total + vehicle.thrusters.averaged_wrench(vehicle, u, v_b, w_b)
+    return total
 
 
 def side_average(vehicle, params, phase, weight, v_b=None, w_b=None):
@@ -96,13 +99,19 @@ def side_average(vehicle, params, phase, weight, v_b=None, w_b=None):
     return to_body(vehicle, jnp.asarray(weight) @ per_sample(wing_motions(vehicle, params, phase)))
 
 
+def second_wing_phase(vehicle, phase):
+    """Quadrature phases as the second wing sees them (half a cycle on for a rotor)."""
+    return np.asarray(phase) + PAIR_PHASE[vehicle.pairing]
+
+
 def averaged_wing_wrench(vehicle, p_left, p_right, phase, weight, v_b=None, w_b=None):
     """Cycle average of both wings' wrench for per-wing parameters on a given rule."""
     left = side_average(vehicle, p_left, phase, weight, v_b, w_b)
-    mv = None if v_b is None else mirror_vector(v_b)
-    mw = None if w_b is None else mirror_pseudovector(w_b)
-    right = side_average(vehicle, p_right, phase, weight, mv, mw)
-    return left + mirror_wrench(right)
+    right = side_average(
+        vehicle, p_right, second_wing_phase(vehicle, phase), weight,
+        *paired_state(vehicle, v_b, w_b),
+    )
+    return left + pair_wrench(vehicle.pairing, right)
 
 
 @eqx.filter_jit

@@ -21,16 +21,18 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from flapjax.aero.wrench import paired_state
 from flapjax.analysis.averaging import (
     DEFAULT_SAMPLES,
     _opt,
     averaged_wing_wrench,
     checked_controls,
     rule_for,
+    second_wing_phase,
     side_average,
 )
 from flapjax.controls import display_unit
-from flapjax.frames import mirror_pseudovector, mirror_vector, mirror_wrench
+from flapjax.frames import pair_wrench
 
 WRENCH_NAMES = ("Fx", "Fy", "Fz", "Mx", "My", "Mz")
 WRENCH_UNITS = ("N", "N", "N", "N*m", "N*m", "N*m")
@@ -80,19 +82,24 @@ def effectiveness_traced(vehicle, u, v_b=None, w_b=None, *, n_samples, method="a
     phase, weight = rule_for(vehicle, n_samples, method)
     used = np.asarray(vehicle.controls.active)
     p_left, p_right = vehicle.controls.wing_params(u)
-    mv = None if v_b is None else mirror_vector(v_b)
-    mw = None if w_b is None else mirror_pseudovector(w_b)
     basis = jnp.eye(p_left.shape[0])[used]
 
-    def side_jacobian(p, vb, wb):
-        g = lambda q: side_average(vehicle, q, phase, weight, vb, wb)
+    def side_jacobian(p, ph, vb, wb):
+        g = lambda q: side_average(vehicle, q, ph, weight, vb, wb)
         return jax.lax.map(lambda e: jax.jvp(g, (p,), (e,))[1], basis).T  # (6, k)
 
-    j_left = side_jacobian(p_left, v_b, w_b)
-    j_right = mirror_wrench(side_jacobian(p_right, mv, mw).T).T
+    j_left = side_jacobian(p_left, phase, v_b, w_b)
+    j_right = side_jacobian(
+        p_right, second_wing_phase(vehicle, phase), *paired_state(vehicle, v_b, w_b)
+    )
+    j_right = pair_wrench(vehicle.pairing, j_right.T).T
     c = vehicle.controls
     matrix = j_left @ c.A_left[used] + j_right @ c.A_right[used]
     wrench0 = averaged_wing_wrench(vehicle, p_left, p_right, phase, weight, v_b, w_b)
+    if vehicle.thrusters is not None:
+        extra = lambda x: vehicle.thrusters.averaged_wrench(vehicle, x, v_b, w_b)
+        wrench0 = wrench0 + extra(u)
+        matrix = matrix + jax.jacfwd(extra)(u)
     return wrench0, matrix
 
 

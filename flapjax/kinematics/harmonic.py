@@ -1,4 +1,4 @@
-"""Harmonic stroke, tanh feathering, double-frequency deviation (SPEC §2.1).
+"""Harmonic stroke, tanh feathering, double-frequency deviation (Kim & Han's hawkmoth family).
 
 Per-wing parameters (rad, Hz); with phase ``s = f t``::
 
