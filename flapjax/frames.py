@@ -217,7 +217,7 @@ def mirror_pseudovector(m):
 
 def mirror_wrench(w):
     """Mirror a wrench ``(F, M)`` left ↔ right: ``(Fx, -Fy, Fz, -Mx, My, -Mz)``."""
-    return w * _WRENCH_MIRROR
+    return w * _WRENCH_MIRROR.reshape((1,) * (jnp.ndim(w) - 1) + (6,))
 
 
 def mirror_rotation(r):
@@ -253,4 +253,4 @@ def pair_pseudovector(pairing: str, m):
 def pair_wrench(pairing: str, w):
     """First-wing ↔ second-wing map of a wrench (…, 6)."""
     k = np.concatenate([_PAIR_VECTOR[_pairing(pairing)], _PAIR_PSEUDO[pairing]])
-    return w * k
+    return w * k.reshape((1,) * (jnp.ndim(w) - 1) + (6,))

@@ -12,6 +12,9 @@ Chosen here (not in the source; every value overridable):
 * segment lengths head 5.0 mm, thorax 12.0 mm, abdomen 23.16 mm (summing to the
   body length), laid head-first along body x; radii from the masses at a tissue
   density of 1100 kg/m³ (head 1.72 mm, thorax 4.17 mm, abdomen 3.98 mm);
+* a ``mass`` override (total) scales head, thorax and abdomen alike; the
+  published segment masses sum with the wings to 1456.32 mg, so the defaults
+  are unchanged to 0.01 mg;
 * wings hinged on the thorax's upper surface at its centre; for the centre of
   mass the wings count as point masses at their hinges.  This puts the hinge
   ``hinge_b = (+5.03, ±0, +4.17) mm`` from the CoM (see :func:`vehicle`; the
@@ -62,6 +65,7 @@ _SYM = ("phi_amp", "phi0", "alpha_amp", "alpha0", "theta_amp", "theta0")
 _NOMINAL_DEG = dict(phi_amp=55.0, alpha_amp=45.0)
 _RANGE_DEG = dict(phi_amp=(30.0, 80.0), alpha_amp=(20.0, 70.0))
 _LIMITS_DEG = dict(phi_amp=(-180.0, 180.0), alpha_amp=(-90.0, 90.0))
+TRIM_FREE = ("phi_amp", "phi0", "alpha0")  # hover-trim inputs (flapjax.analysis.trim)
 
 
 def _inputs():
@@ -111,13 +115,17 @@ def vehicle(n_strips: int = 5, **overrides) -> Vehicle:
     for key in ("mass", "wing_mass", "wing_length", "wing_area", "frequency", "rho"):
         if not (np.isfinite(p[key]) and p[key] > 0):
             raise ValueError(f"hawkmoth: {key} must be positive and finite, got {p[key]!r}")
-    parts, hinge_nose = body_parts(p)
-    segments = sum(part.mass for part in parts)
-    wings_mass = p["mass"] - segments
-    if wings_mass <= 0:
+    if p["mass"] <= 2 * p["wing_mass"]:
         raise ValueError(
-            f"hawkmoth: mass {p['mass']!r} kg must exceed the body segments' {segments:.6g} kg"
+            f"hawkmoth: mass {p['mass']!r} kg must exceed the two wings' {2 * p['wing_mass']:.6g} kg"
         )
+    # a total-mass override scales the three segments alike (the wings keep their mass)
+    segments = p["head_mass"] + p["thorax_mass"] + p["abdomen_mass"]
+    k = (p["mass"] - 2 * p["wing_mass"]) / segments
+    for seg in ("head_mass", "thorax_mass", "abdomen_mass"):
+        p[seg] *= k
+    parts, hinge_nose = body_parts(p)
+    wings_mass = 2 * p["wing_mass"]
     # wings as point masses at the hinges, both sides
     left = massprops.point_mass("wings", wings_mass, hinge_nose)
     _, com, inertia = massprops.assemble([*parts, left])
