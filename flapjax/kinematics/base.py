@@ -105,7 +105,10 @@ class AbstractKinematics(eqx.Module):
         """
         a, da, dda = self.angle_rates(phase, params)
         w, dw = jax.jvp(relative_omega_g, (a, da), (da, dda))
-        return WingMotion(wing_rotation_sg(a[0], a[1], a[2]), w, dw)
+        # one evaluation of the trigonometry, shared by R_sg and Ω (the barrier keeps
+        # XLA from recomputing it inside every consumer)
+        r_sg, w = jax.lax.optimization_barrier((wing_rotation_sg(a[0], a[1], a[2]), w))
+        return WingMotion(r_sg, w, dw)
 
     def motion_at_time(self, t, params) -> WingMotion:
         """:meth:`motion` at time ``t`` (s)."""
