@@ -78,3 +78,23 @@ def test_sharded_sweep_over_two_cpu_devices_matches():
                          timeout=300)
     assert out.returncode == 0, out.stderr[-2000:]
     assert "ok" in out.stdout
+
+
+def test_chunked_sweep_memory_does_not_grow_with_the_grid(hawkmoth):
+    """Compile (no run) the chunked sweep for 10⁴ and 10⁶ points: beyond one chunk's
+    intermediates, XLA's temporaries grow only by copies of the inputs and outputs
+    (18 doubles a point); a plain vmap asks for ≈ 17 kB a point (17 GB at 10⁶)."""
+    import jax
+
+    from flapjax.analysis.sweep import _wrench_fn
+
+    fn = _wrench_fn(hawkmoth, 64, "auto")
+    mapped = jax.jit(lambda us: jax.lax.map(fn, us, batch_size=256))
+    temp = []
+    for m in (10_000, 1_000_000):
+        spec = jax.ShapeDtypeStruct((m, hawkmoth.controls.size), np.float64)
+        compiled = mapped.lower(spec).compile()
+        temp.append(compiled.memory_analysis().temp_size_in_bytes)
+    per_point = (temp[1] - temp[0]) / (1_000_000 - 10_000)
+    assert per_point <= 2 * (12 + 6) * 8  # observed ≈ 144 bytes
+    assert temp[1] < 300e6  # well under a gigabyte for a million points
