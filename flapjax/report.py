@@ -85,7 +85,8 @@ def wrench_table(wrench) -> str:
 def effectiveness_table(eff) -> str:
     """Rows: outputs (mN, mN·mm); columns: inputs, per display unit (per degree)."""
     m = eff.display_matrix()
-    headers = ["d/d"] + [f"{n} [/{display_unit(u)[0]}]" for n, u in zip(eff.inputs, eff.input_units, strict=True)]
+    pairs = zip(eff.inputs, eff.input_units, strict=True)
+    headers = ["d/d"] + [f"{n} [/{display_unit(u)[0]}]" for n, u in pairs]
     rows = [
         [f"{o} [{hu}]"] + [float(x) for x in m[i]]
         for i, (o, hu) in enumerate(zip(eff.outputs, HUMAN_WRENCH_UNITS, strict=True))
@@ -94,7 +95,8 @@ def effectiveness_table(eff) -> str:
 
 
 def effectiveness_csv(eff) -> str:
-    lines = ["output,unit," + ",".join(f"{i} [{u}]" for i, u in zip(eff.inputs, eff.input_units, strict=True))]
+    pairs = zip(eff.inputs, eff.input_units, strict=True)
+    lines = ["output,unit," + ",".join(f"{i} [{u}]" for i, u in pairs)]
     for k, (o, u) in enumerate(zip(eff.outputs, eff.output_units, strict=True)):
         lines.append(f"{o},{u}," + ",".join(f"{x:.12e}" for x in eff.matrix[k]))
     return "\n".join(lines) + "\n"
@@ -114,8 +116,10 @@ def sweep_doc(name, unit, values, wrenches) -> dict:
 def sweep_table(name, unit, values, wrenches) -> str:
     hu, k = display_unit(unit)
     w = np.asarray(wrenches) * HUMAN_WRENCH_SCALE
-    headers = [f"{name} [{hu}]"] + [f"{n} [{u}]" for n, u in zip(WRENCH_NAMES, HUMAN_WRENCH_UNITS, strict=True)]
-    return table(headers, [[float(v * k)] + [float(x) for x in row] for v, row in zip(values, w, strict=True)])
+    units = zip(WRENCH_NAMES, HUMAN_WRENCH_UNITS, strict=True)
+    headers = [f"{name} [{hu}]"] + [f"{n} [{u}]" for n, u in units]
+    rows = [[float(v * k)] + [float(x) for x in row] for v, row in zip(values, w, strict=True)]
+    return table(headers, rows)
 
 
 def _plt():

@@ -2,11 +2,10 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
+from conftest import central_jacobian
 
 import flapjax
 from flapjax.analysis.averaging import averaged_wrench_traced
-
-from conftest import central_jacobian
 
 SYM = ["phi_amp", "phi0", "alpha_amp", "alpha0", "theta_amp", "theta0"]
 ANTI = ["d_" + n for n in SYM]
