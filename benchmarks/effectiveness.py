@@ -22,10 +22,10 @@ import numpy as np
 sys.path.insert(0, os.path.dirname(__file__))
 
 import jax  # noqa: E402
+from numpy_baseline import NumpyHawkmoth  # noqa: E402
 
 import flapjax  # noqa: E402
 from flapjax.analysis.averaging import rule_for  # noqa: E402
-from numpy_baseline import NumpyHawkmoth  # noqa: E402
 
 
 def best_of(fn, repeat=5, number=1):

@@ -44,8 +44,9 @@ Wing pairs
 ----------
 A vehicle's second wing is made from its first by a *pairing*: ``"mirror"``
 (flappers: the right wing is the mirror image of the left) or ``"rotor"``
-(revolving wings: the second blade is the first turned by π about body z and
-half a cycle later).  :func:`pair_vector`, :func:`pair_pseudovector`,
+(revolving wings: the second blade is the first turned by π about body z at
+the same instant — for a blade revolving with ``φ = 2π f t`` a further half-cycle
+lag would turn it back onto the first).  :func:`pair_vector`, :func:`pair_pseudovector`,
 :func:`pair_wrench` and :data:`PAIR_PHASE` apply either; both are involutions.
 
 Mirroring
@@ -230,7 +231,7 @@ def mirror_rotation(r):
 
 _PAIR_VECTOR = {"mirror": np.array([1.0, -1.0, 1.0]), "rotor": np.array([-1.0, -1.0, 1.0])}
 _PAIR_PSEUDO = {"mirror": np.array([-1.0, 1.0, -1.0]), "rotor": np.array([-1.0, -1.0, 1.0])}
-PAIR_PHASE = {"mirror": 0.0, "rotor": 0.5}
+PAIR_PHASE = {"mirror": 0.0, "rotor": 0.0}
 """Phase lag (cycles) of the second wing behind the first."""
 
 

@@ -17,6 +17,11 @@ edge) and ``U_n = U·z_g`` are kept.  Per strip (``q = ½ ρ c Δr |U|``):
   the time derivative of the normal velocity seen in the wing frame
   (Sane & Dickinson's form).
 
+An optional induced-velocity model ``AeroModel.inflow`` (e.g.
+:class:`flapjax.aero.inflow.MomentumInflow`) gives each strip an induced air
+velocity ``v_i`` along ``−z_s``; the strip then moves relative to the air with
+``U + v_i z_s``.  Only the general strip path includes it.
+
 Translational and rotational forces act at the centre of pressure
 (quarter chord unless the model gives ``x̂_cp(α)``), added mass at the half
 chord.  Functions return the force in G and the moment about the hinge in G.
@@ -69,6 +74,9 @@ class AeroModel(eqx.Module):
     centre_of_pressure: eqx.Module = QuarterChord()
     rotational: bool = eqx.field(static=True, default=True)
     added_mass: bool = eqx.field(static=True, default=False)
+    # induced-velocity model: ``induced_velocity(wing, aero, R_sg, omega_g, hinge_v_s)``
+    # -> (n,) m/s along -z_s per strip; None = no inflow
+    inflow: eqx.Module | None = None
 
 
 def safe_norm2(x, y):
@@ -113,6 +121,9 @@ def strip_forces(wing: Wing, aero: AeroModel, m: WingMotion, hinge_v_s, w_s):
     r, c, dr = wing.r, wing.chord, wing.width
     u_c = v_hinge[0] - r * omega[2]
     u_n = v_hinge[2] + r * omega[0]
+    if aero.inflow is not None:
+        v_i = aero.inflow.induced_velocity(wing, aero, R, omega, hinge_v_s)
+        u_c, u_n = u_c + v_i * R[2, 0], u_n + v_i * R[2, 2]  # + v_i z_s, in G
     speed = safe_norm2(u_c, u_n)
     f_c, f_n, alpha = _strip_translational(aero, u_c, u_n, speed)
     half_rho_cdr = 0.5 * aero.rho * c * dr

@@ -12,7 +12,7 @@ the whole circle by the flat plate's symmetries: with the acute angle
 ``C_L(α) = sign(sin 2α) f_L(a)`` and ``C_D(α) = f_D(a)``.
 A cambered model (bat) uses the signed angle directly.
 
-Models (SPEC §1): :class:`Dickinson1999`, :class:`UsherwoodHawkmoth`,
+Models: :class:`Dickinson1999`, :class:`UsherwoodHawkmoth`,
 :class:`SamaraFlatPlate`, :class:`CamberedThinPlate`; also :class:`ThinPlate`
 (``A sin 2α``, ``B − C cos 2α``), the RoboBee fit.
 """

@@ -10,12 +10,14 @@ is linear and is applied once, after any averaging.
 
 The first (left) wing is evaluated directly; the second is the first-wing
 formula evaluated in the paired world (body velocity and rate mapped by the
-vehicle's pairing, second-wing parameters, half a cycle later for a rotor),
+vehicle's pairing, second-wing parameters, lagged by ``PAIR_PHASE``),
 then mapped back (:mod:`flapjax.frames`, "Wing pairs"), so left/right
 symmetry is exact to round-off for any body state.  A vehicle's optional
 ``thrusters`` (propellers and other non-wing force generators) add their own
 wrench.  ``v_b``/``w_b`` ``None`` means the body is at rest; then the
-exact factorised span integral is used, otherwise every strip is evaluated.
+exact factorised span integral is used (unless the aero model has an inflow
+model, whose induced velocity differs from strip to strip), otherwise every
+strip is evaluated.
 """
 
 from __future__ import annotations
@@ -34,7 +36,7 @@ def _rotate(r, v):
 
 def stroke_wrench(vehicle, motion, v_b=None, w_b=None):
     """One sample: ``(F_s, M_s)`` of the left-wing formula, S frame, moment about the hinge."""
-    if v_b is None and w_b is None:
+    if v_b is None and w_b is None and vehicle.aero.inflow is None:
         f_g, m_g = factorised_forces(vehicle.wing, vehicle.aero, motion)
     else:
         v_b = jnp.zeros(3) if v_b is None else v_b

@@ -100,7 +100,7 @@ def side_average(vehicle, params, phase, weight, v_b=None, w_b=None):
 
 
 def second_wing_phase(vehicle, phase):
-    """Quadrature phases as the second wing sees them (half a cycle on for a rotor)."""
+    """Quadrature phases as the second wing sees them (lagged by ``PAIR_PHASE``)."""
     return np.asarray(phase) + PAIR_PHASE[vehicle.pairing]
 
 
