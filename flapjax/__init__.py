@@ -19,17 +19,41 @@ from flapjax import vehicles  # noqa: E402
 from flapjax.aero.wrench import wrench  # noqa: E402
 from flapjax.analysis.averaging import averaged_wrench, cycle_average, quadrature  # noqa: E402
 from flapjax.analysis.effectiveness import Effectiveness, control_effectiveness  # noqa: E402
+from flapjax.analysis.linearize import LinearModel, linearize, lqr, modes  # noqa: E402
+from flapjax.analysis.optimize import optimize_kinematics  # noqa: E402
+from flapjax.analysis.stability import stability_derivatives  # noqa: E402
+from flapjax.analysis.periodic import (  # noqa: E402
+    compare_averaging,
+    periodic_orbit,
+    periodic_steady_state,
+)
 from flapjax.analysis.sweep import sweep, sweep_batch  # noqa: E402
+from flapjax.analysis.trim import TrimError, TrimResult, hover_trim  # noqa: E402
+from flapjax.simulate import Trajectory, simulate  # noqa: E402
 from flapjax.vehicle import Vehicle  # noqa: E402
 from flapjax.vehicles import get as vehicle  # noqa: E402
 
 __all__ = [
     "Effectiveness",
+    "LinearModel",
+    "TrimError",
+    "TrimResult",
+    "Trajectory",
     "Vehicle",
     "averaged_wrench",
+    "compare_averaging",
     "control_effectiveness",
     "cycle_average",
+    "hover_trim",
+    "linearize",
+    "lqr",
+    "modes",
+    "periodic_orbit",
+    "periodic_steady_state",
+    "optimize_kinematics",
     "quadrature",
+    "simulate",
+    "stability_derivatives",
     "sweep",
     "sweep_batch",
     "vehicle",

@@ -13,7 +13,7 @@ import importlib
 import os
 import sys
 
-COMMAND_MODULES = ("flapjax.cli.core",)
+COMMAND_MODULES = ("flapjax.cli.core", "flapjax.cli.analysis", "flapjax.cli.samara", "flapjax.cli.flight")
 
 
 def _enable_compilation_cache() -> None:

@@ -159,8 +159,17 @@ def cmd_report(args):
             {"vehicle": v.name, "sweeps": [rp.sweep_doc(*s) for s in sweeps]},
         ),
     }
+    from flapjax.analysis.trim import TrimError
+    from flapjax.cli.analysis import report_trim_section
+
+    try:
+        trim_doc, trim_files, trim_text = report_trim_section(v, out, args.samples)
+    except TrimError as err:
+        trim_doc, trim_files, trim_text = ({"trim_converged": False, "trim_error": str(err)}, [],
+                                           f"hover trim failed: {err}")
+    files.update({pth.stem: pth for pth in trim_files})
     summary = {"vehicle": v.name, "samples_per_beat": args.samples, **lw,
-               "wrench_nominal": eff.wrench0.tolist(),
+               "wrench_nominal": eff.wrench0.tolist(), "trim": trim_doc,
                "files": {k: str(p) for k, p in files.items()}}
     files["summary"] = rp.write_json(out / "summary.json", summary)
     if args.json:
@@ -177,6 +186,8 @@ def cmd_report(args):
          ("lift / weight", lw["lift_to_weight"], "-"),
          ("horizontal force", lw["horizontal_force_N"] * 1e3, "mN")],
     ))
+    print()
+    print(trim_text)
     for k, pth in files.items():
         print(f"  {k}: {pth}")
     return 0

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import importlib
 
-_PRESETS = ("hawkmoth",)
+_PRESETS = ("hawkmoth", "samara")
 
 
 def names() -> tuple[str, ...]:

@@ -151,3 +151,40 @@ def vehicle(n_strips: int = 5, **overrides) -> Vehicle:
         ),
         wing_mass=as_array(p["wing_mass"]),
     ).check()
+
+
+def passive_pitch_vehicle(n_strips: int = 5, *, stiffness=2.0e-4, damping_ratio=0.1,
+                          **overrides) -> Vehicle:
+    """The hawkmoth with passively pitching wings on a torsional hinge (SI).
+
+    Stroke and deviation as the rigid preset; feathering free about the span
+    axis on a spring ``stiffness`` (N·m/rad) with damping ``damping_ratio`` of
+    critical for the wing's own pitch inertia
+    (:mod:`flapjax.kinematics.passive_pitch`); centre of pressure moving aft
+    with the angle of attack (Dickson et al.), so the air load feathers the
+    wing.  Inputs: the rigid preset's minus ``alpha_amp`` (``alpha0`` is the
+    hinge's rest angle).
+    """
+    from flapjax.aero.blade_element import LinearCentreOfPressure
+    from flapjax.dynamics.wings import wing_mass_properties
+    from flapjax.kinematics.passive_pitch import PassivePitchKinematics
+
+    base = vehicle(n_strips, **overrides)
+    aero = AeroModel(UsherwoodHawkmoth(), rho=base.aero.rho,
+                     centre_of_pressure=LinearCentreOfPressure())
+    inertia_g = wing_mass_properties(base.wing, base.wing_mass).inertia_g
+    c = 2.0 * damping_ratio * np.sqrt(stiffness * float(inertia_g[1, 1]))
+    kin = PassivePitchKinematics(base.wing, aero, inertia_g, as_array(stiffness), as_array(c))
+    inputs = {k: s for k, s in _inputs().items() if s["param"] in kin.param_names}
+    controls = symmetric_antisymmetric(
+        kin.param_names, inputs, {"frequency": DEFAULTS["frequency"]
+                                  if "frequency" not in overrides else overrides["frequency"]})
+    out = base.replace(kinematics=kin, aero=aero, controls=controls)
+    return _renamed(out, "hawkmoth-passive-pitch")
+
+
+def _renamed(v: Vehicle, name: str) -> Vehicle:
+    """A copy of ``v`` under another (static) name."""
+    import dataclasses
+
+    return dataclasses.replace(v, name=name)

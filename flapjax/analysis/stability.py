@@ -1,0 +1,170 @@
+"""Stability derivatives: the averaged wrench's derivatives w.r.t. body velocity and rate.
+
+At a trim ``u*`` the 6 × 6 matrix ``∂⟨F, M⟩/∂(u, v, w, p, q, r)`` is taken by
+``jax.jacfwd`` of the cycle-averaged wrench (general strip path) with respect
+to the body velocity ``v_b = (u, v, w)`` (m/s) and rate ``ω_b = (p, q, r)``
+(rad/s), all in the body frame B (x forward, y left, z up) about the CoM.
+Rows are named ``X, Y, Z`` (forces, N) and ``L, M, N`` (moments, N·m), so
+``X_u = ∂Fx/∂u`` in N/(m/s) and ``M_q = ∂My/∂q`` in N·m/(rad/s).
+
+Non-dimensional derivatives use the hovering-insect scaling of Sun & Xiong
+(2005): reference speed the mean wingtip speed ``U = R ⟨|φ̇|⟩`` (``= 2ΦRf``
+for a harmonic stroke of peak-to-peak amplitude ``Φ``), reference area ``S``
+one wing's area, reference length the mean chord ``c̄ = S/R``; forces over
+``ρU²S``, moments over ``ρU²Sc̄``, velocities over ``U`` and rates over
+``U/c̄``.  So ``X_u⁺ = X_u/(ρUS)``, ``X_q⁺ = X_q/(ρUSc̄)``,
+``M_u⁺ = M_u/(ρUSc̄)``, ``M_q⁺ = M_q/(ρUSc̄²)``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from flapjax.analysis.averaging import averaged_wrench_traced, rule_for
+
+FORCE_SYMBOLS = ("X", "Y", "Z", "L", "M", "N")
+MOTION_SYMBOLS = ("u", "v", "w", "p", "q", "r")
+MOTION_UNITS = ("m/s", "m/s", "m/s", "rad/s", "rad/s", "rad/s")
+OUTPUT_UNITS = ("N", "N", "N", "N*m", "N*m", "N*m")
+
+
+def derivative_names() -> tuple[str, ...]:
+    """``X_u, X_v, …, N_r`` in row-major order."""
+    return tuple(f"{a}_{b}" for a in FORCE_SYMBOLS for b in MOTION_SYMBOLS)
+
+
+def derivatives_traced(vehicle, u, *, n_samples, method="auto"):
+    """Traceable ``(6, 6)`` ``∂⟨W⟩/∂(v_b, ω_b)`` at rest, controls ``u``."""
+    def wrench(s):
+        return averaged_wrench_traced(vehicle, u, s[:3], s[3:], n_samples=n_samples,
+                                      method=method)
+
+    return jax.jacfwd(wrench)(jnp.zeros(6))
+
+
+def mean_tip_speed_traced(vehicle, u, *, n_samples, method="auto"):
+    """Mean wingtip speed ``R ⟨|φ̇|⟩`` (m/s) of the first wing."""
+    phase, weight = rule_for(vehicle, n_samples, method)
+    p_left, _ = vehicle.controls.wing_params(u)
+    _, rates, _ = vehicle.kinematics.angle_rates(jnp.asarray(phase), p_left)
+    return vehicle.wing.tip_radius * (jnp.asarray(weight) @ jnp.abs(rates[0]))
+
+
+@eqx.filter_jit
+def _derivatives_jit(vehicle, u, n_samples, method):
+    d = derivatives_traced(vehicle, u, n_samples=n_samples, method=method)
+    return d, mean_tip_speed_traced(vehicle, u, n_samples=n_samples, method=method)
+
+
+@dataclasses.dataclass(frozen=True)
+class StabilityDerivatives:
+    """Dimensional (SI) and non-dimensional stability derivatives at a trim."""
+
+    matrix: np.ndarray  # (6, 6) rows X Y Z L M N, columns u v w p q r, SI
+    nondimensional: np.ndarray  # (6, 6), scaling of the module docstring
+    reference: dict  # U_ref (m/s), S (m²), c_bar (m), R (m), rho (kg/m³), frequency (Hz)
+    u_trim: np.ndarray
+    vehicle_name: str = ""
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        return derivative_names()
+
+    def __getitem__(self, name: str) -> float:
+        return float(self.matrix.reshape(-1)[self._flat(name)])
+
+    def nondim(self, name: str) -> float:
+        return float(self.nondimensional.reshape(-1)[self._flat(name)])
+
+    def unit(self, name: str) -> str:
+        i, j = divmod(self._flat(name), 6)
+        return f"{OUTPUT_UNITS[i]}/({MOTION_UNITS[j]})"
+
+    def _flat(self, name: str) -> int:
+        try:
+            return self.names.index(name)
+        except ValueError:
+            raise ValueError(
+                f"unknown stability derivative {name!r}; names are X_u … N_r "
+                f"(forces X Y Z, moments L M N; motions u v w p q r)"
+            ) from None
+
+    def as_dict(self) -> dict[str, float]:
+        return {n: float(x) for n, x in zip(self.names, self.matrix.reshape(-1), strict=True)}
+
+    def to_dict(self) -> dict:
+        return {
+            "vehicle": self.vehicle_name,
+            "rows": list(FORCE_SYMBOLS), "columns": list(MOTION_SYMBOLS),
+            "row_units": list(OUTPUT_UNITS), "column_units": list(MOTION_UNITS),
+            "matrix": self.matrix.tolist(), "nondimensional": self.nondimensional.tolist(),
+            "derivatives": self.as_dict(),
+            "nondimensional_derivatives": {
+                n: float(x) for n, x in zip(self.names, self.nondimensional.reshape(-1), strict=True)
+            },
+            "reference": dict(self.reference),
+            "scaling": "forces / (rho U^2 S), moments / (rho U^2 S c_bar), velocities / U, "
+                       "rates / (U / c_bar); U = mean wingtip speed, S = one wing's area, "
+                       "c_bar = S / R",
+            "u_trim": self.u_trim.tolist(),
+        }
+
+    def table(self, nondimensional: bool = False) -> str:
+        from flapjax.report import table
+
+        m = self.nondimensional if nondimensional else self.matrix
+        rows = [[FORCE_SYMBOLS[i] + ("" if nondimensional else f" [{OUTPUT_UNITS[i]}]")]
+                + [float(x) for x in m[i]] for i in range(6)]
+        heads = ["d/d"] + [s + ("+" if nondimensional else f" [{u}]")
+                           for s, u in zip(MOTION_SYMBOLS, MOTION_UNITS, strict=True)]
+        return table(heads, rows)
+
+
+def nondimensionalise(matrix, u_ref, area, c_bar, rho):
+    """Apply the scaling of the module docstring to a (6, 6) SI matrix."""
+    q = rho * u_ref**2 * area
+    out = np.array([q] * 3 + [q * c_bar] * 3)
+    motion = np.array([u_ref] * 3 + [u_ref / c_bar] * 3)
+    return np.asarray(matrix) * motion[None, :] / out[:, None]
+
+
+def stability_derivatives(vehicle, trim=None, *, n_samples=None, method=None) -> StabilityDerivatives:
+    """Stability derivatives at a trim (default :func:`~flapjax.analysis.trim.hover_trim`).
+
+    ``trim`` may be a converged ``TrimResult`` or a control vector (SI).
+    """
+    from flapjax.analysis.averaging import DEFAULT_SAMPLES, checked_controls
+    from flapjax.analysis.trim import TrimError, TrimResult, failure_message, hover_trim
+
+    if trim is None:
+        trim = hover_trim(vehicle)
+    if isinstance(trim, TrimResult):
+        if np.ndim(trim.converged) != 0:
+            raise ValueError("stability_derivatives takes a single trim; index the batch first")
+        if not bool(trim.converged):
+            raise TrimError("no stability derivatives: " + failure_message(trim, vehicle), trim)
+        u = jnp.asarray(trim.u)
+        n = trim.n_samples if n_samples is None else n_samples
+        method = trim.method if method is None else method
+    else:
+        u = checked_controls(vehicle, trim)
+        n = DEFAULT_SAMPLES if n_samples is None else n_samples
+        method = "auto" if method is None else method
+    d, u_ref = _derivatives_jit(vehicle, u, int(n), method)
+    area = float(vehicle.wing.area)
+    radius = float(vehicle.wing.tip_radius)
+    c_bar = area / radius
+    rho = float(vehicle.aero.rho)
+    p_left, _ = vehicle.controls.wing_params(u)
+    ref = {"U_ref_m_s": float(u_ref), "S_m2": area, "c_bar_m": c_bar, "R_m": radius,
+           "rho_kg_m3": rho, "frequency_Hz": float(vehicle.kinematics.frequency(p_left))}
+    d = np.asarray(d)
+    return StabilityDerivatives(
+        matrix=d, nondimensional=nondimensionalise(d, float(u_ref), area, c_bar, rho),
+        reference=ref, u_trim=np.asarray(u), vehicle_name=vehicle.name,
+    )

@@ -1,0 +1,184 @@
+"""Analysis commands: ``trim`` and ``linearize``; the trim/stability section of ``report``.
+
+Tables in degrees, mN and mN·mm; ``--json`` prints SI documents.  A trim that
+fails prints its diagnosis (largest residual, inputs at their bounds) and
+exits with status 1.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from flapjax import report as rp
+from flapjax.cli.core import add_vehicle_arg, load_vehicle
+from flapjax.controls import display_unit
+
+
+def _add_trim_args(p):
+    p.add_argument("--free", nargs="+", default=None, metavar="NAME",
+                   help="free inputs (and pitch/roll); default: the preset's trim inputs")
+    p.add_argument("--mass-g", type=float, default=None, help="body mass in grams (default preset)")
+    p.add_argument("--ranges", action="store_true",
+                   help="require the free inputs inside their published ranges")
+
+
+def register(sub):
+    p = sub.add_parser("trim", help="hover trim: free inputs that balance weight, zero moments")
+    add_vehicle_arg(p)
+    _add_trim_args(p)
+    p.set_defaults(func=cmd_trim)
+
+    p = sub.add_parser("linearize", help="linear cycle-averaged model about hover trim, modes, "
+                                         "stability derivatives")
+    add_vehicle_arg(p)
+    _add_trim_args(p)
+    p.add_argument("--plot", type=Path, default=None, help="write an eigenvalue figure here")
+    p.set_defaults(func=cmd_linearize)
+
+
+def _trim(args, v):
+    import flapjax
+
+    if args.mass_g is not None:
+        if not (np.isfinite(args.mass_g) and args.mass_g > 0):
+            raise ValueError(f"--mass-g must be positive, got {args.mass_g}")
+        v = v.replace(mass=np.asarray(args.mass_g * 1e-3))
+    r = flapjax.hover_trim(v, free=args.free, n_samples=args.samples, throw=False,
+                           bounds="ranges" if args.ranges else "limits")
+    return v, r
+
+
+def _fail(args, v, r, command):
+    from flapjax.analysis.trim import failure_message
+
+    msg = failure_message(r, v)
+    if args.json:
+        print(json.dumps({**r.to_dict(), "error": msg}, indent=2))
+    print(f"flapjax {command}: {msg}", file=sys.stderr)
+    return 1
+
+
+def trim_text(v, r) -> str:
+    """Human tables of a trim: free values, residual, world-frame force beside weight."""
+    rows = []
+    for name, x, rng in zip(r.free, np.asarray(r.x), np.asarray(r.outside_range), strict=True):
+        if name in ("pitch", "roll"):
+            rows.append((name, float(np.degrees(x)), "deg", "-"))
+        else:
+            unit, k = display_unit(v.controls.units[v.controls.index(name)])
+            rows.append((name, float(x * k), unit, "outside range" if rng else "in range"))
+    f_w = np.asarray(r.attitude_wb) @ np.asarray(r.residual[:3] - _gravity_b(v, r))
+    head = (f"{v.name}: hover trim {'converged' if bool(r.converged) else 'FAILED'} "
+            f"({r.solver}, {int(r.iterations)} iterations; solved {', '.join(r.equations)})")
+    return "\n".join([
+        head, rp.table(["free", "value", "unit", "range"], rows), "",
+        "residual (body frame, about the CoM):", rp.wrench_table(r.residual), "",
+        rp.table(["quantity", "value", "unit"],
+                 [("lift (world z)", float(f_w[2]) * 1e3, "mN"),
+                  ("weight", float(v.weight) * 1e3, "mN")]),
+    ])
+
+
+def _gravity_b(v, r):
+    return float(v.mass) * np.asarray(r.attitude_wb).T @ np.array([0.0, 0.0, -v.gravity])
+
+
+def cmd_trim(args):
+    v, r = _trim(args, load_vehicle(args))
+    if not bool(r.converged):
+        return _fail(args, v, r, "trim")
+    if args.json:
+        print(json.dumps(r.to_dict(), indent=2))
+    else:
+        print(trim_text(v, r))
+    return 0
+
+
+def _linear_docs(v, r):
+    import flapjax
+
+    model = flapjax.linearize(v, r)
+    md = model.modes()
+    sd = flapjax.stability_derivatives(v, r)
+    return model, md, sd
+
+
+def cmd_linearize(args):
+    v, r = _trim(args, load_vehicle(args))
+    if not bool(r.converged):
+        return _fail(args, v, r, "linearize")
+    model, md, sd = _linear_docs(v, r)
+    if args.plot is not None:
+        rp.save_figure(eigenvalue_figure(md, f"{v.name}: hover modes"), args.plot)
+    if args.json:
+        print(json.dumps({"trim": r.to_dict(), "model": model.to_dict(), "modes": md.to_dict(),
+                          "stability_derivatives": sd.to_dict()}, indent=2))
+        return 0
+    print(f"{v.name}: cycle-averaged model about hover trim "
+          f"({', '.join(f'{n}' for n in r.free)} free)")
+    print(md.table())
+    print()
+    print("stability derivatives (SI):")
+    print(sd.table())
+    print()
+    print(f"non-dimensional (U_ref = {sd.reference['U_ref_m_s']:.4g} m/s mean wingtip speed, "
+          f"S = one wing, c_bar = {sd.reference['c_bar_m'] * 1e3:.4g} mm; rates by U/c_bar):")
+    print(sd.table(nondimensional=True))
+    if args.plot is not None:
+        print(f"figure: {args.plot}")
+    return 0
+
+
+def eigenvalue_figure(md, title=""):
+    """Eigenvalues in the complex plane, longitudinal and lateral marked apart."""
+    from flapjax.report import _plt
+
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(6.0, 4.5))
+    for group, marker in (("longitudinal", "o"), ("lateral", "s")):
+        lam = np.array([m.eigenvalue for m in md if m.group == group])
+        if lam.size:
+            ax.plot(lam.real, lam.imag, marker, fillstyle="none", label=group)
+    ax.axvline(0.0, color="k", lw=0.8)
+    ax.axhline(0.0, color="k", lw=0.4)
+    ax.set_xscale("symlog", linthresh=1.0)
+    ax.set_xlabel("Re λ [1/s] (symlog)")
+    ax.set_ylabel("Im λ [rad/s]")
+    ax.grid(alpha=0.3)
+    ax.legend()
+    ax.set_title(title or "eigenvalues of the averaged hover model")
+    return fig
+
+
+def report_trim_section(vehicle, out_dir, n_samples):
+    """Trim, stability derivatives, modes and an eigenvalue figure for ``flapjax report``.
+
+    Returns ``(summary, files, text)``; raises ``TrimError`` if the trim fails.
+    """
+    import flapjax
+
+    out_dir = Path(out_dir)
+    r = flapjax.hover_trim(vehicle, n_samples=n_samples)
+    model, md, sd = _linear_docs(vehicle, r)
+    files = [
+        rp.write_json(out_dir / "trim.json", r.to_dict()),
+        rp.write_json(out_dir / "stability_derivatives.json", sd.to_dict()),
+        rp.write_json(out_dir / "linear_model.json", {**model.to_dict(), "modes": md.to_dict()}),
+        rp.save_figure(eigenvalue_figure(md, f"{vehicle.name}: hover modes"),
+                       out_dir / "eigenvalues.png"),
+    ]
+    summary = {
+        "trim_converged": True,
+        "trim_free": dict(zip(r.free, np.asarray(r.x).tolist(), strict=True)),
+        "trim_residual_max": float(np.max(np.abs(np.asarray(r.residual)))),
+        "eigenvalues": [[float(m.eigenvalue.real), float(m.eigenvalue.imag)] for m in md],
+        "hover_stable": md.stable,
+        "stability_derivatives": sd.as_dict(),
+    }
+    text = "\n".join([trim_text(vehicle, r), "", "hover modes:", md.table(), "",
+                      "stability derivatives (SI):", sd.table()])
+    return summary, files, text

@@ -1,0 +1,122 @@
+"""Free-flight commands: ``simulate`` and ``floquet``.
+
+``flapjax simulate hawkmoth --duration 1 [--controller none|lqr] [--plot FILE] [--json]``
+starts at the averaged hover trim (open loop) or on the periodic hover orbit
+(``lqr``: sampled LQR of the averaged model, once per wingbeat) and integrates
+the full time-periodic model with the wings' inertia.
+``flapjax floquet hawkmoth [--json]`` prints Floquet exponents of the hover
+orbit beside the averaged model's eigenvalues, with wing inertia on and off.
+"""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+
+from flapjax import report as rp
+from flapjax.cli.core import add_vehicle_arg, load_vehicle
+
+
+def register(sub):
+    p = sub.add_parser("simulate", help="time-accurate free flight from hover (open loop or LQR)")
+    add_vehicle_arg(p)
+    p.add_argument("--duration", type=float, default=1.0, help="simulated time, s (default 1)")
+    p.add_argument("--controller", choices=("none", "lqr"), default="none")
+    p.add_argument("--no-wing-inertia", action="store_true", help="lump the wings at the hinges")
+    p.add_argument("--plot", default=None, help="write a figure of the trajectory")
+    p.set_defaults(func=cmd_simulate)
+
+    p = sub.add_parser("floquet", help="Floquet exponents of hover vs averaged eigenvalues")
+    add_vehicle_arg(p)
+    p.set_defaults(func=cmd_floquet)
+
+
+def _errors_as_value_errors(fn):
+    from flapjax.analysis.periodic import ShootingError
+    from flapjax.analysis.trim import TrimError
+    from flapjax.simulate import IntegrationError
+
+    try:
+        return fn()
+    except (IntegrationError, ShootingError, TrimError) as err:
+        raise ValueError(str(err)) from None
+
+
+def cmd_simulate(args):
+    import flapjax
+    from flapjax.cli.core import progress_bar
+    from flapjax.simulate import as_model, lqr_controller, simulate, trim_state_vector
+
+    if not (np.isfinite(args.duration) and args.duration > 0):
+        raise ValueError(f"--duration must be positive, got {args.duration}")
+    v = load_vehicle(args)
+    wi = not args.no_wing_inertia
+
+    def run():
+        trim = flapjax.hover_trim(v, n_samples=args.samples)
+        with progress_bar(round(args.duration * 1000), f"{v.name} simulate") as bar:
+            def progress(done, total):
+                bar.n = round(min(done, total) * 1000)
+                bar.refresh()
+
+            if args.controller == "lqr":
+                orbit = flapjax.periodic_orbit(v, trim.u, free=trim.free,
+                                               attitude_wb=trim.attitude_wb, wing_inertia=wi)
+                ctrl, _, _ = lqr_controller(v, trim, reference=orbit)
+                return simulate(v, orbit.y0, args.duration, controller=ctrl, wing_inertia=wi,
+                                progress=progress)
+            y0 = trim_state_vector(as_model(v), trim.attitude_wb)
+            return simulate(v, y0, args.duration, u=trim.u, wing_inertia=wi, progress=progress)
+
+    tr = _errors_as_value_errors(run)
+    if args.plot:
+        rp.save_figure(_figure(tr, v.name), args.plot)
+    if args.json:
+        print(json.dumps({"vehicle": v.name, "controller": args.controller,
+                          "wing_inertia": wi, **tr.to_dict()}))
+        return 0
+    pos = tr.position_w
+    euler = np.degrees(tr.euler_zyx)
+    print(f"{v.name}: {args.duration:g} s, controller {args.controller}, wing inertia "
+          f"{'on' if wi else 'off'}, {tr.num_steps} solver steps")
+    rows = [(f"{t:.4f}", *(f"{x * 1e3:.3f}" for x in p), f"{-e[1]:.2f}", f"{e[2]:.2f}")
+            for t, p, e in zip(tr.t[::max(1, len(tr.t) // 10)], pos[::max(1, len(tr.t) // 10)],
+                               euler[::max(1, len(tr.t) // 10)], strict=True)]
+    print(rp.table(["t (s)", "x (mm)", "y (mm)", "z (mm)", "nose-up (deg)", "roll (deg)"], rows))
+    print(f"max distance from start: {np.max(np.linalg.norm(pos - pos[0], axis=1)) * 1e3:.3f} mm")
+    if args.plot:
+        print(f"figure: {args.plot}")
+    return 0
+
+
+def _figure(tr, name):
+    plt = rp._plt()
+    fig, axes = plt.subplots(2, 1, figsize=(7, 5), sharex=True)
+    for k, lab in enumerate("xyz"):
+        axes[0].plot(tr.t, tr.position_w[:, k] * 1e3, label=lab)
+    axes[0].set_ylabel("position (mm)")
+    axes[0].legend()
+    axes[1].plot(tr.t, -np.degrees(tr.euler_zyx[:, 1]), label="nose-up pitch")
+    axes[1].plot(tr.t, np.degrees(tr.euler_zyx[:, 2]), label="roll")
+    axes[1].set_ylabel("angle (deg)")
+    axes[1].set_xlabel("t (s)")
+    axes[1].legend()
+    fig.suptitle(f"{name}: free flight")
+    return fig
+
+
+def cmd_floquet(args):
+    import flapjax
+
+    v = load_vehicle(args)
+    cmp = _errors_as_value_errors(lambda: flapjax.compare_averaging(
+        v, flapjax.hover_trim(v, n_samples=args.samples)))
+    if args.json:
+        print(json.dumps({"vehicle": v.name, **cmp.to_dict()}, indent=2))
+        return 0
+    print(f"{v.name}: Floquet exponents of the hover orbit vs averaged eigenvalues (1/s)")
+    print(cmp.table())
+    print(f"orbit closure ‖x(T) − x(0)‖: wings lumped {cmp.orbit_rigid.residual_norm:.2e}, "
+          f"wing inertia {cmp.orbit_inertia.residual_norm:.2e}")
+    return 0

@@ -1,0 +1,1 @@
+"""Controllers: pure ``(parameters, state, reference, memory) → (command, memory)`` functions."""

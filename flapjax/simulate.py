@@ -1,0 +1,372 @@
+"""Time-accurate simulation: :func:`simulate` and the :class:`Trajectory` it returns.
+
+The horizon ``[t0, t1]`` (s) is cut into control intervals of ``control_dt``
+(default one wingbeat).  At the start of each interval a controller — a pure
+function ``controller(t, y, memory) -> (u, memory)`` — chooses the controls,
+held constant over the interval (zero-order hold); without a controller the
+controls are ``u``: a constant vector or a traceable function ``u(t)``.  Each
+interval is one adaptive ``diffrax.diffeqsolve`` (default ``Tsit5`` with a PID
+step controller) saving ``saves_per_interval`` equally spaced states.  Intervals
+run in jitted chunks of a few wingbeats (``lax.scan``); after each chunk the
+solver status is checked and ``progress(t_done, t_total)`` is called.
+
+The model is a :class:`~flapjax.Vehicle` (wrapped in
+:class:`~flapjax.dynamics.FlightDynamics` with the ``wing_inertia``,
+``aerodynamics``, ``gravity`` switches) or any callable ``model(t, y, u) -> ẏ``
+(an equinox Module, so that its arrays are traced); optional attributes
+``state_names`` and ``period(u)`` are used when present.
+
+A solve that hits ``max_steps`` (per control interval) or produces a
+non-finite state raises :class:`IntegrationError` naming the interval, the
+solver's message and the state norm; nothing returns NaN silently.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+
+import diffrax
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from flapjax.dynamics import rigid_body as rb
+from flapjax.dynamics.vehicle import FlightDynamics
+from flapjax.vehicle import Vehicle
+
+
+class IntegrationError(RuntimeError):
+    """The ODE solver failed (max steps, non-finite state); the message says where."""
+
+
+class Trajectory(eqx.Module):
+    """Saved states ``y (n, n_y)`` at times ``t (n,)`` (s) and the controls ``u (n, n_u)`` held there."""
+
+    t: np.ndarray
+    y: np.ndarray
+    u: np.ndarray
+    state_names: tuple[str, ...] = eqx.field(static=True)
+    num_steps: int = eqx.field(static=True, default=0)
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        try:
+            return self.y[:, self.state_names.index(name)]
+        except ValueError:
+            raise ValueError(
+                f"unknown state {name!r}; valid states: {', '.join(self.state_names)}"
+            ) from None
+
+    @property
+    def position_w(self):
+        return self.y[:, rb.POSITION]
+
+    @property
+    def quat_wb(self):
+        return self.y[:, rb.QUAT]
+
+    @property
+    def velocity_b(self):
+        return self.y[:, rb.VELOCITY]
+
+    @property
+    def omega_b(self):
+        return self.y[:, rb.OMEGA]
+
+    @property
+    def wing_states(self):
+        return self.y[:, rb.RIGID_SIZE:]
+
+    @property
+    def euler_zyx(self):
+        """``(yaw, pitch, roll)`` (rad, n × 3); positive pitch is nose-down."""
+        return rb.euler_zyx(self.quat_wb)
+
+    @property
+    def final(self) -> np.ndarray:
+        return self.y[-1]
+
+    def to_dict(self) -> dict:
+        return {
+            "t_s": self.t.tolist(),
+            "states": {n: self.y[:, i].tolist() for i, n in enumerate(self.state_names)},
+            "controls": self.u.tolist(),
+            "units": dict(zip(rb.RIGID_NAMES, rb.RIGID_UNITS, strict=True)),
+            "num_steps": self.num_steps,
+        }
+
+
+def as_model(model, *, wing_inertia=True, aerodynamics=True, gravity=True):
+    """A :class:`Vehicle` becomes its :class:`FlightDynamics`; other models pass through."""
+    if isinstance(model, Vehicle):
+        return FlightDynamics(model, bool(wing_inertia), bool(aerodynamics), bool(gravity))
+    if not callable(model):
+        raise ValueError(f"model must be a Vehicle or a callable (t, y, u) -> dy, got {model!r}")
+    return model
+
+
+class _Constant(eqx.Module):
+    value: jnp.ndarray
+
+    def __call__(self, t):
+        return self.value
+
+
+class Setup(eqx.Module):
+    """Solver settings shared by every interval (static where they pick a code path)."""
+
+    solver: diffrax.AbstractSolver
+    rtol: float
+    atol: float
+    max_steps: int = eqx.field(static=True)
+    n_save: int = eqx.field(static=True)
+    adjoint: diffrax.AbstractAdjoint
+
+
+def solve_interval(model, setup: Setup, y0, t_a, t_b, u_fun):
+    """One adaptive solve on ``[t_a, t_b]`` with controls ``u_fun(t)``; ``(ys, ok, steps)``."""
+    frac = jnp.arange(1, setup.n_save + 1) / setup.n_save
+    term = diffrax.ODETerm(lambda t, y, a: model(t, y, a(t)))
+    sol = diffrax.diffeqsolve(
+        term, setup.solver, t_a, t_b, None, y0, args=u_fun,
+        saveat=diffrax.SaveAt(ts=t_a + (t_b - t_a) * frac),
+        stepsize_controller=diffrax.PIDController(rtol=setup.rtol, atol=setup.atol),
+        max_steps=setup.max_steps, throw=False, adjoint=setup.adjoint,
+    )
+    ok = sol.result == diffrax.RESULTS.successful
+    return sol.ys, ok, sol.stats["num_steps"]
+
+
+@eqx.filter_jit
+def _run_chunk(model, setup, controller, u_fun, y0, memory, t_a, t_b):
+    def step(carry, times):
+        y, mem = carry
+        ta, tb = times
+        if controller is None:
+            uf = u_fun
+        else:
+            u_k, mem = controller(ta, y, mem)
+            uf = _Constant(u_k)
+        ys, ok, steps = solve_interval(model, setup, y, ta, tb, uf)
+        us = jax.vmap(uf)(ta + (tb - ta) * jnp.arange(1, setup.n_save + 1) / setup.n_save)
+        finite = jnp.all(jnp.isfinite(ys))
+        return (ys[-1], mem), (ys, us, ok, finite, steps, jnp.sqrt(y @ y))
+
+    (y, mem), out = jax.lax.scan(step, (y0, memory), (t_a, t_b))
+    return y, mem, out
+
+
+def _check_chunk(out, t_a, t_b, setup):
+    _, _, solver_ok, finite, _, ynorm = out
+    solver_ok, finite = np.asarray(solver_ok), np.asarray(finite)
+    if solver_ok.all() and finite.all():
+        return
+    k = int(np.argmin(solver_ok & finite))
+    why = (f"the solver reached max_steps={setup.max_steps} (steps also collapse where the "
+           "vector field returns NaN/inf)" if not solver_ok[k]
+           else "the state became non-finite (NaN/inf)")
+    raise IntegrationError(
+        f"integration failed on the control interval t = {float(t_a[k]):.6g} … "
+        f"{float(t_b[k]):.6g} s: {why}; |y| at the interval start = {float(ynorm[k]):.6g}, "
+        f"rtol={setup.rtol:g}, atol={setup.atol:g} (raise max_steps or loosen the tolerances "
+        f"if the motion is genuine)"
+    )
+
+
+def _controls_function(model, u):
+    if callable(u) and not isinstance(u, jnp.ndarray | np.ndarray):
+        return u
+    if u is None:
+        veh = getattr(model, "vehicle", None)
+        if veh is None:
+            raise ValueError("u is required for a model without a vehicle (no nominal controls)")
+        u = veh.controls.nominal
+    elif hasattr(model, "vehicle"):
+        u = model.vehicle.controls.check(u)
+    return _Constant(jnp.asarray(u, dtype=float))
+
+
+def _default_dt(model, u_fun, t0):
+    period = getattr(model, "period", None)
+    if period is None:
+        raise ValueError("control_dt is required for a model without period(u)")
+    return float(period(u_fun(jnp.asarray(t0))))
+
+
+def simulate(
+    model,
+    x0=None,
+    t1: float = 1.0,
+    *,
+    u=None,
+    controller: Callable | None = None,
+    memory=None,
+    t0: float = 0.0,
+    control_dt: float | None = None,
+    saves_per_interval: int = 8,
+    wing_inertia: bool = True,
+    aerodynamics: bool = True,
+    gravity: bool = True,
+    solver: diffrax.AbstractSolver | None = None,
+    rtol: float = 1e-7,
+    atol: float = 1e-9,
+    max_steps: int = 4096,
+    adjoint: diffrax.AbstractAdjoint | None = None,
+    chunk_time: float | None = None,
+    progress: Callable[[float, float], None] | None = None,
+) -> Trajectory:
+    """Integrate ``model`` from state ``x0`` at ``t0`` to ``t1`` (s); see the module docstring.
+
+    ``x0`` defaults to rest in the hover attitude.  ``max_steps`` bounds each
+    control interval; ``chunk_time`` (s, default two intervals' worth of at least
+    two wingbeats) sets how often the status is checked and ``progress`` called.
+    """
+    model = as_model(model, wing_inertia=wing_inertia, aerodynamics=aerodynamics,
+                     gravity=gravity)
+    if not (np.isfinite(t1) and t1 > t0):
+        raise ValueError(f"t1 must be finite and greater than t0={t0}, got {t1!r}")
+    if x0 is None:
+        if not hasattr(model, "hover_state"):
+            raise ValueError("x0 is required for a model without hover_state()")
+        x0 = model.hover_state()
+    x0 = jnp.asarray(x0, dtype=float)
+    if not np.all(np.isfinite(np.asarray(x0))):
+        raise ValueError(f"x0 must be finite, got {np.asarray(x0)}")
+    u_fun = _controls_function(model, u) if controller is None else None
+    if controller is not None and control_dt is None:
+        veh = getattr(model, "vehicle", None)
+        control_dt = float(model.period(veh.controls.nominal)) if veh is not None else None
+    dt = control_dt if control_dt is not None else _default_dt(model, u_fun, t0)
+    if not (np.isfinite(dt) and dt > 0):
+        raise ValueError(f"control_dt must be positive, got {dt!r} s")
+    if saves_per_interval < 1 or max_steps < 1:
+        raise ValueError("saves_per_interval and max_steps must be ≥ 1")
+    n = max(1, math.ceil((t1 - t0) / dt - 1e-9))
+    per_chunk = max(1, round((chunk_time or max(2 * dt, 2.0 / 26.0)) / dt))
+    n_chunks = math.ceil(n / per_chunk)
+    edges = np.minimum(t0 + dt * np.arange(n_chunks * per_chunk + 1), t1)
+    setup = Setup(solver or diffrax.Tsit5(), float(rtol), float(atol), int(max_steps),
+                  int(saves_per_interval), adjoint or diffrax.RecursiveCheckpointAdjoint())
+    ys, us, steps, y, mem = [x0[None]], [], 0, x0, memory
+    for c in range(n_chunks):
+        t_a = jnp.asarray(edges[c * per_chunk:(c + 1) * per_chunk])
+        t_b = jnp.asarray(edges[c * per_chunk + 1:(c + 1) * per_chunk + 1])
+        y, mem, out = _run_chunk(model, setup, controller, u_fun, y, mem, t_a, t_b)
+        _check_chunk(out, t_a, t_b, setup)
+        ys.append(np.asarray(out[0]).reshape(-1, x0.shape[0]))
+        us.append(np.asarray(out[1]).reshape(-1, out[1].shape[-1]))
+        steps += int(np.sum(out[4]))
+        if progress is not None:
+            progress(float(edges[(c + 1) * per_chunk]) - t0, t1 - t0)
+    frac = np.arange(1, saves_per_interval + 1) / saves_per_interval
+    times = (edges[:-1, None] + (edges[1:] - edges[:-1])[:, None] * frac).reshape(-1)
+    keep = np.concatenate([[True], np.repeat(edges[1:] > edges[:-1], saves_per_interval)])
+    y_all = np.concatenate(ys)[keep]
+    u_all = np.concatenate(us)
+    u_all = np.concatenate([u_all[:1], u_all])[keep]
+    names = tuple(getattr(model, "state_names", None) or
+                  tuple(f"y{i}" for i in range(x0.shape[0])))
+    return Trajectory(np.concatenate([[t0], times])[keep], y_all, u_all, names, steps)
+
+
+# --- feedback controllers ----------------------------------------------------------------------
+
+
+def twelve_state(y):
+    """``(x, y, z, roll, pitch, yaw, u, v, w, p, q, r)`` of a state vector (Euler angles from q)."""
+    from flapjax.frames import rotmat_to_euler_zyx
+
+    yaw, pitch, roll = rotmat_to_euler_zyx(rb.rotation(y[rb.QUAT]))
+    return jnp.concatenate([y[rb.POSITION], jnp.stack([roll, pitch, yaw]), y[7:13]])
+
+
+def _wrap(a):
+    return jnp.mod(a + jnp.pi, 2.0 * jnp.pi) - jnp.pi
+
+
+class StateFeedback(eqx.Module):
+    """``u = u_trim − K δx`` on the 12-state error (``δx = twelve_state(y) − x_trim``, angles wrapped).
+
+    A controller for :func:`simulate`: ``(t, y, memory) -> (u, memory)``; the
+    attitude error is the difference of the ZYX Euler angles computed from the
+    quaternion, the coordinates the averaged linear model is written in.
+    """
+
+    u_trim: jnp.ndarray
+    K: jnp.ndarray
+    x_trim: jnp.ndarray
+
+    def __call__(self, t, y, memory):
+        dx = twelve_state(y) - self.x_trim
+        dx = jnp.concatenate([dx[:3], _wrap(dx[3:6]), dx[6:]])
+        return self.u_trim - self.K @ dx, memory
+
+
+def discrete_lqr(model, dt, Q=None, R=None, *, inputs=None):
+    """Sampled-data LQR: ``δu_k = −K δx_k`` held for ``dt`` (s) on the averaged linear ``model``.
+
+    ZOH discretisation ``A_d = e^{A dt}``, ``B_d = ∫₀^dt e^{As} ds B`` (Van Loan's
+    block exponential) and the discrete Riccati equation with ``Q dt``, ``R dt``;
+    weights default to Bryson's rule on the model's scales, as in
+    :func:`flapjax.analysis.linearize.lqr`.  Returns ``(K, closed-loop multipliers)``.
+    """
+    import scipy.linalg
+
+    idx = list(range(model.n_inputs)) if inputs is None else [model.input_index(n) for n in inputs]
+    n, m = model.n_states, len(idx)
+    q = np.diag(1.0 / model.state_scale**2) if Q is None else np.asarray(Q, dtype=float)
+    r = np.diag(1.0 / model.input_scale[idx] ** 2) if R is None else np.asarray(R, dtype=float)
+    blk = np.zeros((n + m, n + m))
+    blk[:n, :n], blk[:n, n:] = model.A, model.B[:, idx]
+    e = scipy.linalg.expm(blk * dt)
+    a_d, b_d = e[:n, :n], e[:n, n:]
+    try:
+        s = scipy.linalg.solve_discrete_are(a_d, b_d, q * dt, r * dt)
+    except (np.linalg.LinAlgError, ValueError) as err:
+        raise ValueError(f"sampled LQR: no stabilising Riccati solution ({err})") from None
+    k_sub = np.linalg.solve(r * dt + b_d.T @ s @ b_d, b_d.T @ s @ a_d)
+    k = np.zeros((model.n_inputs, n))
+    k[idx] = k_sub
+    mult = np.linalg.eigvals(a_d - b_d @ k_sub)
+    if not np.all(np.abs(mult) < 1.0):
+        raise ValueError(f"sampled LQR: closed-loop multiplier {mult[np.argmax(abs(mult))]:.4g} "
+                         "is not inside the unit circle")
+    return k, mult
+
+
+def lqr_controller(vehicle, trim=None, *, Q=None, R=None, inputs=None, control_dt=None,
+                   reference=None):
+    """:class:`StateFeedback` for :func:`simulate` from the averaged model linearised at ``trim``.
+
+    The gain is the sampled-data LQR (:func:`discrete_lqr`) for controls held
+    over ``control_dt`` (default one wingbeat, the :func:`simulate` default).
+    ``reference``: a :class:`~flapjax.analysis.periodic.PeriodicOrbit`; then the
+    set point is the orbit's state at phase 0 and its controls, so a controller
+    sampled once per wingbeat sees zero error on the orbit (stroboscopic
+    feedback).  Otherwise the set point is the averaged trim.
+    Returns ``(controller, linear_model, closed_loop_multipliers)``.
+    """
+    from flapjax.analysis.linearize import linearize
+    from flapjax.analysis.trim import hover_trim
+
+    trim = hover_trim(vehicle) if trim is None else trim
+    model = linearize(vehicle, trim)
+    if control_dt is None:
+        p_left, _ = vehicle.controls.wing_params(jnp.asarray(trim.u))
+        control_dt = float(vehicle.kinematics.period(p_left))
+    k, mult = discrete_lqr(model, control_dt, Q, R, inputs=inputs)
+    if reference is None:
+        u_ref, x_ref = jnp.asarray(model.u_trim), jnp.asarray(model.x_trim)
+    else:
+        u_ref, x_ref = jnp.asarray(reference.u), twelve_state(jnp.asarray(reference.y0))
+    return StateFeedback(u_ref, jnp.asarray(k), x_ref), model, mult
+
+
+def trim_state_vector(model, attitude_wb):
+    """Rest at the origin with attitude ``attitude_wb`` as a full state vector of ``model``."""
+    from flapjax.frames import rotmat_to_quat
+
+    y = rb.rigid_state(quat_wb=rotmat_to_quat(np.asarray(attitude_wb)))
+    n_z = getattr(model, "n_z", 0)
+    return jnp.concatenate([y, jnp.zeros(2 * n_z)])

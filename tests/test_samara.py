@@ -1,0 +1,207 @@
+"""Samara revolving-wing drone: BEMT, hover trim, passive stability, figures of merit, control."""
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+import flapjax
+from flapjax.aero.wrench import wrench
+from flapjax.control import samara_ndi as ndi
+from flapjax.kinematics.revolving import RevolvingKinematics
+from flapjax.vehicles import samara
+from flapjax.vehicles import samara_dynamics as dyn
+
+
+@pytest.fixture(scope="module")
+def samara_v():
+    return flapjax.vehicle("samara")
+
+
+@pytest.fixture(scope="module")
+def prm():
+    return samara.flight_parameters()
+
+
+def test_revolving_kinematics_rates():
+    k = RevolvingKinematics()
+    p = jnp.array([0.3, 4.0])
+    a, da, dda = k.angle_rates(jnp.array([0.1, 0.7]), p)
+    np.testing.assert_allclose(a[0], 2 * np.pi * np.array([0.1, 0.7]))
+    np.testing.assert_allclose(da[0], 2 * np.pi * 4.0)
+    np.testing.assert_allclose(a[2], 0.3 - np.pi / 2)
+    np.testing.assert_allclose(dda, 0.0, atol=1e-12)
+    m = k.motion(jnp.asarray(0.0), p)
+    # spin about -z_s: the wing's angular velocity in S
+    np.testing.assert_allclose(m.R_sg @ m.omega_g, [0, 0, -2 * np.pi * 4.0], atol=1e-12)
+
+
+def test_rotor_coefficients_beside_published():
+    ct_i, cq_i = samara.rotor_coefficients(inflow=True)
+    ct_0, cq_0 = samara.rotor_coefficients(inflow=False)
+    pub_t, pub_q = samara.PUBLISHED["C_T"], samara.PUBLISHED["C_Q"]
+    print(f"C_T/C_T,pub: inflow {ct_i / pub_t:.4f}, no inflow {ct_0 / pub_t:.4f}; "
+          f"C_Q/C_Q,pub: inflow {cq_i / pub_q:.4f}, no inflow {cq_0 / pub_q:.4f}")
+    assert 0.8 < ct_i / pub_t < 1.2 and 0.7 < cq_i / pub_q < 1.3
+    assert ct_0 > 1.3 * ct_i  # inflow lowers the angle of attack
+    # quasi-steady: independent of the spin rate
+    v = samara.vehicle()
+    np.testing.assert_allclose(samara.rotor_coefficients(True, v, spin_rate=40.0), (ct_i, cq_i),
+                               rtol=1e-10)
+
+
+def test_inflow_solves_momentum_balance(samara_v):
+    v_i = np.asarray(samara.induced_velocity(samara_v, 25.0))
+    assert np.all(v_i > 0)
+    # the annulus balance holds at the solution
+    inflow = samara_v.aero.inflow
+    from flapjax.analysis.averaging import wing_motions
+
+    u = samara.hover_controls(samara_v, 25.0)
+    m = jax.tree.map(lambda x: x[..., 0], wing_motions(samara_v, samara_v.controls.wing_params(u)[0],
+                                                     np.zeros(1)))
+    spin, axial, z_g, t_g = inflow.rotor_state(m.R_sg, m.omega_g, jnp.zeros(3))
+    w = samara_v.wing
+    res = jax.vmap(lambda v, r, c: inflow.residual(v, samara_v.aero, z_g, axial, r, c,
+                                                   r * spin * t_g[0], r * spin * t_g[2]))(
+        jnp.asarray(v_i), w.r, w.chord)
+    scale = 4 * np.pi * np.asarray(w.r) * v_i**2
+    assert np.max(np.abs(np.asarray(res)) / scale) < 1e-9
+
+
+def test_inflow_gradient_matches_finite_differences():
+    def c_t(pitch):
+        v = samara.vehicle()
+        c = v.controls
+        v = v.replace(controls=type(c)(
+            names=c.names, units=c.units, nominal=c.nominal, ranges=c.ranges, limits=c.limits,
+            A_left=c.A_left, b_left=c.b_left.at[0].set(pitch), A_right=c.A_right,
+            b_right=c.b_right.at[0].set(pitch)))
+        return samara.rotor_wrench(v, 20.0, n_samples=2)[2] / 400.0
+
+    p0 = 19.5 * np.pi / 180
+    g = jax.grad(c_t)(p0)
+    h = 1e-5
+    fd = (c_t(p0 + h) - c_t(p0 - h)) / (2 * h)
+    assert np.isfinite(g)
+    np.testing.assert_allclose(g, fd, rtol=1e-6)
+
+
+def test_rotor_pairing_cancels_in_plane_force(samara_v):
+    u = samara.hover_controls(samara_v, 25.0, 0.05)
+    for t in (0.0, 0.013, 0.07):
+        w = np.asarray(wrench(samara_v, t, u))
+        np.testing.assert_allclose(w[[0, 1, 3, 4]], 0.0, atol=1e-15)
+
+
+def test_hover_trim_matches_closed_form(samara_v):
+    res = flapjax.hover_trim(samara_v)
+    ct, cq = samara.rotor_coefficients(True, samara_v)
+    om, tp = samara.closed_form_hover(float(samara_v.mass), ct, cq, float(samara_v.thrusters.r_m))
+    om_pub, tp_pub = samara.closed_form_hover(float(samara_v.mass), samara.PUBLISHED["C_T"],
+                                              samara.PUBLISHED["C_Q"], 0.25)
+    print(f"hover: trim {float(res.value('spin_rate')):.6f} rad/s, "
+          f"{float(res.value('thrust')) * 1e3:.4f} mN; closed form (BEMT) {om:.6f} rad/s "
+          f"{tp * 1e3:.4f} mN; closed form (published C_T, C_Q) {om_pub:.4f} rad/s "
+          f"{tp_pub * 1e3:.4f} mN")
+    assert abs(float(res.value("spin_rate")) / om - 1) < 1e-9
+    assert abs(float(res.value("thrust")) / tp - 1) < 1e-9
+
+
+def test_derivatives_match_finite_differences(samara_v):
+    d = samara.rotor_derivatives(samara_v, 25.0, n_samples=8)
+    f = lambda x: np.asarray(samara.rotor_wrench(samara_v, 25.0, jnp.asarray(x[:3]),
+                                                 jnp.asarray(x[3:]), n_samples=8))
+    from tests.conftest import central_jacobian
+
+    fd = central_jacobian(f, np.zeros(6), np.full(6, 1e-4))
+    np.testing.assert_allclose(np.asarray(d.jacobian), fd, atol=1e-9)
+    assert d.b > 0 and d.c > 0 and d.kappa > 0
+    np.testing.assert_allclose(d.l_cp, samara_v.hinge_b[2], rtol=1e-6)
+
+
+def test_closed_form_criterion_agrees_with_eigenvalues():
+    n = 10_000
+    rng = np.random.default_rng(0)
+    logu = lambda lo, hi: 10 ** rng.uniform(np.log10(lo), np.log10(hi), n)
+    p = dict(I_d=logu(5e-5, 2e-3), I_z=logu(1e-4, 4e-3), Omega=-logu(5, 80),
+             c=logu(1e-4, 3e-2), b=logu(3e-3, 1e-1), m=logu(0.01, 0.1),
+             l_cp=rng.uniform(-0.03, 0.05, n), kappa=rng.uniform(-2e-3, 3e-3, n))
+    p = {k: jnp.asarray(v) for k, v in p.items()}
+    eig_real = jax.jit(jax.vmap(
+        lambda q: samara.reduced_linear_model(**q, drag_dominated=True).max_real()))(p)
+    closed = np.asarray(jax.vmap(lambda q: samara.passive_stability(**q))(p))
+    stable = np.asarray(eig_real) < 0
+    print(f"stable fraction {stable.mean():.3f}")
+    assert 0.1 < stable.mean() < 0.9
+    assert np.array_equal(stable, closed)
+
+
+def test_reduced_model_is_the_full_linearisation_for_axisymmetric_body(prm):
+    base = prm.reduced()
+    axi = prm.__class__(**{**{k: getattr(prm, k) for k in prm.__dataclass_fields__},
+                           "J": jnp.array([base["I_d"], base["I_d"], prm.J[2]])})
+    _, ev = samara.full_linearisation(axi)
+    red = np.asarray(samara.reduced_linear_model(**base).eigenvalues())
+    extra = [0.0, -float(prm.b_z / prm.mass), -float(2 * prm.C_Q * abs(prm.hover_spin) / prm.J[2])]
+    got = np.sort(np.real(ev))
+    want = np.sort(np.concatenate([np.real(red), extra]))
+    np.testing.assert_allclose(got, want, atol=1e-8)
+    # imaginary parts shifted by the spin
+    shift = abs(float(prm.hover_spin))
+    for lam in red:
+        assert np.min(np.abs(ev - (lam + 1j * shift)) * np.abs(ev - (lam - 1j * shift))) < 1e-6
+    _, ev_c = samara.full_linearisation(prm)
+    print("reduced:", np.round(red, 3), "\nfull (component inertia):", np.round(ev_c, 3))
+
+
+def test_stability_map_and_figure(prm, tmp_path):
+    base = prm.reduced()
+    mp = samara.stability_map(base, "l_cp", np.linspace(-0.02, 0.04, 7), "kappa",
+                              np.linspace(-1e-3, 2e-3, 5))
+    assert mp["max_real"].shape == (5, 7)
+    assert np.array_equal(mp["max_real_drag_dominated"] < 0, mp["closed_form"])
+    from flapjax import report
+    from flapjax.vehicles.samara_dynamics import stability_figure
+
+    path = report.save_figure(stability_figure([mp]), tmp_path / "map.png")
+    assert path.stat().st_size > 1000
+
+
+def test_figures_of_merit():
+    fm = samara.figures_of_merit()
+    print(fm)
+    assert fm["eta_w"] == pytest.approx(0.36, abs=0.01)
+    assert fm["eta_p"] == pytest.approx(0.33, abs=0.01)
+    own = samara.bemt_figures_of_merit()
+    assert 0.2 < own["eta_w"] < 0.6
+
+
+def test_full_model_holds_hover_at_one_metre(prm):
+    run = ndi.lateral_step(prm, step=(0.0, 0.0), t_final=2.0)
+    assert np.max(np.abs(run["y"][:, :3] - [0.0, 0.0, 1.0])) < 1e-9
+
+
+def test_indi_settles_after_lateral_step_on_averaged_model(prm):
+    run = ndi.reduced_lateral_step(prm, step=(0.2, 0.0), t_final=10.0)
+    m = ndi.step_metrics(run)
+    print(m)
+    assert m["settled"] and m["settling_time_s"] < 7.0
+    assert m["final_lateral_error_m"] < 0.004
+
+
+def test_bad_inputs_raise_clear_errors(samara_v):
+    with pytest.raises(ValueError, match="r_root"):
+        samara.vehicle(r_root=0.3)
+    with pytest.raises(ValueError, match="blade_pitch"):
+        samara.rotor_coefficients(True, samara.vehicle(blade_pitch_deg=-5.0))
+    with pytest.raises(ValueError, match="spin_rate"):
+        samara.rotor_coefficients(True, samara_v, spin_rate=0.0)
+    with pytest.raises(ValueError, match="spin_rate"):
+        flapjax.averaged_wrench(samara_v, [0.0, 0.05, 0.0])
+    base = dict(I_d=3e-4, I_z=7e-4, Omega=-25.0, c=6e-3, b=2.5e-2, m=0.035, l_cp=0.015,
+                kappa=7e-4)
+    with pytest.raises(ValueError, match="I_d"):
+        samara.reduced_linear_model(**{**base, "I_d": 0.0})
+    with pytest.raises(ValueError, match="b must be positive"):
+        samara.reduced_linear_model(**{**base, "b": 0.0}, drag_dominated=True)
