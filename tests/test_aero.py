@@ -16,17 +16,17 @@ DEG = np.pi / 180
 
 def test_coefficient_fits_match_published_formulas():
     a = 35.0
-    cl, cd = co.Dickinson1999()(a * DEG)
+    cl, cd = co.Dickinson1999(closure_power=0)(a * DEG)
     np.testing.assert_allclose(cl, 0.225 + 1.58 * np.sin(np.deg2rad(2.13 * a - 7.20)), rtol=1e-14)
     np.testing.assert_allclose(cd, 1.92 - 1.55 * np.cos(np.deg2rad(2.04 * a - 9.82)), rtol=1e-14)
-    cl, cd = co.UsherwoodHawkmoth()(a * DEG)
+    cl, cd = co.UsherwoodHawkmoth().fit(a * DEG)
     np.testing.assert_allclose(
         cl, 15.84 * np.sin(0.04167 * a + 0.0262) + 14.74 * np.sin(0.04238 * a - 3.109) + 0.0654,
         rtol=1e-14)
     np.testing.assert_allclose(
         cd, 22.55 * np.sin(0.02481 * a + 0.595) + 21.87 * np.sin(0.02607 * a + 3.761) + 0.0983,
         rtol=1e-14)
-    cl, cd = co.SamaraFlatPlate()(a * DEG)
+    cl, cd = co.SamaraFlatPlate(closure_power=0)(a * DEG)
     np.testing.assert_allclose([cl, cd], [0.130 + 1.672 * np.sin(2 * a * DEG),
                                           0.046 + 1.142 * (1 - np.cos(2 * a * DEG))], rtol=1e-14)
     cl, cd = co.CamberedThinPlate(alpha0=-4 * DEG)(a * DEG)
@@ -42,6 +42,20 @@ def test_symmetric_fits_obey_flat_plate_symmetry(name):
         for b, sign in ((-a, -1), (180 - a, -1), (a - 180, 1)):
             cl2, cd2 = m(b * DEG)
             np.testing.assert_allclose([cl2, cd2], [sign * cl, cd], rtol=1e-13)
+
+
+@pytest.mark.parametrize("name", ["dickinson1999", "usherwood_hawkmoth", "samara_flat_plate"])
+def test_lift_closure_makes_lift_continuous_and_barely_moves_the_fit(name):
+    m = co.coefficient_model(name)
+    eps = 1e-9
+    for edge in (0.0, 90.0):
+        below, _ = m((edge - eps) * DEG)
+        above, _ = m((edge + eps) * DEG)
+        assert abs(float(below)) < 1e-8 and abs(float(above)) < 1e-8
+    a = jnp.deg2rad(jnp.arange(30.0, 61.0, 5.0))
+    raw = m.fit(a)[0]
+    np.testing.assert_allclose(m(a)[0], raw, atol=2.5e-3)
+    np.testing.assert_array_equal(m(a)[1], m.fit(a)[1])  # drag untouched
 
 
 def test_usherwood_fit_is_a_plausible_lift_curve():

@@ -108,6 +108,7 @@ def test_tethered_inertial_wrench_integrates_to_zero(hawkmoth):
     assert np.all(np.abs(mean) < 1e-9 * peak)
 
 
+@pytest.mark.slow
 def test_momentum_conserved_100_wingbeats(hawkmoth):
     """No aerodynamics, no gravity: total P and H of body + wings conserved to 1e-9."""
     u = _asym_controls(hawkmoth)

@@ -9,7 +9,9 @@ along the chord (towards the leading edge) and along the wing normal ``z_g``
 Fits published for ``0 ≤ α ≤ 90°`` on a symmetric (flat) wing are extended to
 the whole circle by the flat plate's symmetries: with the acute angle
 ``a = min(|α|, π − |α|)`` between flow and chord line,
-``C_L(α) = sign(sin 2α) f_L(a)`` and ``C_D(α) = f_D(a)``.
+``C_L(α) = sign(sin 2α) f_L(a)`` and ``C_D(α) = f_D(a)``, with a small analytic
+closure of ``f_L`` at 0° and 90° that keeps lift continuous
+(:class:`AbstractSymmetricFit`).
 A cambered model (bat) uses the signed angle directly.
 
 Models: :class:`Dickinson1999`, :class:`UsherwoodHawkmoth`,
@@ -22,6 +24,7 @@ from __future__ import annotations
 import abc
 
 import equinox as eqx
+import jax
 import jax.numpy as jnp
 
 _DEG = jnp.pi / 180.0
@@ -34,16 +37,43 @@ class AbstractCoefficients(eqx.Module):
 
 
 class AbstractSymmetricFit(AbstractCoefficients):
-    """A fit on ``0 ≤ a ≤ π/2`` extended by flat-plate symmetry."""
+    """A fit on ``0 ≤ a ≤ π/2`` extended by flat-plate symmetry.
+
+    The extension makes ``C_L`` odd about 0° and about 90°, so a fit whose lift
+    does not vanish there (Usherwood: 0.225 at 90°; Dickinson: 0.10; the samara
+    plate: 0.13 at 0° and 90°) would jump as the flow crosses those angles — in
+    hover that happens near every stroke reversal, and a jump in the integrand
+    makes the cycle average non-differentiable in the controls.  The *closure*
+    subtracts ``f_L(0)(1 − x)^p + f_L(π/2) x^p`` with ``x = 2a/π`` (analytic, so
+    smooth kinematics still give spectral convergence): lift then vanishes at 0°
+    and 90° and is continuous on the whole circle, while the fit moves by less
+    than ``|f_L(end)| (2/3)^p`` for ``a`` within 30° of the other end (2e-3 for
+    the Usherwood fit at 60° with the default ``p = 12``).  ``closure_power=0``
+    turns it off; :meth:`fit` is always the published formula.
+    """
+
+    closure_power: int = eqx.field(static=True, default=12, kw_only=True)
 
     @abc.abstractmethod
     def fit(self, a):
-        """``(f_L, f_D)`` at the acute angle ``a`` (rad)."""
+        """``(f_L, f_D)`` at the acute angle ``a`` (rad): the published formula."""
+
+    def lift_drag(self, a):
+        """``(f_L, f_D)`` with the lift closure applied, at the acute angle ``a``."""
+        f_l, f_d = self.fit(a)
+        p = self.closure_power
+        if p:
+            with jax.ensure_compile_time_eval():
+                l0 = self.fit(jnp.asarray(0.0))[0]
+                l90 = self.fit(jnp.asarray(jnp.pi / 2))[0]
+            x = a / (jnp.pi / 2)
+            f_l = f_l - l0 * (1.0 - x) ** p - l90 * x**p
+        return f_l, f_d
 
     def __call__(self, alpha):
         mag = jnp.abs(alpha)
         obtuse = mag > jnp.pi / 2
-        f_l, f_d = self.fit(jnp.where(obtuse, jnp.pi - mag, mag))
+        f_l, f_d = self.lift_drag(jnp.where(obtuse, jnp.pi - mag, mag))
         return jnp.sign(alpha) * jnp.where(obtuse, -f_l, f_l), f_d
 
 
