@@ -18,6 +18,7 @@ phases, ``"trapezoid"`` otherwise.
 
 from __future__ import annotations
 
+import contextlib
 import functools
 
 import equinox as eqx
@@ -76,10 +77,13 @@ def period_of(vehicle, u):
 def wing_motions(vehicle, params, phase):
     """:class:`WingMotion` of one wing on a concrete phase grid (trailing sample axis).
 
-    Functions of the phase alone are folded into constant tables.
+    Functions of the phase alone are folded into constant tables when the
+    kinematics family allows it (``tabulate_phase``).
     """
-    with jax.ensure_compile_time_eval():
-        motion = vehicle.kinematics.motion(np.asarray(phase), params)
+    kin = vehicle.kinematics
+    tables = jax.ensure_compile_time_eval() if kin.tabulate_phase else contextlib.nullcontext()
+    with tables:
+        motion = kin.motion(np.asarray(phase), params)
     return jax.lax.optimization_barrier(motion)
 
 

@@ -68,6 +68,9 @@ def relative_omega_g(angles, rates):
 class AbstractKinematics(eqx.Module):
     param_names: ClassVar[tuple[str, ...]] = ()
     reversal_phases: ClassVar[tuple[float, ...] | None] = None
+    # evaluate functions of the phase alone eagerly, as constant tables (see the module
+    # docstring); a family whose angles come from an ODE solve turns this off
+    tabulate_phase: ClassVar[bool] = True
 
     @abc.abstractmethod
     def angles(self, phase, params):

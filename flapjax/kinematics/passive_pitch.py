@@ -44,17 +44,6 @@ from flapjax.geometry.planform import Wing
 from flapjax.kinematics.base import AbstractKinematics, WingMotion, relative_omega_g
 
 
-def _traced():
-    """Leave ``jax.ensure_compile_time_eval`` (the cycle average's table building) for ODE solves.
-
-    diffrax's argument checks misfire under eager constant folding; the steady
-    state depends on traced parameters anyway, so nothing is lost.
-    """
-    from jax._src import config
-
-    return config.eager_constant_folding(False)
-
-
 class PassivePitchKinematics(AbstractKinematics):
     """Prescribed stroke and deviation; feathering on a torsional spring (module docstring)."""
 
@@ -69,6 +58,7 @@ class PassivePitchKinematics(AbstractKinematics):
         "phi_amp", "phi0", "alpha0", "theta_amp", "theta0", "frequency",
     )
     reversal_phases: ClassVar[tuple[float, ...]] = (0.25, 0.75)
+    tabulate_phase: ClassVar[bool] = False  # angles come from an ODE solve
     state_size: ClassVar[int] = 2
     state_names: ClassVar[tuple[str, ...]] = ("alpha", "alpha_rate")
 
@@ -117,10 +107,6 @@ class PassivePitchKinematics(AbstractKinematics):
     # --- the tethered periodic steady state -------------------------------------------------
 
     def _period_flow(self, z0, params, ts=None):
-        with _traced():
-            return self._period_flow_traced(z0, params, ts)
-
-    def _period_flow_traced(self, z0, params, ts):
         period = 1.0 / self.frequency(params)
         saveat = diffrax.SaveAt(t1=True) if ts is None else diffrax.SaveAt(ts=ts)
         sol = diffrax.diffeqsolve(
@@ -139,9 +125,8 @@ class PassivePitchKinematics(AbstractKinematics):
         def fn(x, p):
             return (self._period_flow(x * scale, p)[-1] - x * scale) / scale
 
-        with _traced():
-            sol = optx.root_find(fn, optx.Newton(rtol=1e-12, atol=1e-12), z_guess / scale,
-                                 args=params, max_steps=40, throw=False)
+        sol = optx.root_find(fn, optx.Newton(rtol=1e-12, atol=1e-12), z_guess / scale,
+                             args=params, max_steps=40, throw=False)
         z0 = sol.value * scale
         return z0, fn(sol.value, params) * scale
 
