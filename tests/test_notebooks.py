@@ -1,4 +1,4 @@
-"""Execute the core notebook end to end (small grids)."""
+"""Execute every notebook end to end (small grids) and check what it prints."""
 
 from pathlib import Path
 
@@ -8,17 +8,30 @@ from nbclient import NotebookClient
 
 NOTEBOOKS = Path(__file__).resolve().parent.parent / "notebooks"
 
+# notebook → strings its printed output must contain
+EXPECTED = {
+    "hawkmoth_control_effectiveness.ipynb": ["lift", "weight"],
+    "hawkmoth_trim_and_stability.ipynb": ["hover trim converged", "closed-loop poles"],
+    "free_flight_and_floquet.ipynb": ["hover trim converged: True", "orbit closes to"],
+    "samara.ipynb": ["C_T / published", "hover trim converged: True", "settled: True"],
+}
 
-def execute(name, timeout=600):
-    nb = nbformat.read(NOTEBOOKS / name, as_version=4)
+
+def execute(path, timeout=600):
+    nb = nbformat.read(path, as_version=4)
     NotebookClient(nb, timeout=timeout, kernel_name="python3",
-                   resources={"metadata": {"path": str(NOTEBOOKS)}}).execute()
-    return nb
+                   resources={"metadata": {"path": str(path.parent)}}).execute()
+    return "".join(o.get("text", "") for c in nb.cells if c.cell_type == "code"
+                   for o in c.get("outputs", []))
+
+
+def test_every_notebook_is_checked():
+    assert sorted(p.name for p in NOTEBOOKS.glob("*.ipynb")) == sorted(EXPECTED)
 
 
 @pytest.mark.notebook
-def test_hawkmoth_control_effectiveness_notebook():
-    nb = execute("hawkmoth_control_effectiveness.ipynb")
-    text = "".join(o.get("text", "") for c in nb.cells if c.cell_type == "code"
-                   for o in c.get("outputs", []))
-    assert "lift" in text and "weight" in text
+@pytest.mark.parametrize("name", sorted(EXPECTED))
+def test_notebook_executes(name):
+    text = execute(NOTEBOOKS / name)
+    for needle in EXPECTED[name]:
+        assert needle in text, f"{name}: {needle!r} not printed"
