@@ -19,24 +19,36 @@ def samara_v():
 
 
 @pytest.fixture(scope="module")
+def samara8():
+    """Fewer strips where only the consistency of derivatives is checked."""
+    return samara.vehicle(n_strips=8)
+
+
+@pytest.fixture(scope="module")
 def prm():
     return samara.flight_parameters()
+
+
+@pytest.fixture(scope="module")
+def step_run(prm):
+    """Full spinning model (component inertia): hover at 1 m, 0.2 m step in x at t = 1 s."""
+    return ndi.lateral_step(prm, altitude=1.0, step=(0.2, 0.0), t_step=1.0, t_final=18.0)
 
 
 def test_revolving_kinematics_rates():
     k = RevolvingKinematics()
     p = jnp.array([0.3, 4.0])
-    a, da, dda = k.angle_rates(jnp.array([0.1, 0.7]), p)
+    a, da, dda = jax.jit(k.angle_rates)(jnp.array([0.1, 0.7]), p)
     np.testing.assert_allclose(a[0], 2 * np.pi * np.array([0.1, 0.7]))
     np.testing.assert_allclose(da[0], 2 * np.pi * 4.0)
     np.testing.assert_allclose(a[2], 0.3 - np.pi / 2)
     np.testing.assert_allclose(dda, 0.0, atol=1e-12)
-    m = k.motion(jnp.asarray(0.0), p)
+    m = jax.jit(k.motion)(jnp.asarray(0.0), p)
     # spin about -z_s: the wing's angular velocity in S
     np.testing.assert_allclose(m.R_sg @ m.omega_g, [0, 0, -2 * np.pi * 4.0], atol=1e-12)
 
 
-def test_rotor_coefficients_beside_published():
+def test_rotor_coefficients_beside_published(samara_v):
     ct_i, cq_i = samara.rotor_coefficients(inflow=True)
     ct_0, cq_0 = samara.rotor_coefficients(inflow=False)
     pub_t, pub_q = samara.PUBLISHED["C_T"], samara.PUBLISHED["C_Q"]
@@ -45,60 +57,62 @@ def test_rotor_coefficients_beside_published():
     assert 0.8 < ct_i / pub_t < 1.2 and 0.7 < cq_i / pub_q < 1.3
     assert ct_0 > 1.3 * ct_i  # inflow lowers the angle of attack
     # quasi-steady: independent of the spin rate
-    v = samara.vehicle()
-    np.testing.assert_allclose(samara.rotor_coefficients(True, v, spin_rate=40.0), (ct_i, cq_i),
-                               rtol=1e-10)
+    np.testing.assert_allclose(samara.rotor_coefficients(True, samara_v, spin_rate=40.0),
+                               (ct_i, cq_i), rtol=1e-10)
 
 
-def test_inflow_solves_momentum_balance(samara_v):
-    v_i = np.asarray(samara.induced_velocity(samara_v, 25.0))
+def test_inflow_solves_momentum_balance(samara8):
+    v = samara8
+    v_i = np.asarray(samara.induced_velocity(v, 25.0))
     assert np.all(v_i > 0)
-    # the annulus balance holds at the solution
-    inflow = samara_v.aero.inflow
     from flapjax.analysis.averaging import wing_motions
 
-    u = samara.hover_controls(samara_v, 25.0)
-    m = jax.tree.map(lambda x: x[..., 0], wing_motions(samara_v, samara_v.controls.wing_params(u)[0],
+    u = samara.hover_controls(v, 25.0)
+    m = jax.tree.map(lambda x: x[..., 0], wing_motions(v, v.controls.wing_params(u)[0],
                                                      np.zeros(1)))
+    inflow = v.aero.inflow
     spin, axial, z_g, t_g = inflow.rotor_state(m.R_sg, m.omega_g, jnp.zeros(3))
-    w = samara_v.wing
-    res = jax.vmap(lambda v, r, c: inflow.residual(v, samara_v.aero, z_g, axial, r, c,
-                                                   r * spin * t_g[0], r * spin * t_g[2]))(
+    w = v.wing
+    res = jax.jit(jax.vmap(lambda vi, r, c: inflow.residual(vi, v.aero, z_g, axial, r, c,
+                                                            r * spin * t_g[0],
+                                                            r * spin * t_g[2])))(
         jnp.asarray(v_i), w.r, w.chord)
     scale = 4 * np.pi * np.asarray(w.r) * v_i**2
     assert np.max(np.abs(np.asarray(res)) / scale) < 1e-9
 
 
-def test_inflow_gradient_matches_finite_differences():
-    def c_t(pitch):
-        v = samara.vehicle()
-        c = v.controls
-        v = v.replace(controls=type(c)(
-            names=c.names, units=c.units, nominal=c.nominal, ranges=c.ranges, limits=c.limits,
-            A_left=c.A_left, b_left=c.b_left.at[0].set(pitch), A_right=c.A_right,
-            b_right=c.b_right.at[0].set(pitch)))
-        return samara.rotor_wrench(v, 20.0, n_samples=2)[2] / 400.0
+def _with_pitch(v, pitch):
+    c = v.controls
+    return v.replace(controls=type(c)(
+        names=c.names, units=c.units, nominal=c.nominal, ranges=c.ranges, limits=c.limits,
+        A_left=c.A_left, b_left=c.b_left.at[0].set(pitch), A_right=c.A_right,
+        b_right=c.b_right.at[0].set(pitch)))
 
-    p0 = 19.5 * np.pi / 180
-    g = jax.grad(c_t)(p0)
-    h = 1e-5
-    fd = (c_t(p0 + h) - c_t(p0 - h)) / (2 * h)
-    assert np.isfinite(g)
-    np.testing.assert_allclose(g, fd, rtol=1e-6)
+
+def test_inflow_gradient_matches_finite_differences(samara8):
+    c_t = lambda pitch: samara.rotor_wrench(_with_pitch(samara8, pitch), 20.0,
+                                            n_samples=2)[2] / 400.0
+    value_and_grad = jax.jit(jax.vmap(jax.value_and_grad(c_t)))  # one compile for all three
+    p0, h = 19.5 * np.pi / 180, 1e-5
+    values, grads = value_and_grad(jnp.array([p0, p0 + h, p0 - h]))
+    fd = (values[1] - values[2]) / (2 * h)
+    assert np.isfinite(grads[0])
+    np.testing.assert_allclose(grads[0], fd, rtol=1e-6)
 
 
 def test_rotor_pairing_cancels_in_plane_force(samara_v):
     u = samara.hover_controls(samara_v, 25.0, 0.05)
-    for t in (0.0, 0.013, 0.07):
-        w = np.asarray(wrench(samara_v, t, u))
-        np.testing.assert_allclose(w[[0, 1, 3, 4]], 0.0, atol=1e-15)
+    ws = np.asarray(jax.jit(jax.vmap(lambda t: wrench(samara_v, t, u)))(
+        jnp.array([0.0, 0.013, 0.07])))
+    np.testing.assert_allclose(ws[:, [0, 1, 3, 4]], 0.0, atol=1e-15)
 
 
-def test_hover_trim_matches_closed_form(samara_v):
-    res = flapjax.hover_trim(samara_v)
-    ct, cq = samara.rotor_coefficients(True, samara_v)
-    om, tp = samara.closed_form_hover(float(samara_v.mass), ct, cq, float(samara_v.thrusters.r_m))
-    om_pub, tp_pub = samara.closed_form_hover(float(samara_v.mass), samara.PUBLISHED["C_T"],
+def test_hover_trim_matches_closed_form(samara8):
+    v = samara8
+    res = flapjax.hover_trim(v, n_samples=4)
+    ct, cq = samara.rotor_coefficients(True, v)
+    om, tp = samara.closed_form_hover(float(v.mass), ct, cq, float(v.thrusters.r_m))
+    om_pub, tp_pub = samara.closed_form_hover(float(v.mass), samara.PUBLISHED["C_T"],
                                               samara.PUBLISHED["C_Q"], 0.25)
     print(f"hover: trim {float(res.value('spin_rate')):.6f} rad/s, "
           f"{float(res.value('thrust')) * 1e3:.4f} mN; closed form (BEMT) {om:.6f} rad/s "
@@ -109,12 +123,14 @@ def test_hover_trim_matches_closed_form(samara_v):
 
 
 def test_derivatives_match_finite_differences(samara_v):
-    d = samara.rotor_derivatives(samara_v, 25.0, n_samples=8)
-    f = lambda x: np.asarray(samara.rotor_wrench(samara_v, 25.0, jnp.asarray(x[:3]),
-                                                 jnp.asarray(x[3:]), n_samples=8))
-    from tests.conftest import central_jacobian
-
-    fd = central_jacobian(f, np.zeros(6), np.full(6, 1e-4))
+    # same vehicle and samples as flight_parameters(): the jitted derivatives are reused
+    d = samara.rotor_derivatives(samara_v, 25.0)
+    h = 1e-4
+    steps = np.concatenate([np.eye(6), -np.eye(6)]) * h
+    # the revolution average of the wrench is exact to 1e-16 with 4 samples already
+    f = jax.jit(jax.vmap(lambda x: samara.rotor_wrench(samara_v, 25.0, x[:3], x[3:], n_samples=4)))
+    w = np.asarray(f(jnp.asarray(steps)))
+    fd = (w[:6] - w[6:]).T / (2 * h)
     np.testing.assert_allclose(np.asarray(d.jacobian), fd, atol=1e-9)
     assert d.b > 0 and d.c > 0 and d.kappa > 0
     np.testing.assert_allclose(d.l_cp, samara_v.hinge_b[2], rtol=1e-6)
@@ -130,11 +146,19 @@ def test_closed_form_criterion_agrees_with_eigenvalues():
     p = {k: jnp.asarray(v) for k, v in p.items()}
     eig_real = jax.jit(jax.vmap(
         lambda q: samara.reduced_linear_model(**q, drag_dominated=True).max_real()))(p)
-    closed = np.asarray(jax.vmap(lambda q: samara.passive_stability(**q))(p))
+    closed = np.asarray(jax.jit(jax.vmap(lambda q: samara.passive_stability(**q)))(p))
     stable = np.asarray(eig_real) < 0
     print(f"stable fraction {stable.mean():.3f}")
     assert 0.1 < stable.mean() < 0.9
     assert np.array_equal(stable, closed)
+
+
+def test_component_inertia_is_a_two_blade_rotor(prm):
+    j = np.asarray(prm.J)
+    # blades along y_c: small inertia about the blade axis, large about the in-plane normal
+    assert j[1] < 0.05 * j[0]
+    np.testing.assert_allclose(j[2], j[0], rtol=0.02)
+    np.testing.assert_allclose(samara.vehicle().inertia_b[0, 0], 0.5 * (j[0] + j[1]), rtol=1e-12)
 
 
 def test_reduced_model_is_the_full_linearisation_for_axisymmetric_body(prm):
@@ -153,6 +177,7 @@ def test_reduced_model_is_the_full_linearisation_for_axisymmetric_body(prm):
         assert np.min(np.abs(ev - (lam + 1j * shift)) * np.abs(ev - (lam - 1j * shift))) < 1e-6
     _, ev_c = samara.full_linearisation(prm)
     print("reduced:", np.round(red, 3), "\nfull (component inertia):", np.round(ev_c, 3))
+    assert np.max(ev_c.real) < 1e-12  # the two-blade rotor itself is passively stable
 
 
 def test_stability_map_and_figure(prm, tmp_path):
@@ -177,24 +202,88 @@ def test_figures_of_merit():
     assert 0.2 < own["eta_w"] < 0.6
 
 
-def test_full_model_holds_hover_at_one_metre(prm):
-    run = ndi.lateral_step(prm, step=(0.0, 0.0), t_final=2.0)
-    assert np.max(np.abs(run["y"][:, :3] - [0.0, 0.0, 1.0])) < 1e-9
+def test_propeller_moment_matches_vehicle_thrusters(samara_v, prm):
+    """The full model's propeller wrench is the vehicle's TipPropellers at phase 0 (C = B)."""
+    t1, t2 = 0.06, 0.035
+    u = samara.hover_controls(samara_v, 25.0, 0.5 * (t1 + t2)).at[2].set(t1 - t2)
+    w_b = np.asarray(samara_v.thrusters.wrench(samara_v, 0.0, u))
+    z3 = jnp.zeros(3)
+    f_on, m_on = dyn.body_forces(prm, z3, z3, jnp.array([t1, t2]))
+    f_off, m_off = dyn.body_forces(prm, z3, z3, jnp.zeros(2))
+    np.testing.assert_allclose(np.asarray(f_on - f_off), w_b[:3], atol=1e-15)
+    np.testing.assert_allclose(np.asarray(m_on - m_off), w_b[3:], rtol=1e-9, atol=1e-15)
+    published = samara.flight_parameters(prop_lever=False)
+    assert float(published.h_p) == 0.0 and float(prm.h_p) == pytest.approx(float(prm.l_cp))
+
+
+def test_position_law_has_unstable_internal_dynamics(prm):
+    """Inverting f → p (the published law, h = 0) leaves right-half-plane zeros."""
+    z0 = ndi.transmission_zeros(prm)
+    z_pub = ndi.transmission_zeros(samara.flight_parameters(prop_lever=False))
+    z_h = ndi.transmission_zeros(prm, ndi.OUTPUT_HEIGHT, model="design")
+    print("zeros f->p:", np.round(z0, 3), "\nwithout lever arm:", np.round(z_pub, 3),
+          f"\nf->p + h n (h = {ndi.OUTPUT_HEIGHT} m, design model):", np.round(z_h, 3))
+    assert 0.01 < z0[0].real < 0.1 and 0.05 < z_pub[0].real < 0.2
+    assert np.max(z_h.real) < -0.5
+    g0 = ndi.NDIGains.from_poles(output_height=0.0)
+    assert ndi.averaged_closed_loop_eigenvalues(prm, g0)[0].real > 0.01
+    assert ndi.averaged_closed_loop_eigenvalues(prm)[0].real < -0.3
 
 
 def test_indi_settles_after_lateral_step_on_averaged_model(prm):
-    run = ndi.reduced_lateral_step(prm, step=(0.2, 0.0), t_final=10.0)
+    run = ndi.reduced_lateral_step(prm, step=(0.2, 0.0), t_final=15.0)
     m = ndi.step_metrics(run)
     print(m)
-    assert m["settled"] and m["settling_time_s"] < 7.0
+    assert m["settled"] and m["settling_time_s"] < 13.0
+    assert m["final_lateral_error_m"] < 0.004 and m["final_force_N"] < 1e-3
+    assert m["saturated_fraction"] == 0.0
+
+
+def test_full_model_hovers_then_settles_after_lateral_step(prm, step_run):
+    run = step_run
+    before = run["t"] < run["t_step"]
+    y0, _ = dyn.hover_state(prm, (0.0, 0.0, 1.0))
+    assert np.max(np.abs(run["y"][before][:, :6] - np.asarray(y0[:6]))) < 1e-9
+    m = ndi.step_metrics(run)
+    print({k: round(v, 4) if isinstance(v, float) else v for k, v in m.items()})
+    assert m["settled"] and m["settling_time_s"] < 13.0
+    assert m["peak_lateral_error_m"] < 0.25 and m["overshoot_m"] < 0.01
     assert m["final_lateral_error_m"] < 0.004
+    assert m["final_force_N"] < 1e-3 and m["final_tilt_deg"] < 0.1  # internal dynamics decay
+    assert m["saturated_fraction"] == 0.0 and m["min_thrust_N"] > 0.0
+    assert m["peak_altitude_error_m"] < 0.03
 
 
-def test_bad_inputs_raise_clear_errors(samara_v):
+def test_cli_simulate_samara(capsys):
+    import json
+
+    from flapjax.cli import main
+
+    assert main(["simulate", "samara", "--controller", "ndi", "--duration", "2", "--step", "0.05",
+                 "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["controller"] == "ndi" and doc["step_m"] == 0.05
+    assert len(doc["t"]) == len(doc["position_w"]) == 40
+    assert doc["metrics"]["saturated_fraction"] == 0.0
+    assert main(["simulate", "samara", "--step", "0"]) == 2
+    assert main(["simulate", "samara", "--controller", "lqr"]) == 2
+
+
+@pytest.mark.slow
+def test_floquet_exponents_of_the_loop_on_the_full_model(prm):
+    """Exact linearisation of the sampled loop over one revolution (component inertia)."""
+    lam = ndi.floquet_exponents(prm)
+    lam0 = ndi.floquet_exponents(prm, ndi.NDIGains.from_poles(output_height=0.0))
+    print("default:", np.round(lam[:4], 3), "\nh = 0:", np.round(lam0[:4], 3))
+    assert lam[0].real < -0.3
+    assert lam0[0].real > 0.01
+
+
+def test_bad_inputs_raise_clear_errors(samara_v, prm):
     with pytest.raises(ValueError, match="r_root"):
         samara.vehicle(r_root=0.3)
     with pytest.raises(ValueError, match="blade_pitch"):
-        samara.rotor_coefficients(True, samara.vehicle(blade_pitch_deg=-5.0))
+        samara.rotor_coefficients(True, samara.vehicle(blade_pitch_deg=-5.0, n_strips=4))
     with pytest.raises(ValueError, match="spin_rate"):
         samara.rotor_coefficients(True, samara_v, spin_rate=0.0)
     with pytest.raises(ValueError, match="spin_rate"):
@@ -205,3 +294,7 @@ def test_bad_inputs_raise_clear_errors(samara_v):
         samara.reduced_linear_model(**{**base, "I_d": 0.0})
     with pytest.raises(ValueError, match="b must be positive"):
         samara.reduced_linear_model(**{**base, "b": 0.0}, drag_dominated=True)
+    with pytest.raises(ValueError, match="lateral_pole"):
+        ndi.NDIGains.from_poles(lateral_pole=0.0)
+    with pytest.raises(ValueError, match="step"):
+        ndi.lateral_step(prm, step=(0.2, np.nan))

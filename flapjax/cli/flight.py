@@ -21,8 +21,12 @@ from flapjax.cli.core import add_vehicle_arg, load_vehicle
 def register(sub):
     p = sub.add_parser("simulate", help="time-accurate free flight from hover (open loop or LQR)")
     add_vehicle_arg(p)
-    p.add_argument("--duration", type=float, default=1.0, help="simulated time, s (default 1)")
-    p.add_argument("--controller", choices=("none", "lqr"), default="none")
+    p.add_argument("--duration", type=float, default=None,
+                   help="simulated time, s (default 1; samara 15)")
+    p.add_argument("--controller", choices=("none", "lqr", "ndi"), default=None,
+                   help="flappers: none (default) or lqr; samara: ndi (default)")
+    p.add_argument("--step", type=float, default=0.2,
+                   help="samara: lateral reference step in x at t = 1 s, m (default 0.2)")
     p.add_argument("--no-wing-inertia", action="store_true", help="lump the wings at the hinges")
     p.add_argument("--plot", default=None, help="write a figure of the trajectory")
     p.set_defaults(func=cmd_simulate)
@@ -48,6 +52,14 @@ def cmd_simulate(args):
     from flapjax.cli.core import progress_bar
     from flapjax.simulate import as_model, lqr_controller, simulate, trim_state_vector
 
+    if args.vehicle == "samara":
+        from flapjax.cli.samara import cmd_simulate as simulate_samara
+
+        return simulate_samara(args)
+    args.duration = 1.0 if args.duration is None else args.duration
+    args.controller = "none" if args.controller is None else args.controller
+    if args.controller == "ndi":
+        raise ValueError("--controller ndi is the samara's; flappers take none or lqr")
     if not (np.isfinite(args.duration) and args.duration > 0):
         raise ValueError(f"--duration must be positive, got {args.duration}")
     v = load_vehicle(args)

@@ -1,51 +1,77 @@
 """NDI altitude and INDI lateral control of the samara drone (after Bai et al. 2022).
 
-Designed on the revolution-averaged reduced model of
-:mod:`flapjax.vehicles.samara_dynamics`, it drives the full spinning model
-through its two propeller thrusts.  World frame W (z up), SI units.
+Designed on revolution-averaged models of :mod:`flapjax.vehicles.samara_dynamics`,
+it drives the full spinning model through its two propeller thrusts.  World
+frame W (z up), SI units, ``I× = [[0, 1], [−1, 0]]``.
 
 Altitude (nonlinear dynamic inversion).  ``z̃ = z − z_d`` is asked to obey
-``z̃''' + λ₂z̃'' + λ₁z̃' + λ₀z̃ = 0``.  From ``m z̈ = C_T Ω² − b_z ż − m g``
-(near upright; ``Ω = |Ω_z|``), ``z̃'' = (C_T/m)Ω² − (b_z/m)ż − g − z̈_d`` and
-``z̃''' = (2C_T/m) Ω Ω̇ − (b_z/m) z̈ − z_d'''``, solved for the virtual input
+``z̃⁽³⁾ + λ₂z̃⁽²⁾ + λ₁z̃⁽¹⁾ + λ₀z̃ = 0``.  From ``m z̈ = C_T Ω² − b_z ż − m g``
+(near upright; ``Ω = |Ω_z|``), ``z̃⁽²⁾ = (C_T/m)Ω² − (b_z/m)ż − g − z̈_d`` and
+``z̃⁽³⁾ = (2C_T/m) Ω Ω̇ − (b_z/m) z̈ − z_d⁽³⁾``, solved for the virtual input
 ``Ω̇``; the spin equation ``I_z Ω̇ = r_m (t_p,1 + t_p,2) − C_Q Ω²`` then gives the
 total thrust.
 
-Lateral (incremental NDI).  With the averaged horizontal propeller force
-``f`` as virtual input the averaged design model ``ẋ = A x + B f``,
-``x = (ξ, ξ̇, ṗ, p)``, reads (:func:`averaged_plant`)::
+Lateral (incremental NDI).  The averaged horizontal propeller force ``f`` is
+the virtual input of the averaged model (:func:`averaged_plant`)::
 
     m p̈ = −b ṗ + m g I× ξ + f
     I_d ξ̈ = −(I_z Ω_z I× + c) ξ̇ + (l_cp b I× − κ Ω_z) ṗ + (κ_p − h_p I×) f
 
 (``κ_p f`` the propellers' reaction torque, ``−h_p I× f`` the average moment
-of their thrusts ``h_p`` above the CoM).  The controlled output is the
-horizontal position of a point a height ``h`` up the spin axis,
-``y = p + h n_xy = p + h I× ξ = C x``.  Its fourth derivative contains ``f``,
-``ḟ`` and ``f̈``: ``y'''' = CA⁴x + CA³B f + CA²B ḟ + CAB f̈``.  The increments
-``ḟ ≈ (f_k − f_{k−1})/Δt`` and ``f̈ ≈ (f_k − 2f_{k−1} + f_{k−2})/Δt²`` (``Δt``
-the control period, the same ``Δt`` at which ``f`` is updated and held) make
-``ỹ'''' + λ₃ỹ''' + λ₂ỹ'' + λ₁ỹ' + λ₀ỹ = 0`` (``ỹ = y − p_d``) affine in
-``f_k``, which is solved (2 × 2).  In steady hover ``ξ = 0``, so ``p → p_d``.
+of their thrusts ``h_p`` above the CoM).  The law is designed on its
+gyroscopic limit (:func:`design_plant`, ``I_d ξ̈`` dropped)::
 
-Why ``h``.  With ``h = 0`` (the position itself) the inversion leaves four
-internal (zero) dynamics — the attitude motion that keeps ``p`` fixed — and
-for the preset they are unstable: holding ``p`` needs ``f = −mg I× ξ``, whose
-moment ``(κ_p − h_p I×) f`` makes the spin axis precess away from upright
-(:func:`closed_loop_eigenvalues` shows real parts +0.04 /s with the propellers'
-lever arm, +0.13 /s without).  The commanded force then grows without bound
-while ``p`` tracks.  Moving the output point up the spin axis places these
-zeros in the left half-plane (≈ −1.1 ± 0.2i and −5.3 /s at ``h = 1.1 m``).
+    (c + I_z Ω_z I×) ξ̇ = (l_cp b I× − κ Ω_z) ṗ + (κ_p − h_p I×) f,
 
-Only the differential thrust is free, so ``t_p,1 − t_p,2 = 2 x̂_hᵀ f`` with
-``x̂_h`` propeller 1's thrust axis projected on the horizontal; over one
-revolution the product averages to ``f``.  The differential thrust is limited
-to ``|t_p,1 − t_p,2| ≤ t_p,1 + t_p,2`` (neither propeller pushes backwards);
-each step records whether the limit acted (``saturated``).  The inclination
-``ξ`` and its rate are read from the spin axis ``n = R ẑ`` (``n_xy = I× ξ``)
-and the world angular velocity (``ω_xy = ξ̇ + Ω_z I× ξ``).  The lateral poles
-(default all at −0.8 rad/s) sit far below the spin rate (≈ 25 rad/s) and the
-averaged model's nutation (≈ 48 rad/s), where the averaged model holds.
+state ``x = (ξ, ṗ, p)``, ``ẋ = A x + B f``.  The dropped nutation (≈ 48 rad/s
+in the axisymmetric average) is not what a two-blade rotor does: its in-plane
+inertias differ by a factor ≈ 50
+(:func:`flapjax.vehicles.samara.spinning_inertia`) and its fast attitude
+modes are two real decays in the spinning frame (≈ −7 and −430 /s,
+:func:`flapjax.vehicles.samara.full_linearisation`).  Both share the slow
+precession, which the gyroscopic model keeps; so the lateral loop is kept slow
+against the spin (≈ 25 rad/s) and those decays.
+
+The controlled output is the horizontal position of the point a height ``h``
+up the spin axis, ``y = p + h n_xy = p + h I× ξ = C x``.  With the error
+``ỹ = y − p_d`` the law imposes ``ỹ⁽⁴⁾ + λ₃ỹ⁽³⁾ + λ₂ỹ⁽²⁾ + λ₁ỹ⁽¹⁾ + λ₀ỹ = 0``,
+where ``y⁽ʲ⁾ = CAʲx + Σ_{i<j} CA^{j−1−i}B f⁽ⁱ⁾``.  The force derivatives are
+increments of the held commands, ``ḟ ≈ (f_k − f_{k−1})/Δt``,
+``f̈ ≈ (f_k − 2f_{k−1} + f_{k−2})/Δt²``,
+``f⃛ ≈ (f_k − 3f_{k−1} + 3f_{k−2} − f_{k−3})/Δt³``, and the force at the
+sampling instant is the mean ``(f_k + f_{k−1})/2`` of the command being left
+and the one being set (a zero-order hold lags by ``Δt/2``), all with the one
+control period ``Δt``; the result is affine in ``f_k`` and solved (2 × 2).
+In steady hover ``ξ = 0``, so ``p → p_d``.
+
+Why ``h``.  For ``h = 0`` (the published law: the position itself, ``CB = 0``,
+``p⁽⁴⁾`` containing ``f, ḟ, f̈``) the inversion leaves the attitude motion
+that holds ``p`` fixed as internal dynamics.  Holding ``p`` needs
+``f = −mg I× ξ``, whose moment ``(κ_p − h_p I×) f`` precesses the spin axis
+away from upright: for the preset the zeros of ``f → p`` lie at
+``+0.04 ± 0.30i /s`` (``+0.13 ± 0.04i`` without the lever arm;
+:func:`transmission_zeros`), so the commanded force and the tilt grow without
+bound while ``p`` tracks, whatever the ``λ``'s.  Moving the output point up
+the spin axis moves those zeros into the left half-plane (on the design
+model ``−0.87 ± 0.51i`` and ``−8.4 ± 4.9i`` /s at ``h = 1 m``, ``−0.88 ± 0.11i``
+and ``−9.2 ± 1.1i`` at the default ``h = 1.2 m``);
+``CB ≠ 0`` then adds the ``f⃛`` term.  The right-half-plane zeros of
+``f → p`` remain a property of the vehicle: a quick step in ``p`` needs a
+transverse excursion.
+
+Only the differential thrust is free: ``t_p,1 − t_p,2 = 2 x̂ᵀ f`` with ``x̂``
+propeller 1's thrust axis projected on the horizontal and advanced by
+``Ω_z Δt/2`` (the axis turns by ``Ω_z Δt`` while the thrusts are held; the
+mean direction over the hold is the mid-period one; without this lead the
+applied mean force is turned by 3.6° at 5 ms, which halves the decay rate of
+the default loop on the full model, slowest Floquet exponent −0.19 instead of
+−0.39 /s); over one revolution ``2 x̂ x̂ᵀ f`` averages to ``f``.  The
+differential thrust is limited to ``|t_p,1 − t_p,2| ≤ t_p,1 + t_p,2`` (no
+propeller pushes backwards); each step records whether the limit acted
+(``saturated``).  The inclination ``ξ`` is read from the spin axis ``n = R ẑ``
+(``n_xy = I× ξ``).  :func:`floquet_exponents` checks the loop on the full
+spinning model: the exact linearisation of the sampled closed loop over one
+revolution.
 """
 
 from __future__ import annotations
@@ -60,9 +86,10 @@ from flapjax.frames import quat_to_rotmat
 from flapjax.vehicles.samara_dynamics import I_CROSS, FlightParameters, hover_state, vector_field
 
 ALTITUDE_POLE = 3.0  # rad/s
-LATERAL_POLE = 0.8  # rad/s
-OUTPUT_HEIGHT = 1.1  # m, controlled point up the spin axis
+LATERAL_POLE = 1.2  # rad/s
+OUTPUT_HEIGHT = 1.2  # m, controlled point up the spin axis
 CONTROL_DT = 0.005  # s
+ORDER = 4  # of the lateral error dynamics
 
 
 def _poly(pole, n):
@@ -74,12 +101,13 @@ class NDIGains(eqx.Module):
     """Error-dynamics coefficients (lowest power first), output height ``h`` (m), period (s).
 
     Defaults: altitude poles all at −3 rad/s (``(s + 3)³``), lateral poles all
-    at −0.8 rad/s (``(s + 0.8)⁴``), ``h = 1.1 m``, control period 5 ms.
+    at −1.2 rad/s (``(s + 1.2)⁴``), ``h = 1.2 m``, control period 5 ms.
     """
 
     altitude: jnp.ndarray = eqx.field(
         default_factory=lambda: jnp.asarray(_poly(ALTITUDE_POLE, 3)))
-    lateral: jnp.ndarray = eqx.field(default_factory=lambda: jnp.asarray(_poly(LATERAL_POLE, 4)))
+    lateral: jnp.ndarray = eqx.field(
+        default_factory=lambda: jnp.asarray(_poly(LATERAL_POLE, ORDER)))
     output_height: jnp.ndarray = eqx.field(default_factory=lambda: jnp.asarray(OUTPUT_HEIGHT))
     dt: float = eqx.field(static=True, default=CONTROL_DT)
 
@@ -93,10 +121,12 @@ class NDIGains(eqx.Module):
                 raise ValueError(f"NDIGains: {name} must be positive, got {value!r}")
         if not np.isfinite(output_height):
             raise ValueError(f"NDIGains: output_height must be finite, got {output_height!r}")
-        return NDIGains(jnp.asarray(_poly(altitude_pole, 3)), jnp.asarray(_poly(lateral_pole, 4)),
+        return NDIGains(jnp.asarray(_poly(altitude_pole, 3)),
+                        jnp.asarray(_poly(lateral_pole, ORDER)),
                         jnp.asarray(float(output_height)), float(dt))
 
     def to_dict(self):
+        """SI description: polynomial coefficients, ``output_height_m``, ``dt_s``."""
         return {"altitude": np.asarray(self.altitude).tolist(),
                 "lateral": np.asarray(self.lateral).tolist(),
                 "output_height_m": float(self.output_height), "dt_s": self.dt}
@@ -121,108 +151,149 @@ def altitude_thrust(prm: FlightParameters, lam, z, dz, spin, z_d):
     return (prm.J[2] * spin_rate_cmd + prm.C_Q * spin**2) / prm.r_m
 
 
+def _spin(prm, omega_z):
+    return prm.hover_spin if omega_z is None else omega_z
+
+
+def _moments(prm, om, dp, f):
+    """Averaged aerodynamic and propeller moments on the attitude (N·m), world x–y."""
+    ix = jnp.asarray(I_CROSS)
+    return (prm.l_cp * prm.b * (ix @ dp) - prm.kappa * om * dp
+            + prm.kappa_p * f - prm.h_p * (ix @ f))
+
+
 def averaged_plant(prm: FlightParameters, x, f, omega_z=None):
-    """Averaged design model ``ẋ`` for ``x = (ξ, ξ̇, ṗ, p)`` (8,) and force ``f`` (2,) N.
+    """Averaged model ``ẋ`` for ``x = (ξ, ξ̇, ṗ, p)`` (8,) and force ``f`` (2,) N.
 
     ``omega_z``: signed spin rate (rad/s), default the hover spin; ``I_d`` the
     mean of the two in-plane inertias.
     """
     ix = jnp.asarray(I_CROSS)
     xi, dxi, dp = x[0:2], x[2:4], x[4:6]
-    om = prm.hover_spin if omega_z is None else omega_z
+    om = _spin(prm, omega_z)
     i_d = 0.5 * (prm.J[0] + prm.J[1])
-    ddxi = (-(prm.J[2] * om) * (ix @ dxi) - prm.c * dxi + prm.l_cp * prm.b * (ix @ dp)
-            - prm.kappa * om * dp + prm.kappa_p * f - prm.h_p * (ix @ f)) / i_d
+    ddxi = (-(prm.J[2] * om) * (ix @ dxi) - prm.c * dxi + _moments(prm, om, dp, f)) / i_d
     ddp = (-prm.b * dp + prm.mass * prm.gravity * (ix @ xi) + f) / prm.mass
     return jnp.concatenate([dxi, ddxi, ddp, dp])
 
 
+def design_plant(prm: FlightParameters, x, f, omega_z=None):
+    """Gyroscopic design model ``ẋ`` for ``x = (ξ, ṗ, p)`` (6,) and ``f`` (2,) N."""
+    ix = jnp.asarray(I_CROSS)
+    xi, dp = x[0:2], x[2:4]
+    om = _spin(prm, omega_z)
+    gyro = prm.c * jnp.eye(2) + (prm.J[2] * om) * ix
+    dxi = jnp.linalg.solve(gyro, _moments(prm, om, dp, f))
+    ddp = (-prm.b * dp + prm.mass * prm.gravity * (ix @ xi) + f) / prm.mass
+    return jnp.concatenate([dxi, ddp, dp])
+
+
+@jax.jit
+def _averaged_matrices(prm):
+    x0 = jnp.zeros(8)
+    a = jax.jacfwd(lambda x: averaged_plant(prm, x, jnp.zeros(2)))(x0)
+    b = jax.jacfwd(lambda f: averaged_plant(prm, x0, f))(jnp.zeros(2))
+    return a, b
+
+
 def design_matrices(prm: FlightParameters, omega_z=None):
-    """``(A (8, 8), B (8, 2))`` of :func:`averaged_plant`, by ``jax.jacfwd``."""
-    x0, f0 = jnp.zeros(8), jnp.zeros(2)
-    a = jax.jacfwd(lambda x: averaged_plant(prm, x, f0, omega_z))(x0)
-    b = jax.jacfwd(lambda f: averaged_plant(prm, x0, f, omega_z))(f0)
+    """``(A (6, 6), B (6, 2))`` of :func:`design_plant`, by ``jax.jacfwd``."""
+    x0, f0 = jnp.zeros(6), jnp.zeros(2)
+    a = jax.jacfwd(lambda x: design_plant(prm, x, f0, omega_z))(x0)
+    b = jax.jacfwd(lambda f: design_plant(prm, x0, f, omega_z))(f0)
     return a, b
 
 
 def output_matrix(h):
-    """``C`` (2, 8): ``y = p + h I× ξ``, the horizontal position of the point ``h`` up the axis."""
-    z = jnp.zeros((2, 2))
-    return jnp.concatenate([h * jnp.asarray(I_CROSS), z, z, jnp.eye(2)], axis=1)
+    """``C`` (2, 6) on ``(ξ, ṗ, p)``: ``y = p + h I× ξ``, the point ``h`` (m) up the spin axis."""
+    return jnp.concatenate([h * jnp.asarray(I_CROSS), jnp.zeros((2, 2)), jnp.eye(2)], axis=1)
 
 
-def lateral_force(prm: FlightParameters, gains: NDIGains, x, omega_z, f1, f2, p_d):
-    """INDI horizontal force ``f_k`` (2,) N from the averaged state ``x`` and ``f_{k−1}, f_{k−2}``."""
+def transmission_zeros(prm: FlightParameters, output_height=0.0, *, model="averaged"):
+    """Zeros (1/s) of ``f → p + h I× ξ`` at hover: the internal dynamics an exact inversion leaves.
+
+    ``model``: ``"averaged"`` (:func:`averaged_plant`) or ``"design"``
+    (:func:`design_plant`).  Finite generalised eigenvalues of the Rosenbrock
+    pencil ``[[A − sI, B], [C, 0]]``.
+    """
+    if model == "averaged":
+        n = 8
+        a, b = _averaged_matrices(prm)
+        z = np.zeros((2, 2))
+        c = np.concatenate([output_height * I_CROSS, z, z, np.eye(2)], axis=1)
+    elif model == "design":
+        n = 6
+        a, b = jax.jit(design_matrices)(prm)
+        c = np.asarray(output_matrix(output_height))
+    else:
+        raise ValueError(f"transmission_zeros: model must be 'averaged' or 'design', got {model!r}")
+    top = np.concatenate([np.asarray(a), np.asarray(b)], axis=1)
+    pencil_a = np.concatenate([top, np.concatenate([c, np.zeros((2, 2))], axis=1)])
+    pencil_b = np.zeros((n + 2, n + 2))
+    pencil_b[:n, :n] = np.eye(n)
+    w = scipy.linalg.eigvals(pencil_a, pencil_b)
+    w = w[np.isfinite(w) & (np.abs(w) < 1e6)]
+    return w[np.argsort(-w.real)]
+
+
+class ControllerMemory(eqx.Module):
+    """The last three force commands ``f_{k−1}, f_{k−2}, f_{k−3}`` (2,) N."""
+
+    f1: jnp.ndarray
+    f2: jnp.ndarray
+    f3: jnp.ndarray
+
+    @staticmethod
+    def zeros():
+        z = jnp.zeros(2)
+        return ControllerMemory(z, z, z)
+
+    def push(self, f):
+        return ControllerMemory(f, self.f1, self.f2)
+
+
+def lateral_force(prm: FlightParameters, gains: NDIGains, x, omega_z, memory: ControllerMemory,
+                  p_d):
+    """INDI horizontal force ``f_k`` (2,) N from ``x = (ξ, ṗ, p)`` and the past commands."""
     a, b = design_matrices(prm, omega_z)
     c = output_matrix(gains.output_height)
     lam, dt = gains.lateral, gains.dt
+    f1, f2, f3 = memory.f1, memory.f2, memory.f3
     ca = [c]
-    for _ in range(4):
+    for _ in range(ORDER):
         ca.append(ca[-1] @ a)
-    g0, g1, g2 = ca[1] @ b, ca[2] @ b, ca[3] @ b
+    cab = [m @ b for m in ca]  # C Aʲ B
 
     def residual(f):
-        df = (f - f1) / dt
-        ddf = (f - 2.0 * f1 + f2) / dt**2
-        y0 = ca[0] @ x - p_d
-        y1 = ca[1] @ x
-        fm = 0.5 * (f + f1)
-        y2 = ca[2] @ x + g0 @ fm
-        y3 = ca[3] @ x + g1 @ fm + g0 @ df
-        y4 = ca[4] @ x + g2 @ fm + g1 @ df + g0 @ ddf
-        return y4 + lam[3] * y3 + lam[2] * y2 + lam[1] * y1 + lam[0] * y0
+        d = (0.5 * (f + f1), (f - f1) / dt, (f - 2.0 * f1 + f2) / dt**2,
+             (f - 3.0 * f1 + 3.0 * f2 - f3) / dt**3)
+        ys = [ca[0] @ x - p_d]
+        for j in range(1, ORDER + 1):
+            ys.append(ca[j] @ x + sum(cab[j - 1 - i] @ d[i] for i in range(j)))
+        return ys[ORDER] + sum(lam[j] * ys[j] for j in range(ORDER))
 
     r0 = residual(jnp.zeros(2))
     jac = jax.jacfwd(residual)(jnp.zeros(2))
     return -jnp.linalg.solve(jac, r0)
 
 
-def closed_loop_eigenvalues(prm: FlightParameters, gains: NDIGains | None = None):
-    """Continuous-equivalent eigenvalues ``log(z)/Δt`` (12,) of the sampled averaged loop.
-
-    The averaged model under the lateral law with zero-order hold on ``f``
-    (exact discretisation), state ``(x, f_{k−1}, f_{k−2})``: eight eigenvalues
-    near the designed poles, four at the internal dynamics of the output ``y``.
-    """
-    gains = NDIGains() if gains is None else gains
-    a, b = (np.asarray(m) for m in design_matrices(prm))
-    dt = gains.dt
-    big = np.zeros((10, 10))
-    big[:8, :8], big[:8, 8:] = a, b
-    e = scipy.linalg.expm(big * dt)
-    phi, gam = e[:8, :8], e[:8, 8:]
-
-    def law(z):
-        return lateral_force(prm, gains, z[:8], prm.hover_spin, z[8:10], z[10:12], jnp.zeros(2))
-
-    k = np.asarray(jax.jacfwd(law)(jnp.zeros(12)))  # f_k = k @ (x, f1, f2)
-    m = np.zeros((12, 12))
-    m[:8] = np.concatenate([phi, np.zeros((8, 4))], axis=1) + gam @ k
-    m[8:10] = k
-    m[10:12, 8:10] = np.eye(2)
-    return np.log(np.linalg.eigvals(m).astype(complex)) / dt
-
-
-class ControllerMemory(eqx.Module):
-    f1: jnp.ndarray  # f_{k-1} (2,) N
-    f2: jnp.ndarray  # f_{k-2}
-
-
 def control(prm: FlightParameters, gains: NDIGains, y, reference, memory: ControllerMemory):
     """``(thrusts (2,), memory, f (2,), saturated)`` for state ``y`` and ``reference = (x, y, z)_d``."""
     r = quat_to_rotmat(y[6:10])
-    xi, dxi, omega_z = inclination(r, y[10:13])
+    xi, _, omega_z = inclination(r, y[10:13])
     total = altitude_thrust(prm, gains.altitude, y[2], y[5], jnp.abs(omega_z), reference[2])
-    x = jnp.concatenate([xi, dxi, y[3:5], y[0:2]])
-    f = lateral_force(prm, gains, x, omega_z, memory.f1, memory.f2, reference[:2])
-    axis = r[:2, 0]
-    axis = axis / jnp.linalg.norm(axis)
+    x = jnp.concatenate([xi, y[3:5], y[0:2]])
+    f = lateral_force(prm, gains, x, omega_z, memory, reference[:2])
+    axis = r[:2, 0] / jnp.linalg.norm(r[:2, 0])
+    lead = 0.5 * omega_z * gains.dt  # the mean thrust direction over the hold
+    cl, sl = jnp.cos(lead), jnp.sin(lead)
+    axis = jnp.stack([cl * axis[0] - sl * axis[1], sl * axis[0] + cl * axis[1]])
     limit = jnp.maximum(total, 0.0)
     diff_cmd = 2.0 * axis @ f
     diff = jnp.clip(diff_cmd, -limit, limit)
     thrusts = jnp.stack([0.5 * (limit + diff), 0.5 * (limit - diff)])
     saturated = (jnp.abs(diff_cmd) > limit) | (total < 0.0)
-    return thrusts, ControllerMemory(f, memory.f1), f, saturated
+    return thrusts, memory.push(f), f, saturated
 
 
 def _step(prm, y, thrusts, dt, substeps=2):
@@ -241,15 +312,16 @@ def _step(prm, y, thrusts, dt, substeps=2):
     return y1.at[6:10].set(y1[6:10] / jnp.linalg.norm(y1[6:10]))
 
 
+def _loop_step(prm, gains, carry, ref):
+    y, mem = carry
+    thrusts, mem, f, sat = control(prm, gains, y, ref, mem)
+    return (_step(prm, y, thrusts, gains.dt), mem), (y, thrusts, f, sat)
+
+
 @eqx.filter_jit
 def _closed_loop(prm, gains, y0, mem0, refs):
-    def body(carry, ref):
-        y, mem = carry
-        thrusts, mem, f, sat = control(prm, gains, y, ref, mem)
-        return (_step(prm, y, thrusts, gains.dt), mem), (y, thrusts, f, sat)
-
-    (y_end, mem_end), out = jax.lax.scan(body, (y0, mem0), refs)
-    return y_end, mem_end, out
+    carry, out = jax.lax.scan(lambda c, r: _loop_step(prm, gains, c, r), (y0, mem0), refs)
+    return carry[0], carry[1], out
 
 
 def _check_run(altitude, t_step, t_final, step):
@@ -274,12 +346,14 @@ def lateral_step(prm: FlightParameters, gains: NDIGains | None = None, *, altitu
     gains = NDIGains() if gains is None else gains
     step = _check_run(altitude, t_step, t_final, step)
     n = int(round(t_final / gains.dt))
+    if n < 1:
+        raise ValueError(f"lateral_step: t_final = {t_final!r} s is shorter than one period")
     t = np.arange(n) * gains.dt
     refs = np.zeros((n, 3))
     refs[:, 2] = altitude
     refs[t >= t_step, 0:2] = step
     y, _ = hover_state(prm, (0.0, 0.0, altitude))
-    mem = ControllerMemory(jnp.zeros(2), jnp.zeros(2))
+    mem = ControllerMemory.zeros()
     per = n if chunk_s is None else max(1, int(round(chunk_s / gains.dt)))
     parts = []
     for k in range(0, n, per):
@@ -296,25 +370,76 @@ def lateral_step(prm: FlightParameters, gains: NDIGains | None = None, *, altitu
 
 
 @eqx.filter_jit
+def _monodromy(prm, gains, n):
+    y0, _ = hover_state(prm, (0.0, 0.0, 1.0))
+    ref = jnp.array([0.0, 0.0, 1.0])
+
+    def revolution(z):
+        def body(z, _):
+            mem = ControllerMemory(z[13:15], z[15:17], z[17:19])
+            (y, mem), _ = _loop_step(prm, gains, (z[:13], mem), ref)
+            return jnp.concatenate([y, mem.f1, mem.f2, mem.f3]), None
+
+        return jax.lax.scan(body, z, None, length=n)[0]
+
+    z0 = jnp.concatenate([y0, jnp.zeros(6)])
+    return z0, revolution(z0), jax.jacfwd(revolution)(z0)
+
+
+def floquet_exponents(prm: FlightParameters, gains: NDIGains | None = None, *,
+                      steps_per_revolution: int = 50):
+    """Floquet exponents (1/s) of the sampled closed loop on the full spinning model.
+
+    The hover at 1 m is a periodic orbit of the loop; with the control period
+    set to one revolution ``2π/|Ω*|`` over ``steps_per_revolution`` (the gains'
+    ``dt`` is replaced), the Jacobian of one revolution of the discrete loop
+    (``jax.jacfwd`` through controller and integrator) is its monodromy
+    matrix, and ``log(μ)/T`` its exponents.  Returned sorted by real part,
+    without the neutral spin-phase exponent (``|λ| < 1e-7``) and the
+    quaternion-norm direction the normalisation removes (``μ = 0``).  The loop
+    is asymptotically stable iff all real parts are negative.
+    """
+    gains = NDIGains() if gains is None else gains
+    n = int(steps_per_revolution)
+    if n < 8:
+        raise ValueError(f"floquet_exponents: steps_per_revolution must be ≥ 8, got {n}")
+    period = 2.0 * np.pi / abs(float(prm.hover_spin))
+    gains = NDIGains(gains.altitude, gains.lateral, gains.output_height, period / n)
+    z0, z1, jac = _monodromy(prm, gains, n)
+    sign = np.ones(z0.shape[0])
+    sign[6:10] = np.sign(float(z1[6]) / float(z0[6]))  # a full turn maps q to ±q
+    mu = np.linalg.eigvals(sign[:, None] * np.asarray(jac))
+    mu = mu[np.abs(mu) > 1e-12].astype(complex)
+    lam = np.log(mu) / period
+    lam = lam[np.abs(lam) > 1e-7]
+    return lam[np.argsort(-lam.real)]
+
+
+def _design_state(x8):
+    return jnp.concatenate([x8[0:2], x8[4:8]])
+
+
+@eqx.filter_jit
 def _reduced_loop(prm, gains, refs):
     dt = gains.dt
 
     def body(carry, p_d):
-        x, f1, f2 = carry
-        f = lateral_force(prm, gains, x, prm.hover_spin, f1, f2, p_d)
-        k1 = averaged_plant(prm, x, f)
-        k2 = averaged_plant(prm, x + 0.5 * dt * k1, f)
-        k3 = averaged_plant(prm, x + 0.5 * dt * k2, f)
-        k4 = averaged_plant(prm, x + dt * k3, f)
-        return (x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4), f, f1), (x, f)
+        x, mem = carry
+        f = lateral_force(prm, gains, _design_state(x), prm.hover_spin, mem, p_d)
+        g = lambda z: averaged_plant(prm, z, f)
+        k1 = g(x)
+        k2 = g(x + 0.5 * dt * k1)
+        k3 = g(x + 0.5 * dt * k2)
+        k4 = g(x + dt * k3)
+        return (x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4), mem.push(f)), (x, f)
 
-    _, out = jax.lax.scan(body, (jnp.zeros(8), jnp.zeros(2), jnp.zeros(2)), refs)
+    _, out = jax.lax.scan(body, (jnp.zeros(8), ControllerMemory.zeros()), refs)
     return out
 
 
 def reduced_lateral_step(prm: FlightParameters, gains: NDIGains | None = None, *,
                          step=(0.2, 0.0), t_step=1.0, t_final=10.0):
-    """The INDI lateral loop on the averaged design model (RK4, zero-order hold on ``f``).
+    """The lateral loop on the averaged model (:func:`averaged_plant`; RK4, force held).
 
     Same result layout as :func:`lateral_step` (``y`` columns 0–1: position,
     3–4: velocity; thrusts are the peaks of the modulated pair) plus ``xi``.
@@ -335,6 +460,41 @@ def reduced_lateral_step(prm: FlightParameters, gains: NDIGains | None = None, *
     return {"t": t, "y": y, "thrusts": np.stack([t_hover + 0.5 * diff, t_hover - 0.5 * diff], 1),
             "force": f, "saturated": diff > 2.0 * t_hover, "reference": refs,
             "t_step": float(t_step), "xi": xs[:, 0:2], "gains": gains.to_dict()}
+
+
+def averaged_closed_loop_eigenvalues(prm: FlightParameters, gains: NDIGains | None = None):
+    """Continuous-equivalent eigenvalues ``log(z)/Δt`` of the sampled loop on the averaged model.
+
+    :func:`averaged_plant` under the lateral law with the force held over each
+    period (exact discretisation); state ``(x, f_{k−1}, f_{k−2}, f_{k−3})``;
+    sorted by real part, without ``z = 0`` (memory the law ignores).
+    """
+    gains = NDIGains() if gains is None else gains
+    a, b = (np.asarray(m) for m in _averaged_matrices(prm))
+    dt = gains.dt
+    big = np.zeros((10, 10))
+    big[:8, :8], big[:8, 8:] = a, b
+    e = scipy.linalg.expm(big * dt)
+    phi, gam = e[:8, :8], e[:8, 8:]
+
+    k = np.asarray(_law_gain(prm, gains))  # f_k = k @ (x, f1, f2, f3)
+    m = np.zeros((14, 14))
+    m[:8] = np.concatenate([phi, np.zeros((8, 6))], axis=1) + gam @ k
+    m[8:10] = k
+    m[10:12, 8:10] = np.eye(2)
+    m[12:14, 10:12] = np.eye(2)
+    z = np.linalg.eigvals(m).astype(complex)
+    lam = np.log(z[np.abs(z) > 1e-12]) / dt  # z = 0: memory slots the law does not use
+    return lam[np.argsort(-lam.real)]
+
+
+@eqx.filter_jit
+def _law_gain(prm, gains):
+    def law(z):
+        mem = ControllerMemory(z[8:10], z[10:12], z[12:14])
+        return lateral_force(prm, gains, _design_state(z[:8]), prm.hover_spin, mem, jnp.zeros(2))
+
+    return jax.jacfwd(law)(jnp.zeros(14))
 
 
 def tilt(run):

@@ -20,6 +20,8 @@ Chosen here (not in the source; every value overridable):
 * planform: linear taper from a 7.8 cm chord at r = 0.06 m to 6.0 cm at
   r = 0.30 m (read off the publication's optimised-wing figure, approximate),
   pitch axis and centre of pressure at the quarter chord;
+* the ``samara_flat_plate`` fit as published, without the lift closure the
+  symmetric fits apply near 0° and 90° (the rotor's flow angles stay at 7–13°);
 * component model (total 35.1 g): each wing 4.2 g, a uniform plate (mass per
   unit span ∝ chord) in the rotor plane; each motor with propeller 3.2 g, a
   point mass on the span axis at r_m = 0.25 m; the central body with battery
@@ -233,7 +235,10 @@ def vehicle(n_strips: int = 20, **overrides) -> Vehicle:
     _check_params(p)
     mass, com, inertia = component_model(p)
     i_d = 0.5 * (inertia[0, 0] + inertia[1, 1])  # revolution average in the non-spinning frame
-    aero = AeroModel(SamaraFlatPlate(), rho=p["rho"],
+    # the published fit as it stands: on the rotor the flow meets the blade at 7–13° in hover,
+    # far from 0° and 90° where the lift closure of the symmetric fits acts (it would take up
+    # to 0.05 off C_L at these angles)
+    aero = AeroModel(SamaraFlatPlate(closure_power=0), rho=p["rho"],
                      inflow=MomentumInflow(n_blades=2) if p["inflow"] else None)
     return Vehicle(
         name="samara",
@@ -440,8 +445,8 @@ def bemt_figures_of_merit(vehicle=None, inflow: bool = True):
 from flapjax.vehicles.samara_dynamics import (  # noqa: E402
     FlightParameters,
     ReducedModel,
-    full_linearisation,
     flight_parameters,
+    full_linearisation,
     passive_stability,
     reduced_linear_model,
     stability_map,

@@ -21,7 +21,7 @@ plane, a height ``h_p = l_cp`` above the CoM, so thrusts ``t_p,1 x̂`` at
 ``(0, r_m, h_p)`` and ``−t_p,2 x̂`` at ``(0, −r_m, h_p)`` have the moment
 ``(0, h_p (t_p,1 − t_p,2), −r_m (t_p,1 + t_p,2))`` — the same moment
 :class:`flapjax.vehicles.samara.TipPropellers` gives the vehicle model.  The
-published equations omit it (``h_p = 0``, their CoM in the thrust plane);
+published equations omit it (``h_p = 0``);
 ``flight_parameters(prop_lever=False)`` reproduces them.  Hover is a relative
 equilibrium: upright, ``Ω_z = Ω* = −√(mg/C_T)`` (spin about −z),
 ``t_p,1 = t_p,2 = C_Q Ω*²/(2 r_m)``; ``h_p`` does not enter it.
@@ -33,7 +33,12 @@ the spin axis about world x and y, horizontal position ``p``,
     m p̈ + b ṗ = m g I× ξ
     I_d ξ̈ + I_z Ω* I× ξ̇ + c ξ̇ = (l_cp b I× − κ Ω*) ṗ
 
-It is the exact linearisation of the full model for an axisymmetric body
+The component model's rotor is far from axisymmetric: blades along ``y_c``
+give ``I_y`` ≈ 1/50 of ``I_x`` (and ``I_x`` slightly above ``I_z``, so the spin
+is about the intermediate principal axis — unstable without torques, made
+stable here by the rotor's damping ``c``).  The reduced model's ``I_d`` is the
+revolution average ``(I_x + I_y)/2``.  It is the exact linearisation of the
+full model for an axisymmetric body
 (``I_x = I_y = I_d``): the transverse angular momentum in the world frame is
 ``I_d ξ̇ + I_z Ω* I× ξ`` to first order.  In the spinning frame the same
 linearisation is time-invariant and its transverse eigenvalues are the
@@ -184,10 +189,15 @@ def full_linearisation(prm: FlightParameters):
     and six transverse ones, the reduced model's shifted by ``±iΩ*`` when
     ``I_x = I_y``.
     """
+    a = _hover_jacobian(prm)
+    return a, np.linalg.eigvals(np.asarray(a))
+
+
+@jax.jit
+def _hover_jacobian(prm):
     y, thrusts = hover_state(prm)
     x0 = jnp.concatenate([jnp.zeros(3), y[10:13], jnp.array([0.0, 0.0, 1.0])])
-    a = jax.jacfwd(lambda x: spinning_linear_field(prm, x, thrusts))(x0)
-    return a, np.linalg.eigvals(np.asarray(a))
+    return jax.jacfwd(lambda x: spinning_linear_field(prm, x, thrusts))(x0)
 
 
 # --- reduced model -----------------------------------------------------------------------------
