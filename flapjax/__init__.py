@@ -21,12 +21,12 @@ from flapjax.analysis.averaging import averaged_wrench, cycle_average, quadratur
 from flapjax.analysis.effectiveness import Effectiveness, control_effectiveness  # noqa: E402
 from flapjax.analysis.linearize import LinearModel, linearize, lqr, modes  # noqa: E402
 from flapjax.analysis.optimize import optimize_kinematics  # noqa: E402
-from flapjax.analysis.stability import stability_derivatives  # noqa: E402
 from flapjax.analysis.periodic import (  # noqa: E402
     compare_averaging,
     periodic_orbit,
     periodic_steady_state,
 )
+from flapjax.analysis.stability import stability_derivatives  # noqa: E402
 from flapjax.analysis.sweep import sweep, sweep_batch  # noqa: E402
 from flapjax.analysis.trim import TrimError, TrimResult, hover_trim  # noqa: E402
 from flapjax.simulate import Trajectory, simulate  # noqa: E402

@@ -17,7 +17,7 @@ Chosen here (not in the source; every value overridable):
   are unchanged to 0.01 mg;
 * wings hinged on the thorax's upper surface at its centre; for the centre of
   mass the wings count as point masses at their hinges.  This puts the hinge
-  ``hinge_b = (+5.03, ±0, +4.17) mm`` from the CoM (see :func:`vehicle`; the
+  ``hinge_b = (+9.99, 0, +3.90) mm`` from the CoM (see :func:`vehicle`; the
   value is computed, not typed in);
 * hover attitude with the body axis 40° nose-up and the stroke plane inclined
   15° to the horizontal (front edge down), typical of hovering *Manduca*: the
