@@ -1,7 +1,8 @@
 """A straightforward vectorised NumPy implementation of the hawkmoth blade-element model.
 
 Same physics and discretisation as flapjax (harmonic / tanh kinematics, strip
-velocity at the pitch axis, Usherwood coefficients with flat-plate symmetry,
+velocity at the pitch axis, Usherwood coefficients with flat-plate symmetry and
+the lift closure,
 Kramer rotational force, quarter-chord centre of pressure), evaluated on a
 (samples × strips) grid per wing with hand-written rates; the right wing by
 the mirror image.  Used only as the benchmarks' baseline, and checked against
@@ -48,12 +49,22 @@ def _rot(phi, theta, alpha):
     return rz @ rx @ ry, rx, ry
 
 
-def _coefficients(alpha):
-    mag = np.abs(alpha)
-    obtuse = mag > np.pi / 2
-    d = np.degrees(np.where(obtuse, np.pi - mag, mag))
+def _fit(d):
     cl = 15.84 * np.sin(0.04167 * d + 0.0262) + 14.74 * np.sin(0.04238 * d - 3.109) + 0.0654
     cd = 22.55 * np.sin(0.02481 * d + 0.595) + 21.87 * np.sin(0.02607 * d + 3.761) + 0.0983
+    return cl, cd
+
+
+_L0, _L90 = _fit(0.0)[0], _fit(90.0)[0]
+
+
+def _coefficients(alpha, closure_power=12):
+    mag = np.abs(alpha)
+    obtuse = mag > np.pi / 2
+    a = np.where(obtuse, np.pi - mag, mag)
+    cl, cd = _fit(np.degrees(a))
+    x = a / (np.pi / 2)
+    cl = cl - _L0 * (1 - x) ** closure_power - _L90 * x**closure_power  # lift closure
     return np.sign(alpha) * np.where(obtuse, -cl, cl), cd
 
 

@@ -83,6 +83,8 @@ class ControlSpace(eqx.Module):
         if u.shape != (self.size,):
             raise ValueError(f"control vector must have shape ({self.size},), got {u.shape}")
         lim = np.asarray(self.limits)
+        if np.all(np.isfinite(u)) and np.all((lim[:, 0] < u) & (u < lim[:, 1])):
+            return u
         for i, name in enumerate(self.names):
             unit, k = display_unit(self.units[i])
             if not np.isfinite(u[i]):

@@ -21,7 +21,6 @@ from __future__ import annotations
 import contextlib
 import functools
 
-import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -118,8 +117,7 @@ def averaged_wing_wrench(vehicle, p_left, p_right, phase, weight, v_b=None, w_b=
     return left + pair_wrench(vehicle.pairing, right)
 
 
-@eqx.filter_jit
-def _averaged_wrench_jit(vehicle, u, v_b, w_b, n_samples, method):
+def _averaged_wrench(vehicle, u, v_b, w_b, n_samples, method):
     return averaged_wrench_traced(vehicle, u, v_b, w_b, n_samples=n_samples, method=method)
 
 
@@ -143,8 +141,11 @@ def averaged_wrench(
     body motion (default: at rest, tethered).
     """
     u = checked_controls(vehicle, u)
-    return _averaged_wrench_jit(
-        vehicle, u, _opt(velocity_b), _opt(omega_b), int(n_samples), method
+    from flapjax.analysis import dispatch
+
+    return dispatch.call(
+        _averaged_wrench, vehicle, u, _opt(velocity_b), _opt(omega_b),
+        static=(int(n_samples), method),
     )
 
 

@@ -16,12 +16,12 @@ from __future__ import annotations
 
 import dataclasses
 
-import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
 
 from flapjax.aero.wrench import paired_state
+from flapjax.analysis import dispatch
 from flapjax.analysis.averaging import (
     DEFAULT_SAMPLES,
     _opt,
@@ -103,8 +103,7 @@ def effectiveness_traced(vehicle, u, v_b=None, w_b=None, *, n_samples, method="a
     return wrench0, matrix
 
 
-@eqx.filter_jit
-def _effectiveness_jit(vehicle, u, v_b, w_b, n_samples, method):
+def _effectiveness(vehicle, u, v_b, w_b, n_samples, method):
     return effectiveness_traced(vehicle, u, v_b, w_b, n_samples=n_samples, method=method)
 
 
@@ -114,8 +113,9 @@ def control_effectiveness(
 ) -> Effectiveness:
     """Control-effectiveness matrix ``∂⟨F, M⟩/∂u`` (6 × n_inputs) at ``u0`` (default nominal)."""
     u = checked_controls(vehicle, u0)
-    wrench0, matrix = _effectiveness_jit(
-        vehicle, u, _opt(velocity_b), _opt(omega_b), int(n_samples), method
+    wrench0, matrix = dispatch.call(
+        _effectiveness, vehicle, u, _opt(velocity_b), _opt(omega_b),
+        static=(int(n_samples), method),
     )
     c = vehicle.controls
     return Effectiveness(
