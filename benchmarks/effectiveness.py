@@ -23,19 +23,10 @@ sys.path.insert(0, os.path.dirname(__file__))
 
 import jax  # noqa: E402
 from numpy_baseline import NumpyHawkmoth  # noqa: E402
+from timing import best_of  # noqa: E402
 
 import flapjax  # noqa: E402
 from flapjax.analysis.averaging import rule_for  # noqa: E402
-
-
-def best_of(fn, repeat=5, number=1):
-    times = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        for _ in range(number):
-            jax.block_until_ready(fn())
-        times.append((time.perf_counter() - t0) / number)
-    return min(times)
 
 
 def main():

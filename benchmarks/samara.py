@@ -18,20 +18,12 @@ import time
 
 import jax
 import numpy as np
+from timing import best_of
 
 from flapjax.vehicle import GRAVITY
 from flapjax.vehicles import samara
 
 I_CROSS = np.array([[0.0, 1.0], [-1.0, 0.0]])
-
-
-def best_of(fn, repeat=5):
-    times = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        jax.block_until_ready(fn())
-        times.append(time.perf_counter() - t0)
-    return min(times)
 
 
 def grid_points(base, xs, ys):

@@ -20,7 +20,6 @@ from __future__ import annotations
 import argparse
 import os
 import sys
-import time
 
 import numpy as np
 
@@ -30,26 +29,12 @@ import jax  # noqa: E402
 import jax.numpy as jnp  # noqa: E402
 import scipy.optimize  # noqa: E402
 from numpy_baseline import NumpyHawkmoth  # noqa: E402
+from timing import best_of, timed_first  # noqa: E402
 
 import flapjax  # noqa: E402
 from flapjax.analysis.averaging import rule_for  # noqa: E402
 from flapjax.analysis.linearize import averaged_vector_field  # noqa: E402
 from flapjax.analysis.trim import make_problem, trim_batch, trim_residual  # noqa: E402
-
-
-def best_of(fn, repeat=5):
-    times = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        jax.block_until_ready(fn())
-        times.append(time.perf_counter() - t0)
-    return min(times)
-
-
-def timed_first(fn):
-    t0 = time.perf_counter()
-    out = jax.block_until_ready(fn())
-    return time.perf_counter() - t0, out
 
 
 def scipy_trim(residual, x0, weight, length):

@@ -19,6 +19,12 @@ def hawkmoth():
 
 
 @pytest.fixture(scope="session")
+def trim(hawkmoth):
+    """The hawkmoth's default hover trim."""
+    return flapjax.hover_trim(hawkmoth)
+
+
+@pytest.fixture(scope="session")
 def hawkmoth20():
     return flapjax.vehicle("hawkmoth", n_strips=20)
 

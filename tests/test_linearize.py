@@ -25,11 +25,6 @@ from flapjax.frames import skew
 
 
 @pytest.fixture(scope="module")
-def trim(hawkmoth):
-    return flapjax.hover_trim(hawkmoth)
-
-
-@pytest.fixture(scope="module")
 def model(hawkmoth, trim):
     return flapjax.linearize(hawkmoth, trim)
 

@@ -20,11 +20,6 @@ from flapjax.vehicles.hawkmoth import passive_pitch_vehicle
 
 
 @pytest.fixture(scope="module")
-def trim(hawkmoth):
-    return flapjax.hover_trim(hawkmoth)
-
-
-@pytest.fixture(scope="module")
 def comparison(hawkmoth, trim):
     return flapjax.compare_averaging(hawkmoth, trim)
 

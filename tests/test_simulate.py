@@ -5,7 +5,6 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-import flapjax
 from flapjax.analysis.periodic import periodic_orbit
 from flapjax.simulate import (
     IntegrationError,
@@ -25,11 +24,6 @@ class Oscillator(eqx.Module):
 
     def __call__(self, t, y, u):
         return jnp.stack([y[1], -self.omega**2 * y[0] + u[0]])
-
-
-@pytest.fixture(scope="module")
-def trim(hawkmoth):
-    return flapjax.hover_trim(hawkmoth)
 
 
 def test_custom_model_exact_solution_and_progress():

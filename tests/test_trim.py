@@ -11,11 +11,6 @@ import flapjax
 from flapjax.analysis.trim import TrimError, hover_trim, trim_batch, trim_residual
 
 
-@pytest.fixture(scope="module")
-def trim(hawkmoth):
-    return hover_trim(hawkmoth)
-
-
 def world_force(v, r):
     w = np.asarray(flapjax.averaged_wrench(v, r.u, n_samples=r.n_samples))
     return np.asarray(r.attitude_wb) @ w[:3], w[3:]
