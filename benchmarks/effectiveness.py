@@ -33,7 +33,8 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--points", type=int, default=10_000)
     ap.add_argument("--baseline-points", type=int, default=100)
-    ap.add_argument("--chunk", type=int, default=256)
+    ap.add_argument("--chunk", type=int, default=None,
+                    help="rows per vectorised step (default: flapjax's, 1 on CPU)")
     args = ap.parse_args()
 
     v = flapjax.vehicle("hawkmoth", n_strips=20)
@@ -71,7 +72,7 @@ def main():
     lo, hi = np.asarray(v.controls.ranges).T
     us = rng.uniform(lo, hi, (args.points, u0.size))
     t0 = time.perf_counter()
-    flapjax.sweep_batch(v, us[: args.chunk], n, chunk=args.chunk, method=method)
+    flapjax.sweep_batch(v, us[:256], n, chunk=args.chunk, method=method)
     compile_sweep = time.perf_counter() - t0
     t_sweep = best_of(lambda: flapjax.sweep_batch(v, us, n, chunk=args.chunk, method=method),
                       repeat=2)
@@ -85,7 +86,7 @@ def main():
     print(f"  ratio                          {t_np_sweep * args.points / t_sweep:9.1f} x")
 
     ng = 64
-    flapjax.sweep_batch(v, us[: args.chunk], ng, chunk=args.chunk)
+    flapjax.sweep_batch(v, us[:256], ng, chunk=args.chunk)
     t_g = best_of(lambda: flapjax.sweep_batch(v, us, ng, chunk=args.chunk), repeat=2)
     flapjax.control_effectiveness(v, u0, ng)
     t_ge = best_of(lambda: flapjax.control_effectiveness(v, u0, ng).matrix, repeat=7, number=20)

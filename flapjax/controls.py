@@ -79,22 +79,35 @@ class ControlSpace(eqx.Module):
         Raises ``ValueError`` naming the input and value for a wrong length, a
         non-finite entry, or a value outside the input's physical limits.
         """
-        u = np.asarray(u, dtype=float)
-        if u.shape != (self.size,):
-            raise ValueError(f"control vector must have shape ({self.size},), got {u.shape}")
-        lim = np.asarray(self.limits)
-        if np.all(np.isfinite(u)) and np.all((lim[:, 0] < u) & (u < lim[:, 1])):
-            return u
-        for i, name in enumerate(self.names):
-            unit, k = display_unit(self.units[i])
-            if not np.isfinite(u[i]):
-                raise ValueError(f"input {name} must be finite, got {u[i]}")
-            if not lim[i, 0] < u[i] < lim[i, 1]:
-                raise ValueError(
-                    f"input {name} = {u[i] * k:.6g} {unit} is outside what the model can "
-                    f"represent ({lim[i, 0] * k:.6g} < {name} < {lim[i, 1] * k:.6g} {unit})"
-                )
+        return check_controls(self, u)
+
+
+def check_controls(space: ControlSpace, u) -> np.ndarray:
+    """:meth:`ControlSpace.check` for one vector ``(n,)`` or a grid ``(m, n)``.
+
+    The error names the input, its value and, for a grid, the first bad row.
+    """
+    u = np.asarray(u, dtype=float)
+    n = len(space.names)
+    if u.ndim not in (1, 2) or u.shape[-1] != n:
+        want = f"({n},)" if u.ndim < 2 else f"(m, {n})"
+        raise ValueError(f"control vector must have shape {want}, got {u.shape}")
+    lim = np.asarray(space.limits)
+    ok = np.isfinite(u) & (lim[:, 0] < u) & (u < lim[:, 1])
+    if ok.all():
         return u
+    row = 0 if u.ndim == 1 else int(np.flatnonzero(~ok.all(axis=1))[0])
+    values = u if u.ndim == 1 else u[row]
+    where = "" if u.ndim == 1 else f"row {row} of the control grid: "
+    i = int(np.flatnonzero(~ok.reshape(-1, n)[row])[0])
+    name, value = space.names[i], values[i]
+    if not np.isfinite(value):
+        raise ValueError(f"{where}input {name} must be finite, got {value}")
+    unit, k = display_unit(space.units[i])
+    raise ValueError(
+        f"{where}input {name} = {value * k:.6g} {unit} is outside what the model can "
+        f"represent ({lim[i, 0] * k:.6g} < {name} < {lim[i, 1] * k:.6g} {unit})"
+    )
 
 
 def symmetric_antisymmetric(

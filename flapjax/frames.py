@@ -98,9 +98,15 @@ def rot_z(angle):
 
 def wing_rotation_sg(stroke, deviation, pitch):
     """``R_sg = Rz(-φ) Rx(θ) Ry(-α - π/2)`` of the left wing (rad), in closed form."""
-    c_p, s_p = jnp.cos(stroke), -jnp.sin(stroke)  # of -φ
-    c_t, s_t = jnp.cos(deviation), jnp.sin(deviation)
-    c_b, s_b = -jnp.sin(pitch), -jnp.cos(pitch)  # of β = -α - π/2
+    angles = jnp.stack([stroke, deviation, pitch])
+    return wing_rotation_sg_trig(jnp.cos(angles), jnp.sin(angles))
+
+
+def wing_rotation_sg_trig(cos_a, sin_a):
+    """:func:`wing_rotation_sg` from ``cos`` and ``sin`` of ``(φ, θ, α)`` (leading axis 3)."""
+    c_p, s_p = cos_a[0], -sin_a[0]  # of -φ
+    c_t, s_t = cos_a[1], sin_a[1]
+    c_b, s_b = -sin_a[2], -cos_a[2]  # of β = -α - π/2
     # rows of Rx(θ) Ry(β); Rz(-φ) then mixes rows 0 and 1 (entrywise: works on arrays)
     r0 = (c_b, 0.0 * c_b, s_b)
     r1 = (s_t * s_b, c_t + 0.0 * c_b, -s_t * c_b)

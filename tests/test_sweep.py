@@ -53,10 +53,13 @@ def test_bad_grid_rows_are_named(hawkmoth):
     us[2, 0] = np.nan
     with pytest.raises(ValueError, match="row 2 .*phi_amp must be finite"):
         flapjax.sweep_batch(hawkmoth, us)
+    us[1, hawkmoth.controls.index("alpha_amp")] = np.deg2rad(95.0)  # first bad row wins
+    with pytest.raises(ValueError, match="row 1 .*alpha_amp = 95 deg is outside"):
+        flapjax.sweep_batch(hawkmoth, us)
     with pytest.raises(ValueError, match="shape"):
         flapjax.sweep_batch(hawkmoth, us[:, :5])
     with pytest.raises(ValueError, match="unknown sweep quantity"):
-        flapjax.sweep_batch(hawkmoth, us[:2], quantity="power")
+        flapjax.sweep_batch(hawkmoth, us[:1], quantity="power")
 
 
 def test_sharded_sweep_over_two_cpu_devices_matches():

@@ -26,6 +26,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from flapjax.aero.wrench import paired_state, stroke_wrench, to_body
+from flapjax.controls import check_controls
 from flapjax.frames import PAIR_PHASE, pair_wrench
 
 DEFAULT_SAMPLES = 128
@@ -121,13 +122,18 @@ def _averaged_wrench(vehicle, u, v_b, w_b, n_samples, method):
     return averaged_wrench_traced(vehicle, u, v_b, w_b, n_samples=n_samples, method=method)
 
 
-def checked_controls(vehicle, u):
-    """Nominal controls for ``None``; otherwise validated (concrete) or as is (traced)."""
+def concrete_controls(vehicle, u):
+    """Nominal controls for ``None``; otherwise validated (a NumPy array) or as is (traced)."""
     if u is None:
         return vehicle.controls.nominal
     if isinstance(u, jax.core.Tracer):
         return u
-    return jnp.asarray(vehicle.controls.check(u))
+    return check_controls(vehicle.controls, u)
+
+
+def checked_controls(vehicle, u):
+    """:func:`concrete_controls` as a JAX array."""
+    return jnp.asarray(concrete_controls(vehicle, u))
 
 
 def averaged_wrench(
@@ -140,7 +146,7 @@ def averaged_wrench(
     nominal controls; ``velocity_b`` (m/s) and ``omega_b`` (rad/s) give a steady
     body motion (default: at rest, tethered).
     """
-    u = checked_controls(vehicle, u)
+    u = concrete_controls(vehicle, u)
     from flapjax.analysis import dispatch
 
     return dispatch.call(

@@ -5,29 +5,64 @@ costs about as much as a small cycle average.  :func:`call` flattens the
 vehicle once per call, keys a cache of ``jax.jit`` functions on its tree
 structure and its non-array leaves (so static numbers such as the feathering
 sharpness stay compile-time constants, as the phase tables need), and passes
-only the array leaves as arguments.
+only the array leaves as arguments.  The flattening itself is remembered per
+vehicle object (vehicles are immutable), so a repeated call on the same vehicle
+costs one dictionary lookup before the jitted function runs.
 """
 
 from __future__ import annotations
+
+import weakref
 
 import jax
 import numpy as np
 
 _CACHE: dict = {}
+# id(vehicle) -> (weak reference, array leaves, structure key, {(fn, static): jitted});
+# an entry is used only while its weak reference still points at that very object
+_FLAT: dict = {}
+_FLAT_MAX = 256
 
 
 def _is_array(x) -> bool:
     return isinstance(x, (jax.Array, np.ndarray))
 
 
-def call(fn, vehicle, *args, static=()):
-    """``fn(vehicle, *args, *static)`` under ``jax.jit``; ``static`` must be hashable."""
+def _flatten(vehicle):
+    """``(array leaves, structure key, per-object jit table)`` of a vehicle."""
+    hit = _FLAT.get(id(vehicle))
+    if hit is not None and hit[0]() is vehicle:
+        return hit[1:]
     leaves, treedef = jax.tree_util.tree_flatten(vehicle)
     mask = tuple(_is_array(x) for x in leaves)
     consts = tuple(x for x, a in zip(leaves, mask, strict=True) if not a)
-    key = (fn, treedef, mask, consts, static)
+    arrays = [x for x, a in zip(leaves, mask, strict=True) if a]
+    structure = (treedef, mask, consts)
+    try:
+        ref = weakref.ref(vehicle)
+    except TypeError:  # not weak-referenceable: do not remember it
+        return arrays, structure, {}
+    if len(_FLAT) >= _FLAT_MAX:
+        _FLAT.clear()
+    _FLAT[id(vehicle)] = (ref, arrays, structure, {})
+    return arrays, structure, _FLAT[id(vehicle)][3]
+
+
+def call(fn, vehicle, *args, static=()):
+    """``fn(vehicle, *args, *static)`` under ``jax.jit``; ``static`` must be hashable."""
+    arrays, structure, mine = _flatten(vehicle)
+    jitted = mine.get((fn, static))
+    if jitted is None:
+        jitted = mine[(fn, static)] = _jitted(fn, structure, static)
+    return jitted(arrays, *args)
+
+
+def _jitted(fn, structure, static):
+    """The shared ``jax.jit`` of ``fn`` for one vehicle structure (compiled once per shape)."""
+    key = (fn, structure, static)
     jitted = _CACHE.get(key)
     if jitted is None:
+        treedef, mask, consts = structure
 
         def run(arrays, *a):
             it = iter(arrays)
@@ -36,4 +71,16 @@ def call(fn, vehicle, *args, static=()):
             return fn(jax.tree_util.tree_unflatten(treedef, full), *a, *static)
 
         jitted = _CACHE[key] = jax.jit(run)
-    return jitted([x for x, a in zip(leaves, mask, strict=True) if a], *args)
+    return jitted
+
+
+def default_chunk() -> int:
+    """Rows per vectorised step of a batched map (``jax.lax.map(..., batch_size=…)``).
+
+    1 on CPU: measured fastest there for cycle averages, effectiveness matrices
+    and trims (a vmapped chunk spreads the constant phase tables across the
+    chunk and splits XLA's fusions: 10,200 averages/s one at a time against
+    6,600/s in chunks of 256, hawkmoth, 256 samples); 256 on accelerators,
+    which need the width.
+    """
+    return 1 if jax.default_backend() == "cpu" else 256

@@ -26,7 +26,7 @@ from flapjax.analysis.averaging import (
     DEFAULT_SAMPLES,
     _opt,
     averaged_wing_wrench,
-    checked_controls,
+    concrete_controls,
     rule_for,
     second_wing_phase,
     side_average,
@@ -112,7 +112,7 @@ def control_effectiveness(
     method: str = "auto",
 ) -> Effectiveness:
     """Control-effectiveness matrix ``∂⟨F, M⟩/∂u`` (6 × n_inputs) at ``u0`` (default nominal)."""
-    u = checked_controls(vehicle, u0)
+    u = concrete_controls(vehicle, u0)
     wrench0, matrix = dispatch.call(
         _effectiveness, vehicle, u, _opt(velocity_b), _opt(omega_b),
         static=(int(n_samples), method),

@@ -5,6 +5,7 @@ array with ``jax.lax.map(..., batch_size=chunk)``: each chunk is vectorised by
 ``vmap`` and only one chunk's intermediates are alive at a time, so memory is
 bounded whatever ``m`` (measured: a plain ``vmap`` of 10⁴ blade-element
 Jacobians asked XLA for 17 GB; chunks of a few hundred stay well under 1 GB).
+On CPU the default chunk is a single row, the fastest there.
 With several devices the rows are split across them by ``jax.shard_map`` and
 each device maps its own share in chunks.  :func:`sweep` is the one-input
 version along a named input with the others at nominal.
@@ -12,16 +13,14 @@ version along a named input with the others at nominal.
 
 from __future__ import annotations
 
-import equinox as eqx
 import jax
-import jax.numpy as jnp
 import numpy as np
 from jax.sharding import PartitionSpec
 
+from flapjax.analysis import dispatch
 from flapjax.analysis.averaging import DEFAULT_SAMPLES, averaged_wrench_traced
 from flapjax.analysis.effectiveness import effectiveness_traced
-
-DEFAULT_CHUNK = 256
+from flapjax.controls import check_controls
 
 
 def _wrench_fn(vehicle, n_samples, method):
@@ -32,19 +31,20 @@ def _effectiveness_fn(vehicle, n_samples, method):
     return lambda u: effectiveness_traced(vehicle, u, n_samples=n_samples, method=method)[1]
 
 
-@eqx.filter_jit
-def _mapped(fn, us, chunk):
-    return jax.lax.map(fn, us, batch_size=chunk)
+_MAKERS = {"wrench": _wrench_fn, "effectiveness": _effectiveness_fn}
 
 
-def _sharded(fn, us, chunk, devices):
+def _map_rows(vehicle, us, quantity, n_samples, method, chunk, devices):
+    """``quantity`` of every row of ``us`` in chunks; over ``devices`` when there are several."""
+    fn = _MAKERS[quantity](vehicle, n_samples, method)
+    if len(devices) < 2:
+        return jax.lax.map(fn, us, batch_size=chunk)
     mesh = jax.make_mesh((len(devices),), ("batch",), devices=devices,
                          axis_types=(jax.sharding.AxisType.Auto,))
-    body = jax.shard_map(
+    return jax.shard_map(
         lambda x: jax.lax.map(fn, x, batch_size=chunk),
         mesh=mesh, in_specs=PartitionSpec("batch"), out_specs=PartitionSpec("batch"),
-    )
-    return eqx.filter_jit(body)(us)
+    )(us)
 
 
 def check_grid(vehicle, us) -> np.ndarray:
@@ -53,42 +53,38 @@ def check_grid(vehicle, us) -> np.ndarray:
     n = vehicle.controls.size
     if us.ndim != 2 or us.shape[1] != n:
         raise ValueError(f"control grid must have shape (m, {n}), got {us.shape}")
-    for k, row in enumerate(us):
-        try:
-            vehicle.controls.check(row)
-        except ValueError as err:
-            raise ValueError(f"row {k} of the control grid: {err}") from None
-    return us
+    return check_controls(vehicle.controls, us)
 
 
 def sweep_batch(
-    vehicle, us, n_samples: int = DEFAULT_SAMPLES, *, chunk: int = DEFAULT_CHUNK,
+    vehicle, us, n_samples: int = DEFAULT_SAMPLES, *, chunk: int | None = None,
     quantity: str = "wrench", method: str = "auto", devices=None, progress=None,
 ):
     """``quantity`` ("wrench" → (m, 6), "effectiveness" → (m, 6, n)) for each control row.
 
+    ``chunk``: rows per vectorised step (default
+    :func:`~flapjax.analysis.dispatch.default_chunk`: 1 on CPU, 256 on accelerators).
     ``devices``: a list of JAX devices to shard the rows over (default: one).
     ``progress``: optional callable ``progress(done, total)``; the grid is then
     evaluated in blocks so the caller can report.
     """
     us = check_grid(vehicle, us)
-    makers = {"wrench": _wrench_fn, "effectiveness": _effectiveness_fn}
-    if quantity not in makers:
-        raise ValueError(f"unknown sweep quantity {quantity!r}; use one of {', '.join(makers)}")
+    if quantity not in _MAKERS:
+        raise ValueError(f"unknown sweep quantity {quantity!r}; use one of {', '.join(_MAKERS)}")
+    chunk = dispatch.default_chunk() if chunk is None else int(chunk)
     if chunk < 1:
         raise ValueError(f"chunk must be ≥ 1, got {chunk}")
-    fn = makers[quantity](vehicle, int(n_samples), method)
-    n_dev = 1 if not devices else len(devices)
+    devices = tuple(devices or ())
+    n_dev = max(len(devices), 1)
     block = us.shape[0] if progress is None else max(chunk * n_dev * 8, chunk * n_dev)
     out = []
     for start in range(0, us.shape[0], block):
         part = us[start:start + block]
         pad = (-part.shape[0]) % (n_dev * min(chunk, part.shape[0]))
         padded = np.concatenate([part, np.repeat(part[-1:], pad, axis=0)]) if pad else part
-        if n_dev > 1:
-            res = _sharded(fn, jnp.asarray(padded), min(chunk, padded.shape[0] // n_dev), devices)
-        else:
-            res = _mapped(fn, jnp.asarray(padded), min(chunk, padded.shape[0]))
+        per_device = min(chunk, padded.shape[0] // n_dev)
+        res = dispatch.call(_map_rows, vehicle, padded,
+                            static=(quantity, int(n_samples), method, per_device, devices))
         out.append(np.asarray(res)[: part.shape[0]])
         if progress is not None:
             progress(min(start + block, us.shape[0]), us.shape[0])

@@ -45,6 +45,7 @@ import jax.numpy as jnp
 import numpy as np
 import optimistix as optx
 
+from flapjax.analysis import dispatch
 from flapjax.analysis.averaging import DEFAULT_SAMPLES, averaged_wrench_traced, checked_controls
 from flapjax.analysis.effectiveness import WRENCH_NAMES, WRENCH_UNITS
 from flapjax.controls import display_unit
@@ -454,8 +455,8 @@ def trim_batch(vehicle, masses=None, *, free=None, u0=None, chunk: int | None = 
     The batch runs as ``jax.lax.map`` over chunks of ``chunk`` members, each
     chunk vmapped (a vmapped Newton loop runs until its slowest member is
     done, and one huge vmap keeps every member's intermediates alive).
-    Default ``chunk``: 1 on CPU (measured fastest there: 6 ms per trim against
-    10 ms in chunks of 64), 256 on accelerators.  The
+    Default ``chunk``: :func:`flapjax.analysis.dispatch.default_chunk` (1 on
+    CPU, measured fastest there: 6 ms per trim against 10 ms in chunks of 64).  The
     same results as ``jax.vmap`` of :func:`hover_trim`.  Options as for
     :func:`hover_trim`; never raises for a failed member: check
     ``.converged`` (shape ``(n,)``).
@@ -464,7 +465,7 @@ def trim_batch(vehicle, masses=None, *, free=None, u0=None, chunk: int | None = 
     if masses.ndim != 1:
         raise ValueError(f"masses must be a 1-D array (kg), got shape {masses.shape}")
     if chunk is None:
-        chunk = 1 if jax.default_backend() == "cpu" else 256
+        chunk = dispatch.default_chunk()
     if int(chunk) < 1:
         raise ValueError(f"chunk must be ≥ 1, got {chunk!r}")
     u_base = checked_controls(vehicle, u0)

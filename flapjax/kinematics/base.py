@@ -29,7 +29,7 @@ import equinox as eqx
 import jax
 import jax.numpy as jnp
 
-from flapjax.frames import wing_rotation_sg
+from flapjax.frames import wing_rotation_sg_trig
 
 
 class WingMotion(eqx.Module):
@@ -52,10 +52,14 @@ def relative_omega_g(angles, rates):
     With ``β = -α - π/2``: ``Ω_g = (R_x R_y)ᵀ(-φ̇ e_z) + R_yᵀ(θ̇ e_x) - α̇ e_y``, i.e.
     ``(φ̇ cθ sβ + θ̇ cβ, -φ̇ sθ - α̇, -φ̇ cθ cβ + θ̇ sβ)``.
     """
-    theta, alpha = angles[1], angles[2]
+    return relative_omega_g_trig(jnp.cos(angles), jnp.sin(angles), rates)
+
+
+def relative_omega_g_trig(cos_a, sin_a, rates):
+    """:func:`relative_omega_g` from ``cos`` and ``sin`` of the angles ``(φ, θ, α)``."""
     dphi, dtheta, dalpha = rates[0], rates[1], rates[2]
-    c_t, s_t = jnp.cos(theta), jnp.sin(theta)
-    c_b, s_b = -jnp.sin(alpha), -jnp.cos(alpha)  # cos, sin of β = -α - π/2
+    c_t, s_t = cos_a[1], sin_a[1]
+    c_b, s_b = -sin_a[2], -cos_a[2]  # cos, sin of β = -α - π/2
     return jnp.stack(
         [
             dphi * c_t * s_b + dtheta * c_b,
@@ -107,10 +111,11 @@ class AbstractKinematics(eqx.Module):
         For an array of phases every leaf gains a trailing sample axis.
         """
         a, da, dda = self.angle_rates(phase, params)
-        w, dw = jax.jvp(relative_omega_g, (a, da), (da, dda))
-        # one evaluation of the trigonometry, shared by R_sg and Ω (the barrier keeps
-        # XLA from recomputing it inside every consumer)
-        r_sg, w = jax.lax.optimization_barrier((wing_rotation_sg(a[0], a[1], a[2]), w))
+        # one evaluation of the trigonometry, shared by R_sg, Ω and dΩ/dt (the barrier
+        # keeps XLA from recomputing it inside every consumer)
+        cos_a, sin_a = jax.lax.optimization_barrier((jnp.cos(a), jnp.sin(a)))
+        w, dw = jax.jvp(relative_omega_g_trig, (cos_a, sin_a, da), (-sin_a * da, cos_a * da, dda))
+        r_sg, w = jax.lax.optimization_barrier((wing_rotation_sg_trig(cos_a, sin_a), w))
         return WingMotion(r_sg, w, dw)
 
     def motion_at_time(self, t, params) -> WingMotion:
