@@ -75,7 +75,7 @@ def main():
     flapjax.sweep_batch(v, us[:256], n, chunk=args.chunk, method=method)
     compile_sweep = time.perf_counter() - t0
     t_sweep = best_of(lambda: flapjax.sweep_batch(v, us, n, chunk=args.chunk, method=method),
-                      repeat=2)
+                      repeat=3)
     nb = args.baseline_points
     t_np_sweep = best_of(lambda: [base.averaged_wrench(x) for x in us[:nb]], repeat=2) / nb
     print()
@@ -87,7 +87,7 @@ def main():
 
     ng = 64
     flapjax.sweep_batch(v, us[:256], ng, chunk=args.chunk)
-    t_g = best_of(lambda: flapjax.sweep_batch(v, us, ng, chunk=args.chunk), repeat=2)
+    t_g = best_of(lambda: flapjax.sweep_batch(v, us, ng, chunk=args.chunk), repeat=3)
     flapjax.control_effectiveness(v, u0, ng)
     t_ge = best_of(lambda: flapjax.control_effectiveness(v, u0, ng).matrix, repeat=7, number=20)
     print()

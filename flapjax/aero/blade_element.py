@@ -24,7 +24,8 @@ velocity ``v_i`` along ``−z_s``; the strip then moves relative to the air with
 
 Translational and rotational forces act at the centre of pressure
 (quarter chord unless the model gives ``x̂_cp(α)``), added mass at the half
-chord.  Functions return the force in G and the moment about the hinge in G.
+chord.  Functions return the force in G (its spanwise component ``F·y_g`` is
+zero: every force lies in the chordwise plane) and the moment about the hinge in G.
 
 The *factorised* path is exact when the body is at rest: then ``U_i = r_i û``,
 every strip sees the same α, and the span sums collapse onto planform moments
@@ -135,7 +136,7 @@ def strip_forces(wing: Wing, aero: AeroModel, m: WingMotion, hinge_v_s, w_s):
     else:
         f_rot = jnp.zeros_like(r)
     fn_cp = f_n + f_rot
-    force = jnp.stack([jnp.sum(f_c), 0.0 * jnp.sum(f_c), jnp.sum(fn_cp)])
+    force = jnp.stack([jnp.sum(f_c), jnp.zeros_like(jnp.sum(f_c)), jnp.sum(fn_cp)])
     moment = jnp.stack([jnp.sum(r * fn_cp), -jnp.sum(x_cp * fn_cp), -jnp.sum(r * f_c)])
     if aero.added_mass:
         x_h = (wing.pitch_axis - 0.5) * c
@@ -185,4 +186,4 @@ def factorised_forces(wing: Wing, aero: AeroModel, m: WingMotion):
         fz = fz + g * (k_c * s(0, 3) + k_r * s(1, 2))
         mx = mx + g * (k_c * s(1, 3) + k_r * s(2, 2))
         my = my - g * (wing.pitch_axis - 0.5) * (k_c * s(0, 4) + k_r * s(1, 3))
-    return jnp.stack([fx, 0.0 * fx, fz]), jnp.stack([mx, my, mz])
+    return jnp.stack([fx, jnp.zeros_like(fx), fz]), jnp.stack([mx, my, mz])

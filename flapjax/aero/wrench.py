@@ -34,6 +34,11 @@ def _rotate(r, v):
     return r[:, 0] * v[0] + r[:, 1] * v[1] + r[:, 2] * v[2]
 
 
+def _rotate_chordwise(r, v):
+    """``r @ v`` for a wing-frame force, whose spanwise component ``v[1]`` is zero."""
+    return r[:, 0] * v[0] + r[:, 2] * v[2]
+
+
 def stroke_wrench(vehicle, motion, v_b=None, w_b=None):
     """One sample: ``(F_s, M_s)`` of the left-wing formula, S frame, moment about the hinge."""
     if v_b is None and w_b is None and vehicle.aero.inflow is None:
@@ -45,7 +50,7 @@ def stroke_wrench(vehicle, motion, v_b=None, w_b=None):
         f_g, m_g = strip_forces(
             vehicle.wing, vehicle.aero, motion, hinge_v_s, vehicle.R_bs.T @ w_b
         )
-    return jnp.concatenate([_rotate(motion.R_sg, f_g), _rotate(motion.R_sg, m_g)])
+    return jnp.concatenate([_rotate_chordwise(motion.R_sg, f_g), _rotate(motion.R_sg, m_g)])
 
 
 def to_body(vehicle, w_s):
