@@ -40,12 +40,12 @@ def test_orbit_closes_and_floquet_table(comparison):
 
 @pytest.mark.slow
 def test_floquet_multipliers_match_finite_differences(hawkmoth, trim):
-    """jacfwd monodromy (64 Tsit5 steps per period) against central differences."""
+    """jacfwd monodromy (the default 256 Tsit5 steps per period) against central differences."""
     import diffrax
 
-    orbit = flapjax.periodic_orbit(hawkmoth, trim.u, steps=64)
+    orbit = flapjax.periodic_orbit(hawkmoth, trim.u, steps=256)
     dyn = flight_dynamics(hawkmoth, wing_inertia=True)
-    setup = flow_setup(diffrax.Tsit5(), steps=64)
+    setup = flow_setup(diffrax.Tsit5(), steps=256)
     y0, u = jnp.asarray(orbit.y0), jnp.asarray(orbit.u)
 
     @eqx.filter_jit
