@@ -1,4 +1,4 @@
-"""Hawkmoth *Manduca sexta* (Kim & Han; Kim & Han).
+"""Hawkmoth *Manduca sexta* (Kim & Han, control effectiveness by a multibody model).
 
 Published (Kim & Han): wing mass 48.33 mg, span R = 48.30 mm, mean chord
 18.09 mm, area 883.75 mm², r̂₂ = 0.51; body mass 1456.33 mg (wings included),
