@@ -42,7 +42,13 @@ full model for an axisymmetric body
 (``I_x = I_y = I_d``): the transverse angular momentum in the world frame is
 ``I_d ξ̇ + I_z Ω* I× ξ`` to first order.  In the spinning frame the same
 linearisation is time-invariant and its transverse eigenvalues are the
-reduced model's shifted by ``±iΩ*`` (equal real parts).
+reduced model's shifted by ``±iΩ*`` (equal real parts).  For the component
+model's far-from-axisymmetric rotor the two differ where it matters: at the
+nominal design the reduced model's slow pair is ``+0.153 ± 3.08i`` 1/s
+(passively unstable), the full model's ``−0.118 ± 21.67i`` in C (stable); with
+``J = (I_d, I_d, I_z)`` the full model reproduces the reduced real parts.  The
+reduced model's stability maps can therefore misjudge a two-bladed rotor near
+the boundary.
 """
 
 from __future__ import annotations
