@@ -178,6 +178,7 @@ def test_reduced_model_is_the_full_linearisation_for_axisymmetric_body(prm):
     _, ev_c = samara.full_linearisation(prm)
     print("reduced:", np.round(red, 3), "\nfull (component inertia):", np.round(ev_c, 3))
     assert np.max(ev_c.real) < 1e-12  # the two-blade rotor itself is passively stable
+    assert np.max(red.real) > 0.1  # while the axisymmetric reduced model calls it unstable
 
 
 def test_stability_map_and_figure(prm, tmp_path):
