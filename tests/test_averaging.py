@@ -68,3 +68,30 @@ def test_trapezoid_rule_is_spectral_for_a_smooth_integrand_in_forward_flight(haw
                    - ref).max() / np.abs(ref).max() for n in (16, 32, 64, 128)]
     assert errs[-1] < 1e-13  # observed 4e-3, 6e-5, 8e-9, 7e-16
     assert errs[2] < errs[1] ** 1.5 and errs[1] < errs[0] ** 1.5
+
+
+def test_jit_cache_follows_each_vehicle_object():
+    """Vehicles of one structure share a compiled function but never each other's arrays;
+    a collected vehicle leaves the per-object cache, and traced vehicles never enter it."""
+    import gc
+
+    import jax
+
+    from flapjax.analysis import dispatch
+
+    a = flapjax.vehicle("hawkmoth", rho=1.225)
+    b = flapjax.vehicle("hawkmoth", rho=2.45)
+    w_a = np.asarray(flapjax.averaged_wrench(a, None, 16))
+    w_b = np.asarray(flapjax.averaged_wrench(b, None, 16))
+    np.testing.assert_allclose(w_b, 2.0 * w_a, rtol=1e-12)  # every force ∝ ρ
+    np.testing.assert_allclose(flapjax.averaged_wrench(a, None, 16), w_a, rtol=0)
+    key = id(b)
+    assert key in dispatch._FLAT
+    del b
+    gc.collect()
+    assert key not in dispatch._FLAT
+    n = len(dispatch._FLAT)
+    lift = jax.jit(lambda rho: flapjax.averaged_wrench(a.replace(aero=eqx.tree_at(
+        lambda m: m.rho, a.aero, rho)), None, 16)[2])
+    np.testing.assert_allclose(lift(2.45), w_b[2], rtol=1e-12)
+    assert len(dispatch._FLAT) == n

@@ -38,14 +38,22 @@ def _flatten(vehicle):
     consts = tuple(x for x, a in zip(leaves, mask, strict=True) if not a)
     arrays = [x for x, a in zip(leaves, mask, strict=True) if a]
     structure = (treedef, mask, consts)
+    if any(isinstance(x, jax.core.Tracer) for x in arrays):
+        return arrays, structure, {}  # a vehicle built inside a trace: never kept
+    key = id(vehicle)
+
+    def forget(dead):
+        if _FLAT.get(key, (None,))[0] is dead:
+            del _FLAT[key]
+
     try:
-        ref = weakref.ref(vehicle)
+        ref = weakref.ref(vehicle, forget)
     except TypeError:  # not weak-referenceable: do not remember it
         return arrays, structure, {}
     if len(_FLAT) >= _FLAT_MAX:
         _FLAT.clear()
-    _FLAT[id(vehicle)] = (ref, arrays, structure, {})
-    return arrays, structure, _FLAT[id(vehicle)][3]
+    _FLAT[key] = (ref, arrays, structure, {})
+    return arrays, structure, _FLAT[key][3]
 
 
 def call(fn, vehicle, *args, static=()):
