@@ -50,9 +50,8 @@ def _map_rows(vehicle, us, quantity, n_samples, method, chunk, devices):
 def check_grid(vehicle, us) -> np.ndarray:
     """Validate a concrete ``(m, n)`` control grid, naming the first bad row."""
     us = np.asarray(us, dtype=float)
-    n = vehicle.controls.size
-    if us.ndim != 2 or us.shape[1] != n:
-        raise ValueError(f"control grid must have shape (m, {n}), got {us.shape}")
+    if us.ndim != 2:  # a single vector would pass check_controls
+        raise ValueError(f"control grid must have shape (m, {vehicle.controls.size}), got {us.shape}")
     return check_controls(vehicle.controls, us)
 
 

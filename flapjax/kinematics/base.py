@@ -69,6 +69,17 @@ def relative_omega_g_trig(cos_a, sin_a, rates):
     )
 
 
+def motion_from_angles(angles, rates, accelerations) -> WingMotion:
+    """:class:`WingMotion` from ``(φ, θ, α)`` and their first and second time derivatives."""
+    # one evaluation of the trigonometry, shared by R_sg, Ω and dΩ/dt (the barrier
+    # keeps XLA from recomputing it inside every consumer)
+    cos_a, sin_a = jax.lax.optimization_barrier((jnp.cos(angles), jnp.sin(angles)))
+    w, dw = jax.jvp(relative_omega_g_trig, (cos_a, sin_a, rates),
+                    (-sin_a * rates, cos_a * rates, accelerations))
+    r_sg, w = jax.lax.optimization_barrier((wing_rotation_sg_trig(cos_a, sin_a), w))
+    return WingMotion(r_sg, w, dw)
+
+
 class AbstractKinematics(eqx.Module):
     param_names: ClassVar[tuple[str, ...]] = ()
     reversal_phases: ClassVar[tuple[float, ...] | None] = None
@@ -110,13 +121,7 @@ class AbstractKinematics(eqx.Module):
 
         For an array of phases every leaf gains a trailing sample axis.
         """
-        a, da, dda = self.angle_rates(phase, params)
-        # one evaluation of the trigonometry, shared by R_sg, Ω and dΩ/dt (the barrier
-        # keeps XLA from recomputing it inside every consumer)
-        cos_a, sin_a = jax.lax.optimization_barrier((jnp.cos(a), jnp.sin(a)))
-        w, dw = jax.jvp(relative_omega_g_trig, (cos_a, sin_a, da), (-sin_a * da, cos_a * da, dda))
-        r_sg, w = jax.lax.optimization_barrier((wing_rotation_sg_trig(cos_a, sin_a), w))
-        return WingMotion(r_sg, w, dw)
+        return motion_from_angles(*self.angle_rates(phase, params))
 
     def motion_at_time(self, t, params) -> WingMotion:
         """:meth:`motion` at time ``t`` (s)."""

@@ -39,9 +39,8 @@ import jax.numpy as jnp
 import optimistix as optx
 
 from flapjax.aero.blade_element import AeroModel, factorised_forces
-from flapjax.frames import wing_rotation_sg
 from flapjax.geometry.planform import Wing
-from flapjax.kinematics.base import AbstractKinematics, WingMotion, relative_omega_g
+from flapjax.kinematics.base import AbstractKinematics, WingMotion, motion_from_angles
 
 
 class PassivePitchKinematics(AbstractKinematics):
@@ -85,8 +84,7 @@ class PassivePitchKinematics(AbstractKinematics):
         a = jnp.stack([phi, theta, z[0]])
         da = jnp.stack([dphi, dtheta, z[1]])
         dda = jnp.stack([ddphi, ddtheta, ddalpha])
-        w, dw = jax.jvp(relative_omega_g, (a, da), (da, dda))
-        return WingMotion(wing_rotation_sg(a[0], a[1], a[2]), w, dw)
+        return motion_from_angles(a, da, dda)
 
     def pitch_acceleration(self, t, z, params):
         """``α̈`` (rad/s²) of the tethered wing (module docstring)."""
