@@ -7,7 +7,11 @@ Frames (all right-handed, SI units, radians)
 ``B`` body
     Origin at the vehicle's centre of mass; x forward (head), y left, z up
     (dorsal).  A wrench ``(F, M)`` is force and moment about the CoM in B,
-    always ordered ``Fx, Fy, Fz, Mx, My, Mz``.
+    always ordered ``Fx, Fy, Fz, Mx, My, Mz``.  A preset states which body axes
+    it uses (``Vehicle.body_axes``): the hawkmoth's, as in its publication, are
+    parallel to the stroke plane (z along the stroke-plane normal), not to the
+    anatomical long axis; ``Vehicle.in_body_axes`` re-expresses a vehicle in
+    other axes.
 ``S`` stroke plane (one per wing, fixed to the body)
     For the *left* wing: ``x_s`` the forward stroke direction, ``y_s`` left,
     ``z_s`` the stroke-plane normal.  ``R_bs`` maps S into B; a body-fixed
@@ -38,7 +42,7 @@ Euler angles (only at the edges: presets, CLI, plots) are ZYX:
 about the axes of this frame convention.  Because y points left and z up,
 **positive pitch is nose-down** and **positive roll lifts the left wing** (right
 wing down).  Presets name nose-up angles explicitly
-(``body_angle_deg``) and convert.
+(``body_axis_angle_deg``) and convert.
 
 Wing pairs
 ----------

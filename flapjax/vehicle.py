@@ -46,6 +46,8 @@ class Vehicle(eqx.Module):
     # ``wrench(vehicle, t, u, v_b, w_b)`` and ``averaged_wrench(vehicle, u, v_b, w_b)``,
     # both (6,) in B about the CoM
     thrusters: eqx.Module | None = None
+    # which body axes the wrench, inertia and hinge are expressed in (stated in reports)
+    body_axes: str = eqx.field(static=True, default="body axes (x forward, y left, z up)")
 
     @property
     def weight(self):
@@ -71,6 +73,33 @@ class Vehicle(eqx.Module):
         if not (np.isfinite(f) and f > 0):
             raise ValueError(f"{self.name}: flapping frequency must be positive, got {f} Hz")
         return self
+
+    def in_body_axes(self, R_nb, body_axes: str | None = None) -> Vehicle:
+        """The same physical vehicle described in new body axes N, ``v_n = R_nb v_b``.
+
+        Inertia, hinge, stroke-plane frame and hover attitude are re-expressed;
+        nothing physical moves.  ``R_nb`` must be a rotation about ``y_b`` so the
+        mirror plane (body x–z) of a mirrored pair stays the mirror plane.
+        """
+        R = np.asarray(R_nb, dtype=float)
+        if R.shape != (3, 3) or not np.allclose(R @ R.T, np.eye(3), atol=1e-12) or not (
+            np.linalg.det(R) > 0
+        ):
+            raise ValueError(f"R_nb must be a proper rotation matrix (3, 3), got {R.tolist()}")
+        if not np.allclose(R[1], [0.0, 1.0, 0.0], atol=1e-12):
+            raise ValueError(f"R_nb must be a rotation about y_b (keeps the mirror plane), got {R.tolist()}")
+        if self.thrusters is not None:
+            raise ValueError(f"{self.name}: in_body_axes does not re-express thrusters")
+        R = jnp.asarray(R)
+        out = self.replace(
+            inertia_b=R @ self.inertia_b @ R.T, hinge_b=R @ self.hinge_b, R_bs=R @ self.R_bs,
+            attitude_wb=self.attitude_wb @ R.T,
+        )
+        if body_axes is None:
+            return out
+        import dataclasses
+
+        return dataclasses.replace(out, body_axes=body_axes)
 
     def replace(self, **fields) -> Vehicle:
         """A copy with top-level fields replaced (e.g. ``mass=2e-3``)."""

@@ -62,7 +62,10 @@ def test_trapezoid_rule_is_spectral_for_a_smooth_integrand_in_forward_flight(haw
     (thin plate) the integrand is analytic and the uniform rule converges exponentially.
     (Fits extended by flat-plate symmetry have kinks at 0° and 90°, met in forward flight.)"""
     v = eqx.tree_at(lambda v: v.aero.coefficients, hawkmoth, ThinPlate())
-    kw = dict(velocity_b=jnp.array([2.0, 0.0, 0.0]))
+    # 2 m/s along the body's long axis, 55° out of the stroke plane: the normal inflow never
+    # lets a strip's air speed vanish
+    tilt = np.radians(55.0)
+    kw = dict(velocity_b=2.0 * jnp.array([np.cos(tilt), 0.0, np.sin(tilt)]))
     ref = np.asarray(flapjax.averaged_wrench(v, n_samples=512, method="trapezoid", **kw))
     errs = [np.abs(np.asarray(flapjax.averaged_wrench(v, n_samples=n, method="trapezoid", **kw))
                    - ref).max() / np.abs(ref).max() for n in (16, 32, 64, 128)]

@@ -197,3 +197,30 @@ def test_cli_trim_linearize_and_report_section(hawkmoth, model, tmp_path, capsys
     assert {p.name for p in files} == {"trim.json", "stability_derivatives.json",
                                        "linear_model.json", "eigenvalues.png"}
     assert all(p.exists() for p in files) and "hover modes" in text
+
+
+def _sorted(z):
+    z = np.asarray(z)
+    return z[np.lexsort((np.round(z.imag, 9), np.round(z.real, 9)))]
+
+
+@pytest.mark.slow
+def test_change_of_body_axes_leaves_modes_and_floquet_multipliers_unchanged(hawkmoth, trim):
+    """The same physical hawkmoth in anatomical axes: same trim, eigenvalues, multipliers."""
+    from flapjax.frames import rot_y
+    from flapjax.vehicles.hawkmoth import DEFAULTS
+
+    R_ab = rot_y(np.radians(DEFAULTS["body_axis_angle_deg"]))  # stroke-plane axes → long axis
+    anatomical = hawkmoth.in_body_axes(R_ab, body_axes="anatomical body axes")
+    # not a relabelling: in the new axes the stroke plane is tilted and the inertia differs
+    np.testing.assert_allclose(anatomical.R_bs, R_ab, atol=1e-15)
+    assert abs(float(anatomical.inertia_b[0, 2] - hawkmoth.inertia_b[0, 2])) > 1e-8
+    trim_a = flapjax.hover_trim(anatomical)
+    np.testing.assert_allclose(trim_a.u, trim.u, rtol=0, atol=1e-11)
+    lam = _sorted(np.linalg.eigvals(flapjax.linearize(hawkmoth, trim).A))
+    lam_a = _sorted(np.linalg.eigvals(flapjax.linearize(anatomical, trim_a).A))
+    np.testing.assert_allclose(lam_a, lam, rtol=0, atol=1e-9 * np.abs(lam).max())
+    mu = _sorted(flapjax.periodic_orbit(hawkmoth, trim.u, wing_inertia=False, steps=64).multipliers)
+    mu_a = _sorted(flapjax.periodic_orbit(anatomical, trim.u, wing_inertia=False,
+                                          steps=64).multipliers)
+    np.testing.assert_allclose(mu_a, mu, rtol=0, atol=1e-8 * np.abs(mu).max())

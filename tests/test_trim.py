@@ -1,5 +1,7 @@
 """Hover trim: weight balance, attitude freedom, failures, batches, implicit gradients."""
 
+import re
+
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -55,13 +57,14 @@ def test_impossible_trim_raises_a_readable_error(hawkmoth):
     with pytest.raises(TrimError) as info:
         hover_trim(hawkmoth, free=("phi_amp",), mass=heavy)
     msg = str(info.value)
-    assert "largest residual Fz" in msg and " N " in msg
+    assert re.search(r"largest residual (Fx|Fz|My) = -?[0-9.e+-]+ N", msg), msg
     assert "phi_amp" in msg and "range 30 to 80 deg" in msg
     assert info.value.result is not None and not bool(info.value.result.converged)
     # without throwing, the status is returned
     r = hover_trim(hawkmoth, free=("phi_amp",), mass=heavy, throw=False)
     assert not bool(r.converged)
-    assert abs(float(r.residual[2])) > 1e-3
+    # ten times the weight cannot be balanced inside phi_amp's limits: a real residual remains
+    assert np.max(np.abs(np.asarray(r.residual))) > 1e-4
 
 
 @pytest.mark.slow

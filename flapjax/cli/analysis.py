@@ -78,7 +78,7 @@ def trim_text(v, r) -> str:
         head, rp.table(["free", "value", "unit", "range"], rows), "",
         "residual (body frame, about the CoM):", rp.wrench_table(r.residual), "",
         rp.table(["quantity", "value", "unit"],
-                 [("lift (world z)", float(f_w[2]) * 1e3, "mN"),
+                 [("lift (vertical force at the hover attitude)", float(f_w[2]) * 1e3, "mN"),
                   ("weight", float(v.weight) * 1e3, "mN")]),
     ])
 

@@ -77,12 +77,12 @@ def cmd_effectiveness(args):
     v = load_vehicle(args)
     eff = flapjax.control_effectiveness(v, n_samples=args.samples)
     if args.json:
-        print(json.dumps({"vehicle": v.name, **eff.to_dict()}, indent=2))
+        print(json.dumps({"vehicle": v.name, "frame": v.body_axes, **eff.to_dict()}, indent=2))
         return 0
     print(f"{v.name}: control effectiveness at nominal controls ({args.samples} samples/beat)")
     print(rp.effectiveness_table(eff))
     print()
-    print("averaged wrench at nominal (body frame, about the CoM):")
+    print(f"averaged wrench at nominal, about the CoM, in {v.body_axes}:")
     print(rp.wrench_table(eff.wrench0))
     return 0
 
@@ -123,6 +123,7 @@ def lift_and_weight(v, wrench_b) -> dict:
     """World-frame vertical force at the hover attitude beside the weight."""
     f_w = np.asarray(v.attitude_wb) @ np.asarray(wrench_b)[:3]
     return {
+        "wrench_frame": v.body_axes,
         "lift_N": float(f_w[2]),
         "horizontal_force_N": float(np.hypot(f_w[0], f_w[1])),
         "weight_N": float(v.weight),
@@ -148,7 +149,8 @@ def cmd_report(args):
     lw = lift_and_weight(v, eff.wrench0)
     files = {
         "matrix_csv": rp.write_text(out / "effectiveness.csv", rp.effectiveness_csv(eff)),
-        "matrix_json": rp.write_json(out / "effectiveness.json", {"vehicle": v.name, **eff.to_dict()}),
+        "matrix_json": rp.write_json(out / "effectiveness.json",
+                                     {"vehicle": v.name, "frame": v.body_axes, **eff.to_dict()}),
         "heatmap": rp.save_figure(rp.heatmap_figure(eff, f"{v.name}: control effectiveness"),
                                   out / "effectiveness.png"),
         "sweeps_figure": rp.save_figure(
@@ -177,11 +179,12 @@ def cmd_report(args):
         print(json.dumps(summary, indent=2))
         return 0
     print(f"{v.name}: report in {out}/")
+    print(f"control effectiveness at nominal controls, wrench about the CoM in {v.body_axes}:")
     print(rp.effectiveness_table(eff))
     print()
     print(rp.table(
         ["quantity", "value", "unit"],
-        [("nominal lift (world z)", lw["lift_N"] * 1e3, "mN"),
+        [("nominal lift (vertical force at the hover attitude)", lw["lift_N"] * 1e3, "mN"),
          ("weight", lw["weight_N"] * 1e3, "mN"),
          ("lift / weight", lw["lift_to_weight"], "-"),
          ("horizontal force", lw["horizontal_force_N"] * 1e3, "mN")],

@@ -17,13 +17,26 @@ Chosen here (not in the source; every value overridable):
   are unchanged to 0.01 mg;
 * wings hinged on the thorax's upper surface at its centre; for the centre of
   mass the wings count as point masses at their hinges.  This puts the hinge
-  ``hinge_b = (+9.99, 0, +3.90) mm`` from the CoM (see :func:`vehicle`; the
-  value is computed, not typed in);
-* hover attitude with the body axis 40° nose-up and the stroke plane inclined
-  15° to the horizontal (front edge down), typical of hovering *Manduca*: the
-  stroke plane is tilted 55° nose-down from the body x–y plane;
+  (+9.99, 0, +3.90) mm from the CoM along and above the long axis, which is
+  ``hinge_b = (+2.53, 0, +10.42) mm`` in the body axes below (see
+  :func:`vehicle`; the value is computed, not typed in);
+* the body's long axis inclined ``body_axis_angle_deg = 55°`` nose-up to the
+  stroke plane (hovering *Manduca* holds its body about 40° nose-up with the
+  stroke plane about 15° to the horizontal, front edge down);
 * pitch axis at the quarter chord (so ``C_rot = π/2``); β-distribution
   planform through Ellington's ``r̂₂ = 0.929 r̂₁^0.732``.
+
+Body axes (as the publication's Fig. 2): the body frame B is attached to the
+centre of mass and is *parallel to the stroke-plane frame* — ``x_b`` forward
+along the stroke plane, ``y_b`` left, ``z_b`` along the stroke-plane normal
+(``R_bs = 1``), so ``Fz`` is the lift and ``Fx`` the forward force.  In hover the
+stroke plane is horizontal (``stroke_plane_angle_deg = 0``; a positive value
+tips its front edge down, i.e. pitches the body nose-down).  The segments keep
+their physical layout along the long axis, which lies at ``body_axis_angle_deg``
+nose-up in B: the inertia tensor in B is therefore *not* diagonal (its x–z
+product of inertia is non-zero).  :meth:`flapjax.vehicle.Vehicle.in_body_axes`
+re-expresses the same physical vehicle in other body axes, e.g. the anatomical
+ones (``rot_y(body_axis_angle)``).
 """
 
 from __future__ import annotations
@@ -55,8 +68,8 @@ DEFAULTS = dict(
     abdomen_length=23.16e-3,
     tissue_density=1100.0,
     frequency=26.0,  # Hz
-    body_angle_deg=40.0,  # hover, nose-up
-    stroke_plane_angle_deg=15.0,  # to the horizontal in hover, front edge down
+    body_axis_angle_deg=55.0,  # long axis to the stroke plane, nose-up
+    stroke_plane_angle_deg=0.0,  # to the horizontal in hover, front edge down
     pitch_axis=0.25,
     rho=1.225,
 )
@@ -65,6 +78,7 @@ _SYM = ("phi_amp", "phi0", "alpha_amp", "alpha0", "theta_amp", "theta0")
 _NOMINAL_DEG = dict(phi_amp=55.0, alpha_amp=45.0)
 _RANGE_DEG = dict(phi_amp=(30.0, 80.0), alpha_amp=(20.0, 70.0))
 _LIMITS_DEG = dict(phi_amp=(-180.0, 180.0), alpha_amp=(-90.0, 90.0))
+BODY_AXES = "body axes parallel to the stroke plane (x forward, y left, z along its normal)"
 TRIM_FREE = ("phi_amp", "phi0", "alpha0")  # hover-trim inputs (flapjax.analysis.trim)
 
 
@@ -128,21 +142,24 @@ def vehicle(n_strips: int = 5, **overrides) -> Vehicle:
     wings_mass = 2 * p["wing_mass"]
     # wings as point masses at the hinges, both sides
     left = massprops.point_mass("wings", wings_mass, hinge_nose)
-    _, com, inertia = massprops.assemble([*parts, left])
-    hinge_b = hinge_nose - com
-    hinge_b[1] = 0.0
+    _, com, inertia_long = massprops.assemble([*parts, left])
+    hinge_long = hinge_nose - com
+    hinge_long[1] = 0.0
+    # long-axis coordinates → body axes parallel to the stroke plane
+    R_b_long = np.asarray(rot_y(-p["body_axis_angle_deg"] * DEG))
+    inertia = R_b_long @ inertia_long @ R_b_long.T
+    hinge_b = R_b_long @ hinge_long
     wing = beta_planform(
         p["wing_length"], p["wing_area"], p["r2_hat"], n_strips=n_strips,
         pitch_axis=p["pitch_axis"],
     )
-    tilt = (p["body_angle_deg"] + p["stroke_plane_angle_deg"]) * DEG
     return Vehicle(
         name="hawkmoth",
         mass=as_array(p["mass"]),
         inertia_b=as_array(inertia),
         hinge_b=as_array(hinge_b),
-        R_bs=as_array(rot_y(tilt)),
-        attitude_wb=as_array(euler_zyx_to_rotmat(0.0, -p["body_angle_deg"] * DEG, 0.0)),
+        R_bs=as_array(np.eye(3)),
+        attitude_wb=as_array(euler_zyx_to_rotmat(0.0, p["stroke_plane_angle_deg"] * DEG, 0.0)),
         wing=wing,
         kinematics=HarmonicKinematics(),
         aero=AeroModel(UsherwoodHawkmoth(), rho=p["rho"]),
@@ -150,6 +167,7 @@ def vehicle(n_strips: int = 5, **overrides) -> Vehicle:
             HarmonicKinematics.param_names, _inputs(), {"frequency": p["frequency"]}
         ),
         wing_mass=as_array(p["wing_mass"]),
+        body_axes=BODY_AXES,
     ).check()
 
 
