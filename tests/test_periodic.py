@@ -152,3 +152,10 @@ def test_effectiveness_through_steady_state(passive):
     err = np.abs(m - fd) / row
     print("max error / row scale:", err.max())
     assert err.max() < 1e-6
+
+
+@pytest.mark.slow
+def test_floquet_multipliers_unchanged(comparison):
+    import regression
+
+    regression.assert_matches(regression.floquet_values(comparison))

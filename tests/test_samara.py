@@ -299,3 +299,10 @@ def test_bad_inputs_raise_clear_errors(samara_v, prm):
         ndi.NDIGains.from_poles(lateral_pole=0.0)
     with pytest.raises(ValueError, match="step"):
         ndi.lateral_step(prm, step=(0.2, np.nan))
+
+
+@pytest.mark.slow
+def test_ndi_step_metrics_unchanged(step_run):
+    import regression
+
+    regression.assert_matches(regression.ndi_values(step_run), rtol=regression.RTOL_ADAPTIVE)
