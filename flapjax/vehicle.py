@@ -23,6 +23,7 @@ from flapjax.aero.blade_element import AeroModel
 from flapjax.controls import ControlSpace
 from flapjax.geometry.planform import Wing
 from flapjax.kinematics.base import AbstractKinematics
+from flapjax.metadata import VehicleInfo
 
 GRAVITY = 9.81  # m/s²
 
@@ -46,8 +47,13 @@ class Vehicle(eqx.Module):
     # ``wrench(vehicle, t, u, v_b, w_b)`` and ``averaged_wrench(vehicle, u, v_b, w_b)``,
     # both (6,) in B about the CoM
     thrusters: eqx.Module | None = None
-    # which body axes the wrench, inertia and hinge are expressed in (stated in reports)
-    body_axes: str = eqx.field(static=True, default="body axes (x forward, y left, z up)")
+    # static metadata: title, body axes, default trim and design inputs (flapjax.metadata)
+    info: VehicleInfo = eqx.field(static=True, default=VehicleInfo())
+
+    @property
+    def body_axes(self) -> str:
+        """Which body axes the wrench, inertia and hinges are expressed in."""
+        return self.info.body_axes
 
     @property
     def weight(self):
@@ -99,7 +105,7 @@ class Vehicle(eqx.Module):
             return out
         import dataclasses
 
-        return dataclasses.replace(out, body_axes=body_axes)
+        return dataclasses.replace(out, info=self.info.replace(body_axes=body_axes))
 
     def replace(self, **fields) -> Vehicle:
         """A copy with top-level fields replaced (e.g. ``mass=2e-3``)."""

@@ -50,6 +50,7 @@ from flapjax.frames import euler_zyx_to_rotmat, rot_y
 from flapjax.geometry import mass as massprops
 from flapjax.geometry.planform import beta_planform
 from flapjax.kinematics.harmonic import HarmonicKinematics
+from flapjax.metadata import VehicleInfo
 from flapjax.vehicle import Vehicle, as_array
 
 DEG = np.pi / 180.0
@@ -167,7 +168,7 @@ def vehicle(n_strips: int = 5, **overrides) -> Vehicle:
             HarmonicKinematics.param_names, _inputs(), {"frequency": p["frequency"]}
         ),
         wing_mass=as_array(p["wing_mass"]),
-        body_axes=BODY_AXES,
+        info=VehicleInfo(title=__doc__.splitlines()[0], body_axes=BODY_AXES, trim_inputs=TRIM_FREE),
     ).check()
 
 
