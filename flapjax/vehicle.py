@@ -1,19 +1,42 @@
-"""The :class:`Vehicle` pytree: body, wings, kinematics, aerodynamics, controls.
+"""A vehicle is an assembly of parts: a body, lifting surfaces, actuators, thrusters, controls.
 
-A vehicle carries one left :class:`~flapjax.geometry.planform.Wing`; the second
-wing is made from it by the vehicle's ``pairing`` — the mirror image about the
-body x–z plane for flappers, the blade turned by π about z for a rotor
-(:mod:`flapjax.frames`).
+:class:`Surface`
+    one lifting surface and how its partner is made: planform strips
+    (:class:`~flapjax.geometry.planform.Wing`), hinge point ``hinge_b`` and
+    stroke-plane frame ``R_bs`` on the body, a kinematics family, an aero
+    model, its mass (a thin plate spread over the strips,
+    :func:`flapjax.dynamics.wings.wing_mass_properties`) and its ``pairing``:
+    ``"mirror"`` (the second member is the mirror image about the body x–z
+    plane, flappers), ``"rotor"`` (turned by π about body z) or ``"none"``.
+    The surface's parameters are the slice ``params`` of the per-side
+    parameter vector of the control map.
+:class:`Vehicle`
+    the body (total mass, inertia about the CoM, hover attitude), a tuple of
+    surfaces, optional actuators (:mod:`flapjax.actuators`: parts with their
+    own states that drive a surface coordinate), an optional thruster
+    (:class:`AbstractThruster`), the :class:`~flapjax.controls.ControlSpace`
+    and static metadata :class:`~flapjax.metadata.VehicleInfo`.
+
+The control map gives one parameter vector per side,
+``p_first = A_left u + b_left`` and ``p_second = A_right u + b_right``: the
+concatenation of every surface's kinematic parameters (and actuator command
+parameters), each part reading its own slice.  All surfaces share the
+wingbeat frequency of the first.
+
 Every array leaf is differentiable (``vmap`` over a batch of vehicles works for
-design sweeps); names, switches and the strip count are static.
+design sweeps); names, switches, slices and the strip count are static.
 
-Units: SI throughout (kg, m, kg·m², rad).  ``hinge_b`` is the left hinge
-relative to the centre of mass in B; ``R_bs`` the left stroke-plane frame;
+Units: SI throughout (kg, m, kg·m², rad).  ``hinge_b`` is the first member's
+hinge relative to the centre of mass in B; ``R_bs`` its stroke-plane frame;
 ``attitude_wb`` the body attitude in hover (``R_wb``), used where gravity
-enters (trim, linearisation).
+enters (trim, linearisation).  ``inertia_b`` and the CoM count every surface
+as a point mass at its hinge (:mod:`flapjax.dynamics.wings`).
 """
 
 from __future__ import annotations
+
+import abc
+import dataclasses
 
 import equinox as eqx
 import jax.numpy as jnp
@@ -26,29 +49,91 @@ from flapjax.kinematics.base import AbstractKinematics
 from flapjax.metadata import VehicleInfo
 
 GRAVITY = 9.81  # m/s²
+PAIRINGS = ("mirror", "rotor", "none")
+
+
+class Surface(eqx.Module):
+    """One lifting surface (first member) and how its partner is made; SI units."""
+
+    planform: Wing
+    hinge_b: jnp.ndarray  # (3,) hinge relative to the CoM, B, m
+    R_bs: jnp.ndarray  # (3, 3) stroke plane → body
+    kinematics: AbstractKinematics
+    aero: AeroModel
+    mass: jnp.ndarray  # kg, each member
+    pairing: str = eqx.field(static=True, default="mirror")
+    params: tuple[int, int] | None = eqx.field(static=True, default=None)  # slice of p
+    name: str = eqx.field(static=True, default="wing")
+
+    def __check_init__(self):
+        if self.pairing not in PAIRINGS:
+            raise ValueError(f"surface {self.name}: pairing must be one of {PAIRINGS}, "
+                             f"got {self.pairing!r}")
+
+    @property
+    def paired(self) -> bool:
+        return self.pairing != "none"
+
+    def take(self, p):
+        """This surface's kinematic parameters from a side's parameter vector."""
+        return p if self.params is None else p[self.params[0]:self.params[1]]
+
+    def check(self, where: str) -> None:
+        self.planform.check(f"{where}.planform")
+        for field in ("hinge_b", "R_bs"):
+            if not np.all(np.isfinite(np.asarray(getattr(self, field)))):
+                raise ValueError(f"{where}.{field} must be finite, got {getattr(self, field)}")
+        mass = np.asarray(self.mass)
+        if not (np.isfinite(mass) and mass >= 0):
+            raise ValueError(f"{where}.mass must be finite and ≥ 0, got {mass} kg")
+        rho = float(self.aero.rho)
+        if not (np.isfinite(rho) and rho > 0):
+            raise ValueError(f"{where}: air density rho must be positive, got {rho} kg/m^3")
+
+
+class AbstractThruster(eqx.Module):
+    """A non-wing force generator (propellers …); wrenches (6,) in B about the CoM."""
+
+    @abc.abstractmethod
+    def wrench(self, vehicle, t, u, v_b=None, w_b=None):
+        """Instantaneous wrench at time ``t`` (s) for controls ``u``."""
+
+    @abc.abstractmethod
+    def averaged_wrench(self, vehicle, u, v_b=None, w_b=None):
+        """Cycle-averaged wrench for controls ``u``."""
 
 
 class Vehicle(eqx.Module):
     name: str = eqx.field(static=True)
     mass: jnp.ndarray  # total mass, kg
     inertia_b: jnp.ndarray  # (3, 3) about the CoM, kg·m²
-    hinge_b: jnp.ndarray  # (3,) left hinge relative to the CoM, m
-    R_bs: jnp.ndarray  # (3, 3) left stroke plane → body
     attitude_wb: jnp.ndarray  # (3, 3) hover attitude, body → world
-    wing: Wing
-    kinematics: AbstractKinematics
-    aero: AeroModel
+    surfaces: tuple[Surface, ...]
     controls: ControlSpace
-    wing_mass: jnp.ndarray = eqx.field(default_factory=lambda: jnp.asarray(0.0))  # kg, each
+    actuators: tuple = ()  # flapjax.actuators.AbstractActuator parts
+    thrusters: AbstractThruster | None = None
     gravity: float = GRAVITY
-    # how the second wing is made from the first: "mirror" (flappers) or "rotor"
-    pairing: str = eqx.field(static=True, default="mirror")
-    # optional non-wing force generators (propellers …): a Module with
-    # ``wrench(vehicle, t, u, v_b, w_b)`` and ``averaged_wrench(vehicle, u, v_b, w_b)``,
-    # both (6,) in B about the CoM
-    thrusters: eqx.Module | None = None
     # static metadata: title, body axes, default trim and design inputs (flapjax.metadata)
     info: VehicleInfo = eqx.field(static=True, default=VehicleInfo())
+
+    # --- the single-surface view (most analyses of a one-surface vehicle) --------------------
+
+    @property
+    def surface(self) -> Surface:
+        """The vehicle's only surface; ``ValueError`` for a multi-surface vehicle."""
+        if len(self.surfaces) != 1:
+            raise ValueError(f"{self.name} has {len(self.surfaces)} surfaces "
+                             f"({', '.join(s.name for s in self.surfaces)}); use vehicle.surfaces")
+        return self.surfaces[0]
+
+    wing = property(lambda self: self.surface.planform, doc="The only surface's planform.")
+    kinematics = property(lambda self: self.surfaces[0].kinematics,
+                          doc="The kinematics family of the first surface (it sets the frequency).")
+    aero = property(lambda self: self.surface.aero, doc="The only surface's aero model.")
+    hinge_b = property(lambda self: self.surface.hinge_b, doc="The only surface's hinge (B, m).")
+    R_bs = property(lambda self: self.surface.R_bs, doc="The only surface's stroke plane.")
+    pairing = property(lambda self: self.surface.pairing, doc="The only surface's pairing.")
+    wing_mass = property(lambda self: self.surface.mass, doc="The only surface's mass (kg).")
 
     @property
     def body_axes(self) -> str:
@@ -60,6 +145,22 @@ class Vehicle(eqx.Module):
         """Weight (N)."""
         return self.mass * self.gravity
 
+    @property
+    def reference_length(self):
+        """Longest surface tip radius from its hinge (m): the length scale of moments."""
+        return jnp.max(jnp.stack([s.planform.tip_radius for s in self.surfaces]))
+
+    @property
+    def mirrored(self) -> bool:
+        """Every surface mirror-paired and no thruster: left/right symmetry is available."""
+        return self.thrusters is None and all(s.pairing == "mirror" for s in self.surfaces)
+
+    def period(self, u):
+        """Wingbeat period (s) at controls ``u`` (every surface shares the first's frequency)."""
+        p_first, _ = self.controls.wing_params(u)
+        first = self.surfaces[0]
+        return first.kinematics.period(first.take(p_first))
+
     def check(self) -> Vehicle:
         """Raise ``ValueError`` naming the field for non-physical concrete values."""
         mass = np.asarray(self.mass)
@@ -68,14 +169,11 @@ class Vehicle(eqx.Module):
         inertia = np.asarray(self.inertia_b)
         if not np.all(np.isfinite(inertia)) or np.any(np.linalg.eigvalsh(inertia) <= 0):
             raise ValueError(f"{self.name}: inertia_b must be positive definite, got {inertia}")
-        if not np.all(np.isfinite(np.asarray(self.hinge_b))):
-            raise ValueError(f"{self.name}: hinge_b must be finite, got {self.hinge_b}")
-        rho = float(self.aero.rho)
-        if not (np.isfinite(rho) and rho > 0):
-            raise ValueError(f"{self.name}: air density rho must be positive, got {rho} kg/m^3")
-        self.wing.check(f"{self.name}.wing")
-        p_left, _ = self.controls.wing_params(self.controls.nominal)
-        f = float(self.kinematics.frequency(p_left))
+        if not self.surfaces:
+            raise ValueError(f"{self.name}: a vehicle needs at least one surface")
+        for s in self.surfaces:
+            s.check(f"{self.name}.{s.name}")
+        f = 1.0 / float(self.period(self.controls.nominal))
         if not (np.isfinite(f) and f > 0):
             raise ValueError(f"{self.name}: flapping frequency must be positive, got {f} Hz")
         return self
@@ -83,7 +181,7 @@ class Vehicle(eqx.Module):
     def in_body_axes(self, R_nb, body_axes: str | None = None) -> Vehicle:
         """The same physical vehicle described in new body axes N, ``v_n = R_nb v_b``.
 
-        Inertia, hinge, stroke-plane frame and hover attitude are re-expressed;
+        Inertia, hinges, stroke-plane frames and hover attitude are re-expressed;
         nothing physical moves.  ``R_nb`` must be a rotation about ``y_b`` so the
         mirror plane (body x–z) of a mirrored pair stays the mirror plane.
         """
@@ -97,18 +195,16 @@ class Vehicle(eqx.Module):
         if self.thrusters is not None:
             raise ValueError(f"{self.name}: in_body_axes does not re-express thrusters")
         R = jnp.asarray(R)
-        out = self.replace(
-            inertia_b=R @ self.inertia_b @ R.T, hinge_b=R @ self.hinge_b, R_bs=R @ self.R_bs,
-            attitude_wb=self.attitude_wb @ R.T,
-        )
+        surfaces = tuple(eqx.tree_at(lambda s: (s.hinge_b, s.R_bs), s, (R @ s.hinge_b, R @ s.R_bs))
+                         for s in self.surfaces)
+        out = eqx.tree_at(lambda v: (v.inertia_b, v.attitude_wb, v.surfaces), self,
+                          (R @ self.inertia_b @ R.T, self.attitude_wb @ R.T, surfaces))
         if body_axes is None:
             return out
-        import dataclasses
-
         return dataclasses.replace(out, info=self.info.replace(body_axes=body_axes))
 
     def replace(self, **fields) -> Vehicle:
-        """A copy with top-level fields replaced (e.g. ``mass=2e-3``)."""
+        """A copy with fields replaced (e.g. ``mass=2e-3``; ``aero=…`` of the only surface)."""
         names = list(fields)
         return eqx.tree_at(
             lambda v: [getattr(v, n) for n in names], self, [fields[n] for n in names]

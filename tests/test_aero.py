@@ -7,7 +7,7 @@ import pytest
 import flapjax
 from flapjax.aero import coefficients as co
 from flapjax.aero.blade_element import AeroModel, factorised_forces, strip_forces
-from flapjax.aero.wrench import wing_wrench
+from flapjax.aero.wrench import stroke_wrench, to_body
 from flapjax.geometry.planform import rectangular
 from flapjax.kinematics.harmonic import HarmonicKinematics
 
@@ -87,7 +87,9 @@ def test_single_strip_steady_translation_gives_analytic_lift(alpha_deg):
     v, p = _frozen_wing_vehicle(alpha_deg, model)
     speed = 3.0
     # the body flies forward: the wing (chord 90° - α from the stroke plane... ) sees -x air
-    w = wing_wrench(v, 0.0, p, v_b=jnp.array([speed, 0.0, 0.0]), w_b=jnp.zeros(3))
+    s = v.surface
+    motion = s.kinematics.motion_at_time(0.0, p)
+    w = to_body(s, stroke_wrench(s, motion, jnp.array([speed, 0.0, 0.0]), jnp.zeros(3)))
     # geometric angle of attack: chord at -α₀ from the normal → 90° - α_deg to the flow
     aoa = (90.0 - alpha_deg) * DEG
     cl, cd = model(aoa)

@@ -37,7 +37,7 @@ def test_body_only_mass_properties(hawkmoth):
     assert np.isclose(m_b, hawkmoth.mass - 2 * 48.33e-6)
     assert np.all(np.linalg.eigvalsh(np.asarray(i_b)) > 0)
     # lumping the wings back at the hinges restores the preset's CoM (the origin)
-    h1, h2 = wings.hinges(hawkmoth)
+    h1, h2 = wings.hinges(hawkmoth.surface)
     assert np.allclose(s_b + hawkmoth.wing_mass * (h1 + h2), 0.0, atol=1e-18)
 
 

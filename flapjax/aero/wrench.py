@@ -1,4 +1,4 @@
-"""Aerodynamic wrench of both wings about the CoM, in B.
+"""Aerodynamic wrench of every surface (both members) about the CoM, in B.
 
 Per sample, each wing's forces are summed in its wing frame G and rotated into
 its stroke-plane frame S (elementwise, no batched matrix products); the
@@ -8,11 +8,13 @@ stroke plane is fixed to the body, so the move to B about the CoM,
 
 is linear and is applied once, after any averaging.
 
-The first (left) wing is evaluated directly; the second is the first-wing
-formula evaluated in the paired world (body velocity and rate mapped by the
-vehicle's pairing, second-wing parameters, lagged by ``PAIR_PHASE``),
-then mapped back (:mod:`flapjax.frames`, "Wing pairs"), so left/right
-symmetry is exact to round-off for any body state.  A vehicle's optional
+Each surface's first member (the left wing) is evaluated directly; the
+second is the first-member formula evaluated in the paired world (body
+velocity and rate mapped by the surface's pairing, second-side parameters,
+lagged by ``PAIR_PHASE``), then mapped back (:mod:`flapjax.frames`, "Wing
+pairs"), so left/right symmetry is exact to round-off for any body state.
+:func:`both_members` is that assembly, written once: averages, their
+derivatives and the free-flight field all go through it.  A vehicle's optional
 ``thrusters`` (propellers and other non-wing force generators) add their own
 wrench.  ``v_b``/``w_b`` ``None`` means the body is at rest; then the
 exact factorised span integral is used (unless the aero model has an inflow
@@ -39,47 +41,68 @@ def _rotate_chordwise(r, v):
     return r[:, 0] * v[0] + r[:, 2] * v[2]
 
 
-def stroke_wrench(vehicle, motion, v_b=None, w_b=None):
-    """One sample: ``(F_s, M_s)`` of the left-wing formula, S frame, moment about the hinge."""
-    if v_b is None and w_b is None and vehicle.aero.inflow is None:
-        f_g, m_g = factorised_forces(vehicle.wing, vehicle.aero, motion)
+def stroke_wrench(surface, motion, v_b=None, w_b=None):
+    """One sample: ``(F_s, M_s)`` of the first-member formula, S frame, moment about the hinge."""
+    if v_b is None and w_b is None and surface.aero.inflow is None:
+        f_g, m_g = factorised_forces(surface.planform, surface.aero, motion)
     else:
         v_b = jnp.zeros(3) if v_b is None else v_b
         w_b = jnp.zeros(3) if w_b is None else w_b
-        hinge_v_s = vehicle.R_bs.T @ (v_b + jnp.cross(w_b, vehicle.hinge_b))
+        hinge_v_s = surface.R_bs.T @ (v_b + jnp.cross(w_b, surface.hinge_b))
         f_g, m_g = strip_forces(
-            vehicle.wing, vehicle.aero, motion, hinge_v_s, vehicle.R_bs.T @ w_b
+            surface.planform, surface.aero, motion, hinge_v_s, surface.R_bs.T @ w_b
         )
     return jnp.concatenate([_rotate_chordwise(motion.R_sg, f_g), _rotate(motion.R_sg, m_g)])
 
 
-def to_body(vehicle, w_s):
+def to_body(surface, w_s):
     """Stroke-plane wrench about the hinge (…, 6) → body wrench about the CoM (…, 6)."""
-    f_b = w_s[..., :3] @ vehicle.R_bs.T
-    m_b = jnp.cross(vehicle.hinge_b, f_b) + w_s[..., 3:] @ vehicle.R_bs.T
+    f_b = w_s[..., :3] @ surface.R_bs.T
+    m_b = jnp.cross(surface.hinge_b, f_b) + w_s[..., 3:] @ surface.R_bs.T
     return jnp.concatenate([f_b, m_b], axis=-1)
 
 
-def wing_wrench(vehicle, t, params, v_b=None, w_b=None):
-    """Wrench ``(Fx, Fy, Fz, Mx, My, Mz)`` (N, N·m) of the left-wing formula, B about CoM."""
-    motion = vehicle.kinematics.motion_at_time(t, params)
-    return to_body(vehicle, stroke_wrench(vehicle, motion, v_b, w_b))
-
-
-def paired_state(vehicle, v_b, w_b):
-    """Body velocity and rate as the second wing's formula sees them."""
-    mv = None if v_b is None else pair_vector(vehicle.pairing, v_b)
-    mw = None if w_b is None else pair_pseudovector(vehicle.pairing, w_b)
+def paired_state(pairing, v_b, w_b):
+    """Body velocity and rate as the second member's formula sees them."""
+    mv = None if v_b is None else pair_vector(pairing, v_b)
+    mw = None if w_b is None else pair_pseudovector(pairing, w_b)
     return mv, mw
 
 
+def both_members(surface, side, v_b=None, w_b=None):
+    """Sum over a surface's members of ``side(member, lag, v_b, w_b)`` (…, 6), in B.
+
+    ``side`` evaluates the first-member formula for member 0 or 1 with a phase
+    lag (cycles) and the body state as that member sees it; the second
+    member's result is mapped back by the pairing.
+    """
+    first = side(0, 0.0, v_b, w_b)
+    if not surface.paired:
+        return first
+    second = side(1, PAIR_PHASE[surface.pairing], *paired_state(surface.pairing, v_b, w_b))
+    return first + pair_wrench(surface.pairing, second)
+
+
+def surface_wrench(surface, t, params, frequency, v_b=None, w_b=None):
+    """Instantaneous wrench of one surface's two members at time ``t`` (s), B about the CoM.
+
+    ``params``: the two members' kinematic parameters; ``frequency`` (Hz) the
+    vehicle's wingbeat frequency (sets the pairing lag in time).
+    """
+
+    def side(member, lag, vb, wb):
+        motion = surface.kinematics.motion_at_time(t + lag / frequency, params[member])
+        return to_body(surface, stroke_wrench(surface, motion, vb, wb))
+
+    return both_members(surface, side, v_b, w_b)
+
+
 def wrench(vehicle, t, u, v_b=None, w_b=None):
-    """Instantaneous wrench of both wings (and thrusters) at time ``t`` (s) for controls ``u``."""
-    p_left, p_right = vehicle.controls.wing_params(u)
-    left = wing_wrench(vehicle, t, p_left, v_b, w_b)
-    lag = PAIR_PHASE[vehicle.pairing] / vehicle.kinematics.frequency(p_right)
-    right = wing_wrench(vehicle, t + lag, p_right, *paired_state(vehicle, v_b, w_b))
-    total = left + pair_wrench(vehicle.pairing, right)
+    """Instantaneous wrench of every surface (and thrusters) at time ``t`` (s) for controls ``u``."""
+    p_first, p_second = vehicle.controls.wing_params(u)
+    frequency = 1.0 / vehicle.period(u)
+    total = sum(surface_wrench(s, t, (s.take(p_first), s.take(p_second)), frequency, v_b, w_b)
+                for s in vehicle.surfaces)
     if vehicle.thrusters is not None:
         total = total + vehicle.thrusters.wrench(vehicle, t, u, v_b, w_b)
     return total

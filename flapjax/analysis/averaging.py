@@ -25,9 +25,9 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from flapjax.aero.wrench import paired_state, stroke_wrench, to_body
+from flapjax.aero.wrench import both_members, stroke_wrench, to_body
+from flapjax.analysis.steady import actuated_average
 from flapjax.controls import check_controls
-from flapjax.frames import PAIR_PHASE, pair_wrench
 
 DEFAULT_SAMPLES = 128
 
@@ -54,10 +54,26 @@ def quadrature(n: int, method: str = "trapezoid", breaks: tuple[float, ...] | No
     return np.mod(np.concatenate(phase), 1.0), np.concatenate(weight)
 
 
+def reversal_phases(vehicle):
+    """Phases in [0, 1) where the surfaces' strokes reverse, or ``None`` where not known.
+
+    Not known when a surface's kinematics family declares none or an actuator
+    drives a stroke (its reversals move with the actuator's phase lag).
+    """
+    phases = set()
+    for k, surface in enumerate(vehicle.surfaces):
+        driven = any(a.surface == k and a.coordinate == "stroke" for a in vehicle.actuators)
+        if driven or not surface.kinematics.reversal_phases:
+            return None
+        phases.update(surface.kinematics.reversal_phases)
+    return tuple(sorted(phases))
+
+
 def rule_for(vehicle, n: int, method: str = "auto"):
+    breaks = reversal_phases(vehicle)
     if method == "auto":
-        method = "gauss" if vehicle.kinematics.reversal_phases else "trapezoid"
-    return quadrature(int(n), method, vehicle.kinematics.reversal_phases)
+        method = "gauss" if breaks else "trapezoid"
+    return quadrature(int(n), method, breaks)
 
 
 def cycle_average(g, period, n: int = DEFAULT_SAMPLES, method: str = "trapezoid", breaks=None):
@@ -69,18 +85,17 @@ def cycle_average(g, period, n: int = DEFAULT_SAMPLES, method: str = "trapezoid"
 
 
 def period_of(vehicle, u):
-    """Wingbeat period (s) at controls ``u`` (both wings share the frequency)."""
-    p_left, _ = vehicle.controls.wing_params(u)
-    return vehicle.kinematics.period(p_left)
+    """Wingbeat period (s) at controls ``u`` (every surface shares the frequency)."""
+    return vehicle.period(u)
 
 
-def wing_motions(vehicle, params, phase):
-    """:class:`WingMotion` of one wing on a concrete phase grid (trailing sample axis).
+def wing_motions(surface, params, phase):
+    """:class:`WingMotion` of one member on a concrete phase grid (trailing sample axis).
 
     Functions of the phase alone are folded into constant tables when the
     kinematics family allows it (``tabulate_phase``).
     """
-    kin = vehicle.kinematics
+    kin = surface.kinematics
     tables = jax.ensure_compile_time_eval() if kin.tabulate_phase else contextlib.nullcontext()
     with tables:
         motion = kin.motion(np.asarray(phase), params)
@@ -90,32 +105,35 @@ def wing_motions(vehicle, params, phase):
 def averaged_wrench_traced(vehicle, u, v_b=None, w_b=None, *, n_samples, method="auto"):
     """Traceable cycle-averaged wrench (6,) of wings and thrusters — the analyses' building block."""
     phase, weight = rule_for(vehicle, n_samples, method)
-    p_left, p_right = vehicle.controls.wing_params(u)
-    total = averaged_wing_wrench(vehicle, p_left, p_right, phase, weight, v_b, w_b)
+    if vehicle.actuators:
+        total = actuated_average(vehicle, u, phase, weight, v_b, w_b)
+    else:
+        p_left, p_right = vehicle.controls.wing_params(u)
+        total = averaged_wing_wrench(vehicle, p_left, p_right, phase, weight, v_b, w_b)
     if vehicle.thrusters is not None:
         total = total + vehicle.thrusters.averaged_wrench(vehicle, u, v_b, w_b)
     return total
 
 
-def side_average(vehicle, params, phase, weight, v_b=None, w_b=None):
-    """Cycle-averaged wrench (B, about the CoM) of the left-wing formula for one wing."""
-    per_sample = jax.vmap(lambda m: stroke_wrench(vehicle, m, v_b, w_b), in_axes=-1)
-    return to_body(vehicle, jnp.asarray(weight) @ per_sample(wing_motions(vehicle, params, phase)))
+def side_average(surface, params, phase, weight, v_b=None, w_b=None):
+    """Cycle-averaged wrench (B, about the CoM) of the first-member formula for one member."""
+    per_sample = jax.vmap(lambda m: stroke_wrench(surface, m, v_b, w_b), in_axes=-1)
+    return to_body(surface, jnp.asarray(weight) @ per_sample(wing_motions(surface, params, phase)))
 
 
-def second_wing_phase(vehicle, phase):
-    """Quadrature phases as the second wing sees them (lagged by ``PAIR_PHASE``)."""
-    return np.asarray(phase) + PAIR_PHASE[vehicle.pairing]
+def averaged_surface_wrench(surface, params, phase, weight, v_b=None, w_b=None):
+    """Cycle average of one surface's two members; ``params`` = (first, second) parameters."""
+
+    def side(member, lag, vb, wb):
+        return side_average(surface, params[member], np.asarray(phase) + lag, weight, vb, wb)
+
+    return both_members(surface, side, v_b, w_b)
 
 
 def averaged_wing_wrench(vehicle, p_left, p_right, phase, weight, v_b=None, w_b=None):
-    """Cycle average of both wings' wrench for per-wing parameters on a given rule."""
-    left = side_average(vehicle, p_left, phase, weight, v_b, w_b)
-    right = side_average(
-        vehicle, p_right, second_wing_phase(vehicle, phase), weight,
-        *paired_state(vehicle, v_b, w_b),
-    )
-    return left + pair_wrench(vehicle.pairing, right)
+    """Cycle average of every surface's wrench for per-side parameters on a given rule."""
+    return sum(averaged_surface_wrench(s, (s.take(p_left), s.take(p_right)), phase, weight,
+                                       v_b, w_b) for s in vehicle.surfaces)
 
 
 def _averaged_wrench(vehicle, u, v_b, w_b, n_samples, method):

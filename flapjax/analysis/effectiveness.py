@@ -20,19 +20,18 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from flapjax.aero.wrench import paired_state
+from flapjax.aero.wrench import both_members
 from flapjax.analysis import dispatch
 from flapjax.analysis.averaging import (
     DEFAULT_SAMPLES,
     _opt,
     averaged_wing_wrench,
+    averaged_wrench_traced,
     concrete_controls,
     rule_for,
-    second_wing_phase,
     side_average,
 )
 from flapjax.controls import display_unit
-from flapjax.frames import pair_wrench
 
 WRENCH_NAMES = ("Fx", "Fy", "Fz", "Mx", "My", "Mz")
 WRENCH_UNITS = ("N", "N", "N", "N*m", "N*m", "N*m")
@@ -77,24 +76,42 @@ class Effectiveness:
         return self.matrix * out_k[:, None] / in_k[None, :]
 
 
+def _moved(surface, active):
+    """Indices (within the surface's slice) and global rows of the parameters some input moves."""
+    lo, hi = surface.params if surface.params is not None else (0, None)
+    rows = [i for i in active if i >= lo and (hi is None or i < hi)]
+    return np.asarray([i - lo for i in rows], dtype=int), np.asarray(rows, dtype=int)
+
+
+def surface_effectiveness(surface, controls, params, phase, weight, v_b=None, w_b=None):
+    """``∂⟨W_surface⟩/∂u`` (6, n) of one surface's two members, by one ``jvp`` per moved parameter."""
+    local, rows = _moved(surface, controls.active)
+    if rows.size == 0:
+        return jnp.zeros((6, controls.size))
+    a_side = (controls.A_left[rows], controls.A_right[rows])
+    basis = jnp.eye(params[0].shape[0])[local]
+
+    def side(member, lag, vb, wb):
+        g = lambda q: side_average(surface, q, np.asarray(phase) + lag, weight, vb, wb)
+        jac = jax.lax.map(lambda e: jax.jvp(g, (params[member],), (e,))[1], basis)  # (k, 6)
+        return (jac.T @ a_side[member]).T  # (n, 6)
+
+    return both_members(surface, side, v_b, w_b).T
+
+
 def effectiveness_traced(vehicle, u, v_b=None, w_b=None, *, n_samples, method="auto"):
     """Traceable ``(wrench, B)`` at ``u``."""
+    if vehicle.actuators:  # through the actuators' periodic steady state
+        avg = lambda x: averaged_wrench_traced(vehicle, x, v_b, w_b, n_samples=n_samples,
+                                               method=method)
+        return avg(u), jax.jacfwd(avg)(u)
     phase, weight = rule_for(vehicle, n_samples, method)
-    used = np.asarray(vehicle.controls.active)
-    p_left, p_right = vehicle.controls.wing_params(u)
-    basis = jnp.eye(p_left.shape[0])[used]
-
-    def side_jacobian(p, ph, vb, wb):
-        g = lambda q: side_average(vehicle, q, ph, weight, vb, wb)
-        return jax.lax.map(lambda e: jax.jvp(g, (p,), (e,))[1], basis).T  # (6, k)
-
-    j_left = side_jacobian(p_left, phase, v_b, w_b)
-    j_right = side_jacobian(
-        p_right, second_wing_phase(vehicle, phase), *paired_state(vehicle, v_b, w_b)
-    )
-    j_right = pair_wrench(vehicle.pairing, j_right.T).T
     c = vehicle.controls
-    matrix = j_left @ c.A_left[used] + j_right @ c.A_right[used]
+    p_left, p_right = c.wing_params(u)
+    matrix = sum(
+        surface_effectiveness(s, c, (s.take(p_left), s.take(p_right)), phase, weight, v_b, w_b)
+        for s in vehicle.surfaces
+    )
     wrench0 = averaged_wing_wrench(vehicle, p_left, p_right, phase, weight, v_b, w_b)
     if vehicle.thrusters is not None:
         extra = lambda x: vehicle.thrusters.averaged_wrench(vehicle, x, v_b, w_b)

@@ -35,12 +35,8 @@ import numpy as np
 import optax
 
 from flapjax.aero.blade_element import factorised_forces
-from flapjax.analysis.averaging import (
-    checked_controls,
-    rule_for,
-    second_wing_phase,
-    wing_motions,
-)
+from flapjax.analysis.averaging import checked_controls, rule_for, wing_motions
+from flapjax.frames import PAIR_PHASE
 from flapjax.analysis.trim import (
     TRIM_SAMPLES,
     _initial,
@@ -52,24 +48,28 @@ from flapjax.analysis.trim import (
 )
 
 
-def _wing_power(vehicle, params, phase, weight):
-    """Cycle-averaged aerodynamic power (W) of one wing, body at rest."""
-    motion = wing_motions(vehicle, params, phase)
+def _wing_power(surface, params, phase, weight):
+    """Cycle-averaged aerodynamic power (W) of one member, body at rest."""
+    motion = wing_motions(surface, params, phase)
 
     def one(m):
-        _, m_g = factorised_forces(vehicle.wing, vehicle.aero, m)
+        _, m_g = factorised_forces(surface.planform, surface.aero, m)
         return -jnp.dot(m_g, m.omega_g)
 
     return jnp.asarray(weight) @ jax.vmap(one, in_axes=-1)(motion)
 
 
 def aerodynamic_power_traced(vehicle, u, *, n_samples, method="auto"):
-    """Traceable mean aerodynamic power (W) of both wings at controls ``u``, body at rest."""
+    """Traceable mean aerodynamic power (W) of every surface at controls ``u``, body at rest."""
     phase, weight = rule_for(vehicle, n_samples, method)
     p_left, p_right = vehicle.controls.wing_params(u)
-    return _wing_power(vehicle, p_left, phase, weight) + _wing_power(
-        vehicle, p_right, second_wing_phase(vehicle, phase), weight
-    )
+    total = 0.0
+    for s in vehicle.surfaces:
+        total = total + _wing_power(s, s.take(p_left), phase, weight)
+        if s.paired:
+            lagged = np.asarray(phase) + PAIR_PHASE[s.pairing]
+            total = total + _wing_power(s, s.take(p_right), lagged, weight)
+    return total
 
 
 @eqx.filter_jit

@@ -49,15 +49,17 @@ import numpy as np
 import scipy.optimize
 
 from flapjax.dynamics import rigid_body as rb
-from flapjax.dynamics.vehicle import FlightDynamics, wing_state_size
+from flapjax.analysis.steady import (  # noqa: F401  (re-exported)
+    STEADY_TOL,
+    ShootingError,
+    SteadyState,
+    periodic_steady_state,
+)
+from flapjax.dynamics.vehicle import FlightDynamics
 from flapjax.frames import rotmat_to_quat
 
 LONGITUDINAL_CHART = (0, 2, 4, 6, 8, 10)  # x, z, dtheta_y, u, w, q
 LONGITUDINAL_RATES = (0, 2, 4)  # u, w, q within (v_b, omega_b)
-
-
-class ShootingError(RuntimeError):
-    """A periodic-orbit or steady-state shooting solve did not close; the message gives the residual."""
 
 
 class FlowSetup(eqx.Module):
@@ -151,7 +153,7 @@ def _scales(dyn: FlightDynamics, u):
     """Typical magnitudes of the chart coordinates: R, 1 rad, R f, f (R wing length)."""
     f = float(1.0 / dyn.period(u))
     length = float(dyn.vehicle.wing.tip_radius)
-    return np.array([length] * 3 + [1.0] * 3 + [length * f] * 3 + [f] * 3 + [1.0] * 2 * dyn.n_z)
+    return np.array([length] * 3 + [1.0] * 3 + [length * f] * 3 + [f] * 3 + [1.0] * dyn.n_z)
 
 
 @eqx.filter_jit
@@ -160,7 +162,7 @@ def _shoot(dyn, y_ref, u, input_index, setup):
 
     Returns ``(residual, M, B, ok)``.
     """
-    n = 12 + 2 * dyn.n_z
+    n = 12 + dyn.n_z
     idx = jnp.asarray(input_index, dtype=int)
 
     def g(delta, du):
@@ -189,7 +191,7 @@ def _newton(problem, dyn, y0, u, setup, tol, max_iter):
     The unknowns are the free rate components (and wing states) of ``y0`` and
     the free inputs; position and attitude at ``t = 0`` stay fixed.
     """
-    n = 12 + 2 * problem.n_z
+    n = 12 + problem.n_z
     cols = np.array([6 + i for i in problem.rate_index] + list(range(12, n)), dtype=int)
     rows = np.array(problem.equations + tuple(range(12, n)), dtype=int)
     scale = _scales(dyn, u)
@@ -280,7 +282,7 @@ def periodic_orbit(
     problem = _orbit_problem(vehicle, free, u_base, dyn.n_z)
     att = vehicle.attitude_wb if attitude_wb is None else attitude_wb
     y_start = rb.rigid_state(quat_wb=rotmat_to_quat(np.asarray(att)))
-    z_start = jnp.zeros(2 * dyn.n_z) if z0 is None else jnp.asarray(z0, float)
+    z_start = jnp.zeros(dyn.n_z) if z0 is None else jnp.asarray(z0, float)
     y_start = jnp.concatenate([y_start, z_start])
     setup = flow_setup(solver or diffrax.Tsit5(), rtol, atol, steps, max_steps)
     y0, u, res, mono, ok, iters, history = _newton(problem, dyn, y_start, u_base, setup, tol,
@@ -399,66 +401,3 @@ def compare_averaging(vehicle, trim=None, *, zero_tol: float = 1e-6, **orbit_opt
     return AveragingComparison(eig, lam[0], lam[1], _relative(eig, lam[0], zero_tol),
                                _relative(eig, lam[1], zero_tol), orbits[0], orbits[1],
                                zero_tol)
-
-
-# --- wing states: tethered periodic steady state -------------------------------------------------
-
-
-class SteadyState(eqx.Module):
-    """Tethered periodic steady state of both wings' ODE states at ``t = 0``.
-
-    ``z0`` (2, n_z): first and second wing (each in its own first-wing formula);
-    ``residual`` (2, n_z): ``φ_T(z₀) − z₀``; ``period`` (s).
-    """
-
-    z0: jnp.ndarray
-    residual: jnp.ndarray
-    period: jnp.ndarray
-
-    @property
-    def flat(self):
-        """Both wings' states in the order of the free-flight state vector."""
-        return self.z0.reshape(-1)
-
-
-STEADY_TOL = 1e-9  # on the closure residual of each wing's states (SI)
-
-
-def periodic_steady_state(vehicle, u=None, *, tol: float = STEADY_TOL) -> SteadyState:
-    """Periodic steady state of the wings' ODE states with the body held still.
-
-    Newton shooting on one period per wing
-    (``vehicle.kinematics.steady_state``), differentiable in ``u`` and in the
-    vehicle's arrays by the implicit function theorem (optimistix's implicit
-    adjoint), so ``jax.jacfwd`` of anything built on it — cycle averages,
-    :func:`~flapjax.control_effectiveness`, :func:`~flapjax.hover_trim` — works
-    unchanged.  A residual above ``tol`` or a non-finite state raises
-    :class:`ShootingError` (an ``EquinoxRuntimeError`` with the same message
-    under ``jit``) naming the residual.
-    """
-    from flapjax.analysis.averaging import checked_controls
-
-    kin = vehicle.kinematics
-    if wing_state_size(kin) == 0:
-        raise ValueError(f"{vehicle.name}: kinematics {type(kin).__name__} has no wing states")
-    u = checked_controls(vehicle, u)
-    p1, p2 = vehicle.controls.wing_params(u)
-    z1, r1 = kin.steady_state(p1)
-    z2, r2 = kin.steady_state(p2)
-    from flapjax.frames import PAIR_PHASE
-
-    lag = PAIR_PHASE[vehicle.pairing]
-    if lag:
-        z2 = kin.states_at(jnp.asarray(lag), p2).reshape(-1)
-    z, res = jnp.stack([z1, z2]), jnp.stack([r1, r2])
-    bad = ~jnp.all(jnp.isfinite(z)) | (jnp.max(jnp.abs(res)) > tol)
-    if not isinstance(bad, jax.core.Tracer):
-        if bool(bad):
-            raise ShootingError(
-                f"{vehicle.name}: wing steady state did not close: max |z(T) − z(0)| = "
-                f"{float(jnp.max(jnp.abs(res))):.3e} > tol {tol:.1e} (states "
-                f"{getattr(kin, 'state_names', '')}, z0 = {np.asarray(z).tolist()})")
-    else:
-        z = eqx.error_if(z, bad, "wing steady state did not close (residual above tol or "
-                                 "non-finite): periodic_steady_state")
-    return SteadyState(z, res, kin.period(p1))

@@ -2,18 +2,18 @@
 
 Stages, in order (each a small function of explicit inputs)::
 
-    wing motions (prescribed kinematics, or wing ODE states)
+    surface motions (prescribed kinematics; actuator states where parts drive them)
       → aerodynamic wrench (blade elements, body velocity and rate, all strips)
       → gravity at the system centre of mass
       → mass terms of body + wings → Newton–Euler solve (:mod:`flapjax.dynamics.wings`)
       → position / quaternion kinematics (:mod:`flapjax.dynamics.rigid_body`)
 
 State layout: :mod:`flapjax.dynamics.rigid_body` (13 rigid states, SI, B/W
-frames), then ``2 n_z`` wing states when the kinematics family carries its own
-ODE states (``state_size = n_z`` per wing; first wing, then second).  Such a
-family provides ``state_field(t, z, params)`` (its ODE with the body held still)
-and ``motion_from_state(t, z, params)``; in free flight its states follow that
-same ODE, i.e. the body's own motion does not act back on them.
+frames), then the actuators' states (:mod:`flapjax.dynamics.coupled`).  A
+vehicle without actuators takes the prescribed-motion path: one 6 × 6 solve.
+With actuators, the body's accelerations and those of every inertial
+coordinate (a passive hinge) are solved together, so a hinge feels the body's
+rotation and acceleration.
 
 Switches (static): ``wing_inertia`` (distributed moving wings, else wings lumped
 at the hinges), ``aerodynamics``, ``gravity``.  ``FlightDynamics`` is called as
@@ -26,15 +26,10 @@ import equinox as eqx
 import jax.numpy as jnp
 import numpy as np
 
-from flapjax.aero.wrench import paired_state, stroke_wrench, to_body
+from flapjax.aero.wrench import both_members, stroke_wrench, to_body
+from flapjax.dynamics import coupled, wings
 from flapjax.dynamics import rigid_body as rb
-from flapjax.dynamics import wings
-from flapjax.frames import PAIR_PHASE, pair_wrench, rotmat_to_quat
-
-
-def wing_state_size(kinematics) -> int:
-    """ODE states per wing of a kinematics family (0 for prescribed motion)."""
-    return int(getattr(kinematics, "state_size", 0))
+from flapjax.frames import rotmat_to_quat
 
 
 class FlightDynamics(eqx.Module):
@@ -47,56 +42,36 @@ class FlightDynamics(eqx.Module):
 
     @property
     def n_z(self) -> int:
-        return wing_state_size(self.vehicle.kinematics)
+        """Actuator states (all actuators, all members)."""
+        return coupled.state_size(self.vehicle)
 
     @property
     def size(self) -> int:
-        return rb.RIGID_SIZE + 2 * self.n_z
+        return rb.RIGID_SIZE + self.n_z
 
     @property
     def state_names(self) -> tuple[str, ...]:
-        names = getattr(self.vehicle.kinematics, "state_names", None)
-        names = names or tuple(f"z{i}" for i in range(self.n_z))
-        return rb.RIGID_NAMES + tuple(f"{s}_{n}" for s in ("left", "right") for n in names)
+        return rb.RIGID_NAMES + coupled.state_names(self.vehicle)
 
     def period(self, u):
-        p1, _ = self.vehicle.controls.wing_params(u)
-        return self.vehicle.kinematics.period(p1)
+        return self.vehicle.period(u)
 
-    def _lag(self, p2):
-        return PAIR_PHASE[self.vehicle.pairing] / self.vehicle.kinematics.frequency(p2)
-
-    def motions(self, t, y, u):
-        """Both wings' motion relative to the body (first-wing formula each)."""
+    def motions(self, t, y, u, slots=None, qdd=None):
+        """Every surface's members' motion relative to the body (first-member formula each)."""
         veh = self.vehicle
-        if not self.n_z:
+        if not veh.actuators:
             return wings.prescribed_motions(veh, t, u)
-        p1, p2 = veh.controls.wing_params(u)
-        z1, z2 = self._wing_states(y)
-        kin = veh.kinematics
-        return (kin.motion_from_state(t, z1, p1),
-                kin.motion_from_state(t + self._lag(p2), z2, p2))
-
-    def _wing_states(self, y):
-        n = self.n_z
-        return y[rb.RIGID_SIZE:rb.RIGID_SIZE + n], y[rb.RIGID_SIZE + n:rb.RIGID_SIZE + 2 * n]
-
-    def wing_state_rates(self, t, y, u):
-        if not self.n_z:
-            return jnp.zeros(0)
-        p1, p2 = self.vehicle.controls.wing_params(u)
-        z1, z2 = self._wing_states(y)
-        kin = self.vehicle.kinematics
-        return jnp.concatenate([kin.state_field(t, z1, p1),
-                                kin.state_field(t + self._lag(p2), z2, p2)])
+        return tuple(tuple(m for m, _ in pair)
+                     for pair in coupled.member_motions(veh, t, u, slots, qdd))
 
     def aero_wrench(self, t, y, u, motions):
         """Aerodynamic (+ thruster) wrench (6,), B about O, for the current body state."""
         veh = self.vehicle
         v, w = y[rb.VELOCITY], y[rb.OMEGA]
-        first = to_body(veh, stroke_wrench(veh, motions[0], v, w))
-        second = to_body(veh, stroke_wrench(veh, motions[1], *paired_state(veh, v, w)))
-        total = first + pair_wrench(veh.pairing, second)
+        total = jnp.zeros(6)
+        for surface, m in zip(veh.surfaces, motions, strict=True):
+            side = lambda k, lag, vb, wb, s=surface, m=m: to_body(s, stroke_wrench(s, m[k], vb, wb))
+            total = total + both_members(surface, side, v, w)
         if veh.thrusters is not None:
             total = total + veh.thrusters.wrench(veh, t, u, v, w)
         return total
@@ -107,20 +82,57 @@ class FlightDynamics(eqx.Module):
         if self.aerodynamics:
             total = total + self.aero_wrench(t, y, u, motions)
         if self.gravity:
-            g_b = rb.rotation(y[rb.QUAT]).T @ jnp.array([0.0, 0.0, -self.vehicle.gravity])
+            g_b = self.gravity_b(y)
             total = total + jnp.concatenate([mo.mass * g_b, jnp.cross(mo.S, g_b)])
         return total
 
+    def gravity_b(self, y):
+        g = self.vehicle.gravity if self.gravity else 0.0
+        return rb.rotation(y[rb.QUAT]).T @ jnp.array([0.0, 0.0, -g])
+
     def momentum_terms(self, t, y, u):
-        motions = self.motions(t, y, u)
+        if self.vehicle.actuators:
+            slots, qdd, _ = self._coupled(t, y, u)
+            motions = self.motions(t, y, u, slots, qdd)
+        else:
+            motions = self.motions(t, y, u)
         return motions, wings.system_momentum(self.vehicle, motions, self.wing_inertia)
 
-    def __call__(self, t, y, u):
-        motions, mo = self.momentum_terms(t, y, u)
+    def _residual(self, t, y, u, slots, qdd, dv, dw):
+        """Newton–Euler and inertial-coordinate residuals at given accelerations."""
+        veh = self.vehicle
+        v, w = y[rb.VELOCITY], y[rb.OMEGA]
+        full = coupled.member_motions(veh, t, u, slots, qdd)
+        motions = tuple(tuple(m for m, _ in pair) for pair in full)
+        mo = wings.system_momentum(veh, motions, self.wing_inertia)
         ext = self.external_wrench(t, y, u, motions, mo)
-        dv, dw = wings.accelerations(mo, y[rb.VELOCITY], y[rb.OMEGA], ext[:3], ext[3:])
+        body = wings.newton_euler_residual(mo, v, w, dv, dw, ext[:3], ext[3:])
+        rows = coupled.slot_rows(veh, t, u, slots, qdd, full, v, w, dv, dw, self.gravity_b(y))
+        return jnp.concatenate([body, rows])
+
+    def _coupled(self, t, y, u):
+        """``(slots, q̈ per slot, (v̇, ω̇))`` from one affine solve (:mod:`flapjax.dynamics.coupled`)."""
+        slots = coupled.commands(self.vehicle, t, u, y[rb.RIGID_SIZE:])
+        qdd = coupled.kinematic_accelerations(t, slots)
+        idx = coupled.inertial_slots(slots)
+
+        def residual(x):
+            return self._residual(t, y, u, slots, coupled._with(qdd, idx, x[6:]), x[:3], x[3:6])
+
+        x = coupled.solve_affine(residual, 6 + len(idx))
+        return slots, coupled._with(qdd, idx, x[6:]), (x[:3], x[3:6])
+
+    def __call__(self, t, y, u):
         dp, dq = rb.kinematics(y)
-        return jnp.concatenate([dp, dq, dv, dw, self.wing_state_rates(t, y, u)])
+        if self.vehicle.actuators:
+            slots, qdd, (dv, dw) = self._coupled(t, y, u)
+            dz = coupled.slot_rates(t, slots, qdd)
+        else:
+            motions, mo = self.momentum_terms(t, y, u)
+            ext = self.external_wrench(t, y, u, motions, mo)
+            dv, dw = wings.accelerations(mo, y[rb.VELOCITY], y[rb.OMEGA], ext[:3], ext[3:])
+            dz = jnp.zeros(0)
+        return jnp.concatenate([dp, dq, dv, dw, dz])
 
     def momentum_world(self, t, y, u):
         """Total linear momentum and angular momentum about the world origin, in W."""
@@ -135,7 +147,7 @@ class FlightDynamics(eqx.Module):
         """Rest at the origin in the vehicle's hover attitude (wing states ``z0`` or zero)."""
         q = rotmat_to_quat(np.asarray(self.vehicle.attitude_wb))
         y = rb.rigid_state(quat_wb=q)
-        z = jnp.zeros(2 * self.n_z) if z0 is None else jnp.asarray(z0, float)
+        z = jnp.zeros(self.n_z) if z0 is None else jnp.asarray(z0, float)
         return jnp.concatenate([y, z])
 
 

@@ -2,18 +2,18 @@
 
 Mass model
 ----------
-Each wing is a thin flat plate in its ``x_g``–``y_g`` plane of mass
-``vehicle.wing_mass``, spread over the strips of ``vehicle.wing`` in proportion
+Each surface member is a thin flat plate in its ``x_g``–``y_g`` plane of mass
+``surface.mass``, spread over the strips of ``surface.planform`` in proportion
 to the strip area ``c_i Δr_i``.  Strip ``i`` is a uniform rectangle ``c_i × Δr_i``
 centred at ``(x̂₀ − ½) c_i`` along ``x_g`` (``x̂₀`` the pitch axis, fraction of
 the chord from the leading edge) and ``r_i`` along ``y_g``.  This gives the
 wing's first moment ``s_g = m_w c_g`` and inertia ``J_g`` about the hinge, both
 in the wing frame G (kg·m, kg·m²).
 
-The presets' ``inertia_b`` and centre of mass count each wing as a point
-mass at its hinge.  The body alone is therefore that lumped system minus two
-hinge point masses: mass ``m − 2 m_w``, first moment ``−m_w Σ_k h_k`` about O,
-inertia ``I_b − m_w Σ_k (|h_k|² 1 − h_k h_kᵀ)`` about O.  With
+The presets' ``inertia_b`` and centre of mass count each surface member as a
+point mass at its hinge.  The body alone is therefore that lumped system minus
+the hinge point masses: mass ``m − Σ_k m_k``, first moment ``−Σ_k m_k h_k``
+about O, inertia ``I_b − Σ_k m_k (|h_k|² 1 − h_k h_kᵀ)`` about O.  With
 ``wing_inertia=False`` the vehicle is the rigid lumped system; with
 ``wing_inertia=True`` the wings are distributed and move.
 
@@ -110,23 +110,32 @@ def _point_inertia(m, r):
     return m * ((r @ r) * jnp.eye(3) - jnp.outer(r, r))
 
 
-def hinges(vehicle):
-    """Both hinge positions relative to O, in B (m)."""
-    return vehicle.hinge_b, pair_vector(vehicle.pairing, vehicle.hinge_b)
+def members(surface):
+    """``(pairing sign vector, pseudo-vector map)`` per member: identity, then the pairing."""
+    return (None,) if not surface.paired else (None, surface.pairing)
+
+
+def hinges(surface):
+    """The hinge positions of a surface's members relative to O, in B (m)."""
+    h = surface.hinge_b
+    return tuple(h if p is None else pair_vector(p, h) for p in members(surface))
 
 
 def body_only(vehicle):
-    """``(mass, S, I)`` of the body without its wings, about O in B (module docstring)."""
-    h1, h2 = hinges(vehicle)
-    mw = vehicle.wing_mass
-    inertia = vehicle.inertia_b - _point_inertia(mw, h1) - _point_inertia(mw, h2)
-    return vehicle.mass - 2.0 * mw, -mw * (h1 + h2), inertia
+    """``(mass, S, I)`` of the body without its surfaces, about O in B (module docstring)."""
+    mass, first, inertia = vehicle.mass, jnp.zeros(3), vehicle.inertia_b
+    for surface in vehicle.surfaces:
+        for h in hinges(surface):
+            mass = mass - surface.mass
+            first = first - surface.mass * h
+            inertia = inertia - _point_inertia(surface.mass, h)
+    return mass, first, inertia
 
 
-def wing_terms(vehicle, wm: WingMass, motion):
-    """``(S, Ṡ, S̈, I, İ, h, ḣ)`` of one wing (first-wing formula), about O in B."""
-    h = vehicle.hinge_b
-    R = vehicle.R_bs @ motion.R_sg
+def wing_terms(surface, wm: WingMass, motion):
+    """``(S, Ṡ, S̈, I, İ, h, ḣ)`` of one member (first-member formula), about O in B."""
+    h = surface.hinge_b
+    R = surface.R_bs @ motion.R_sg
     om, dom = R @ motion.omega_g, R @ motion.domega_g
     s = R @ wm.first_moment_g
     J = R @ wm.inertia_g @ R.T
@@ -145,23 +154,32 @@ def wing_terms(vehicle, wm: WingMass, motion):
     return wm.mass * h + s, ds, dds, inertia, d_inertia, rel, d_rel
 
 
-def _paired(vehicle, terms):
-    P = jnp.diag(pair_vector(vehicle.pairing, jnp.ones(3)))
+def _paired(pairing, terms):
+    P = jnp.diag(pair_vector(pairing, jnp.ones(3)))
     S, dS, ddS, inertia, d_inertia, rel, d_rel = terms
-    pp = lambda m: pair_pseudovector(vehicle.pairing, m)  # noqa: E731
+    pp = lambda m: pair_pseudovector(pairing, m)  # noqa: E731
     return P @ S, P @ dS, P @ ddS, P @ inertia @ P, P @ d_inertia @ P, pp(rel), pp(d_rel)
 
 
+def surface_terms(surface, motions):
+    """Momentum terms of a surface's members for their ``motions`` (first-member formula each)."""
+    wm = wing_mass_properties(surface.planform, surface.mass)
+    total = wing_terms(surface, wm, motions[0])
+    if surface.paired:
+        second = _paired(surface.pairing, wing_terms(surface, wm, motions[1]))
+        total = tuple(a + b for a, b in zip(total, second, strict=True))
+    return total
+
+
 def system_momentum(vehicle, motions, wing_inertia: bool = True) -> Momentum:
-    """:class:`Momentum` of body + both wings for the wings' ``motions`` (first, second)."""
+    """:class:`Momentum` of body + surfaces; ``motions[k]`` the members' motions of surface k."""
     z3, z33 = jnp.zeros(3), jnp.zeros((3, 3))
     if not wing_inertia:
         return Momentum(vehicle.mass, z3, z3, z3, vehicle.inertia_b, z33, z3, z3)
-    wm = wing_mass_properties(vehicle.wing, vehicle.wing_mass)
-    first = wing_terms(vehicle, wm, motions[0])
-    second = _paired(vehicle, wing_terms(vehicle, wm, motions[1]))
-    m_b, S_b, I_b = body_only(vehicle)
-    tot = [a + b for a, b in zip(first, second, strict=True)]
+    _, S_b, I_b = body_only(vehicle)
+    tot = [z3, z3, z3, z33, z33, z3, z3]
+    for surface, m in zip(vehicle.surfaces, motions, strict=True):
+        tot = [a + b for a, b in zip(tot, surface_terms(surface, m), strict=True)]
     return Momentum(vehicle.mass, S_b + tot[0], tot[1], tot[2], I_b + tot[3], tot[4], tot[5],
                     tot[6])
 
@@ -176,8 +194,8 @@ def angular_momentum(mo: Momentum, v, w):
     return jnp.cross(mo.S, v) + mo.I @ w + mo.h
 
 
-def accelerations(mo: Momentum, v, w, force, moment):
-    """Solve the Newton–Euler system of the module docstring for ``(v̇, ω̇)`` (B)."""
+def _newton_euler(mo: Momentum, v, w, force, moment):
+    """``(mass matrix (6, 6), right-hand side (6,))`` of the module docstring's system."""
     P = linear_momentum(mo, v, w)
     H = angular_momentum(mo, v, w)
     rhs_f = force - jnp.cross(w, P) - jnp.cross(w, mo.dS) - mo.ddS
@@ -186,17 +204,33 @@ def accelerations(mo: Momentum, v, w, force, moment):
     sk = skew(mo.S)
     top = jnp.concatenate([mo.mass * jnp.eye(3), -sk], axis=1)
     bottom = jnp.concatenate([sk, mo.I], axis=1)
-    acc = jnp.linalg.solve(jnp.concatenate([top, bottom], axis=0),
-                           jnp.concatenate([rhs_f, rhs_m]))
+    return jnp.concatenate([top, bottom], axis=0), jnp.concatenate([rhs_f, rhs_m])
+
+
+def accelerations(mo: Momentum, v, w, force, moment):
+    """Solve the Newton–Euler system of the module docstring for ``(v̇, ω̇)`` (B)."""
+    matrix, rhs = _newton_euler(mo, v, w, force, moment)
+    acc = jnp.linalg.solve(matrix, rhs)
     return acc[:3], acc[3:]
 
 
+def newton_euler_residual(mo: Momentum, v, w, dv, dw, force, moment):
+    """Residual (6,) of the Newton–Euler system at body accelerations ``(v̇, ω̇)``."""
+    matrix, rhs = _newton_euler(mo, v, w, force, moment)
+    return matrix @ jnp.concatenate([dv, dw]) - rhs
+
+
 def prescribed_motions(vehicle, t, u):
-    """Both wings' :class:`WingMotion` at time ``t`` (first-wing formula each)."""
+    """Every surface's members' :class:`WingMotion` at time ``t`` (first-member formula each)."""
     p1, p2 = vehicle.controls.wing_params(u)
-    lag = PAIR_PHASE[vehicle.pairing] / vehicle.kinematics.frequency(p2)
-    return (vehicle.kinematics.motion_at_time(t, p1),
-            vehicle.kinematics.motion_at_time(t + lag, p2))
+    f = 1.0 / vehicle.period(u)
+    out = []
+    for s in vehicle.surfaces:
+        first = s.kinematics.motion_at_time(t, s.take(p1))
+        second = (s.kinematics.motion_at_time(t + PAIR_PHASE[s.pairing] / f, s.take(p2))
+                  if s.paired else None)
+        out.append((first, second))
+    return tuple(out)
 
 
 def inertial_wrench(vehicle, t, u):

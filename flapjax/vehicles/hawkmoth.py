@@ -41,17 +41,22 @@ ones (``rot_y(body_axis_angle)``).
 
 from __future__ import annotations
 
+import dataclasses
+
+import equinox as eqx
 import numpy as np
 
-from flapjax.aero.blade_element import AeroModel
+from flapjax.actuators import PassiveHinge
+from flapjax.aero.blade_element import AeroModel, LinearCentreOfPressure
 from flapjax.aero.coefficients import UsherwoodHawkmoth
 from flapjax.controls import symmetric_antisymmetric
+from flapjax.dynamics.wings import wing_mass_properties
 from flapjax.frames import euler_zyx_to_rotmat, rot_y
 from flapjax.geometry import mass as massprops
 from flapjax.geometry.planform import beta_planform
 from flapjax.kinematics.harmonic import HarmonicKinematics
 from flapjax.metadata import VehicleInfo
-from flapjax.vehicle import Vehicle, as_array
+from flapjax.vehicle import Surface, Vehicle, as_array
 
 DEG = np.pi / 180.0
 
@@ -154,20 +159,25 @@ def vehicle(n_strips: int = 5, **overrides) -> Vehicle:
         p["wing_length"], p["wing_area"], p["r2_hat"], n_strips=n_strips,
         pitch_axis=p["pitch_axis"],
     )
+    wing = Surface(
+        planform=beta_planform(p["wing_length"], p["wing_area"], p["r2_hat"], n_strips=n_strips,
+                               pitch_axis=p["pitch_axis"]),
+        hinge_b=as_array(hinge_b),
+        R_bs=as_array(np.eye(3)),
+        kinematics=HarmonicKinematics(),
+        aero=AeroModel(UsherwoodHawkmoth(), rho=p["rho"]),
+        mass=as_array(p["wing_mass"]),
+        pairing="mirror",
+    )
     return Vehicle(
         name="hawkmoth",
         mass=as_array(p["mass"]),
         inertia_b=as_array(inertia),
-        hinge_b=as_array(hinge_b),
-        R_bs=as_array(np.eye(3)),
         attitude_wb=as_array(euler_zyx_to_rotmat(0.0, p["stroke_plane_angle_deg"] * DEG, 0.0)),
-        wing=wing,
-        kinematics=HarmonicKinematics(),
-        aero=AeroModel(UsherwoodHawkmoth(), rho=p["rho"]),
+        surfaces=(wing,),
         controls=symmetric_antisymmetric(
             HarmonicKinematics.param_names, _inputs(), {"frequency": p["frequency"]}
         ),
-        wing_mass=as_array(p["wing_mass"]),
         info=VehicleInfo(title=__doc__.splitlines()[0], body_axes=BODY_AXES, trim_inputs=TRIM_FREE),
     ).check()
 
@@ -177,33 +187,27 @@ def passive_pitch_vehicle(n_strips: int = 5, *, stiffness=2.0e-4, damping_ratio=
     """The hawkmoth with passively pitching wings on a torsional hinge (SI).
 
     Stroke and deviation as the rigid preset; feathering free about the span
-    axis on a spring ``stiffness`` (N·m/rad) with damping ``damping_ratio`` of
-    critical for the wing's own pitch inertia
-    (:mod:`flapjax.kinematics.passive_pitch`); centre of pressure moving aft
-    with the angle of attack (Dickson et al.), so the air load feathers the
-    wing.  Inputs: the rigid preset's minus ``alpha_amp`` (``alpha0`` is the
-    hinge's rest angle).
+    axis on a :class:`~flapjax.actuators.PassiveHinge` of ``stiffness``
+    (N·m/rad) with damping ``damping_ratio`` of critical for the wing's own
+    pitch inertia, its rest angle the input ``alpha0``; centre of pressure
+    moving aft with the angle of attack (Dickson et al.), so the air load
+    feathers the wing.  Inputs: the rigid preset's minus ``alpha_amp``.
     """
-    from flapjax.aero.blade_element import LinearCentreOfPressure
-    from flapjax.dynamics.wings import wing_mass_properties
-    from flapjax.kinematics.passive_pitch import PassivePitchKinematics
-
     base = vehicle(n_strips, **overrides)
-    aero = AeroModel(UsherwoodHawkmoth(), rho=base.aero.rho,
+    wing = base.surface
+    aero = AeroModel(UsherwoodHawkmoth(), rho=wing.aero.rho,
                      centre_of_pressure=LinearCentreOfPressure())
-    inertia_g = wing_mass_properties(base.wing, base.wing_mass).inertia_g
+    inertia_g = wing_mass_properties(wing.planform, wing.mass).inertia_g
     c = 2.0 * damping_ratio * np.sqrt(stiffness * float(inertia_g[1, 1]))
-    kin = PassivePitchKinematics(base.wing, aero, inertia_g, as_array(stiffness), as_array(c))
-    inputs = {k: s for k, s in _inputs().items() if s["param"] in kin.param_names}
-    controls = symmetric_antisymmetric(
-        kin.param_names, inputs, {"frequency": DEFAULTS["frequency"]
-                                  if "frequency" not in overrides else overrides["frequency"]})
-    out = base.replace(kinematics=kin, aero=aero, controls=controls)
-    return _renamed(out, "hawkmoth-passive-pitch")
-
-
-def _renamed(v: Vehicle, name: str) -> Vehicle:
-    """A copy of ``v`` under another (static) name."""
-    import dataclasses
-
-    return dataclasses.replace(v, name=name)
+    names = HarmonicKinematics.param_names
+    alpha0 = names.index("alpha0")
+    hinge = PassiveHinge(stiffness=as_array(stiffness), damping=as_array(c), surface=0,
+                         coordinate="pitch", params=(alpha0, alpha0 + 1))
+    inputs = {k: s for k, s in _inputs().items() if s["param"] != "alpha_amp"}
+    controls = symmetric_antisymmetric(names, inputs, {"frequency": base.controls.b_left[-1]})
+    surface = eqx.tree_at(lambda s: s.aero, wing, aero)
+    return dataclasses.replace(
+        eqx.tree_at(lambda v: (v.surfaces, v.controls), base, ((surface,), controls)),
+        name="hawkmoth-passive-pitch", actuators=(hinge,),
+        info=base.info.replace(title="Hawkmoth with passively pitching wings (torsional hinge)"),
+    )

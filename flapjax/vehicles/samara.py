@@ -58,7 +58,7 @@ from flapjax.controls import ControlSpace
 from flapjax.geometry import mass as massprops
 from flapjax.geometry.planform import Wing
 from flapjax.kinematics.revolving import RevolvingKinematics
-from flapjax.vehicle import GRAVITY, Vehicle, as_array
+from flapjax.vehicle import GRAVITY, AbstractThruster, Surface, Vehicle, as_array
 
 DEG = np.pi / 180.0
 
@@ -97,7 +97,7 @@ TRIM_EQUATIONS = ("Fz", "Mz")
 N_SAMPLES = 32  # samples per revolution for averages at a body velocity / rate
 
 
-class TipPropellers(eqx.Module):
+class TipPropellers(AbstractThruster):
     """Two level propellers at ``r_m`` on the blades' span axes (B, non-spinning).
 
     At spin phase ``φ = 2π f t`` blade 1 (the first wing) spans
@@ -240,19 +240,23 @@ def vehicle(n_strips: int = 20, **overrides) -> Vehicle:
     # to 0.05 off C_L at these angles)
     aero = AeroModel(SamaraFlatPlate(closure_power=0), rho=p["rho"],
                      inflow=MomentumInflow(n_blades=2) if p["inflow"] else None)
+    blade = Surface(
+        planform=planform(p, n_strips),
+        hinge_b=as_array(-com),
+        R_bs=as_array(np.eye(3)),
+        kinematics=RevolvingKinematics(),
+        aero=aero,
+        mass=as_array(p["wing_mass"]),
+        pairing="rotor",
+        name="blade",
+    )
     return Vehicle(
         name="samara",
         mass=as_array(mass),
         inertia_b=as_array(np.diag([i_d, i_d, inertia[2, 2]])),
-        hinge_b=as_array(-com),
-        R_bs=as_array(np.eye(3)),
         attitude_wb=as_array(np.eye(3)),
-        wing=planform(p, n_strips),
-        kinematics=RevolvingKinematics(),
-        aero=aero,
+        surfaces=(blade,),
         controls=controls(p),
-        wing_mass=as_array(p["wing_mass"]),
-        pairing="rotor",
         thrusters=TipPropellers(r_m=as_array(p["r_m"]), kappa_p=as_array(p["kappa_p"])),
     ).check()
 
@@ -326,7 +330,7 @@ def induced_velocity(vehicle, spin_rate):
     if vehicle.aero.inflow is None:
         raise ValueError("samara: vehicle has no inflow model (aero.inflow is None)")
     p_left, _ = vehicle.controls.wing_params(hover_controls(vehicle, spin_rate))
-    m = wing_motions(vehicle, p_left, np.zeros(1))
+    m = wing_motions(vehicle.surface, p_left, np.zeros(1))
     m0 = jax.tree.map(lambda x: x[..., 0], m)
     return vehicle.aero.inflow.induced_velocity(
         vehicle.wing, vehicle.aero, m0.R_sg, m0.omega_g, jnp.zeros(3))

@@ -1,0 +1,232 @@
+"""Surfaces driven by actuators: member motions from actuator states, coupled accelerations.
+
+State layout (after the body's 13 rigid states, :mod:`flapjax.dynamics.rigid_body`):
+for each actuator of ``vehicle.actuators`` in order, the states of the first
+member of its surface, then of the second (if the surface is paired).
+
+Member motion
+    The surface's kinematics family gives ``(φ, θ, α)`` and their rates at the
+    member's phase; each actuator on the surface replaces its coordinate by
+    its state ``(q, q̇)`` and acceleration ``q̈``.
+
+Coupled accelerations (free flight)
+    The unknowns ``a = (v̇, ω̇, q̈_1 … q̈_n)`` — body accelerations and the
+    accelerations of every *inertial* coordinate (:mod:`flapjax.actuators.base`)
+    — satisfy the body's Newton–Euler equations
+    (:func:`flapjax.dynamics.wings.newton_euler_residual`) and, per inertial
+    coordinate with hinge axis ``e`` (``∂Ω/∂q̇``, B), the wing's Euler equation
+    about its moving hinge point H projected on ``e``::
+
+        G(a) = e · (J_H α_w + ω_w × J_H ω_w + s × a_H − M_aero,H − s × g_b),
+        ω_w = ω + Ω,   α_w = ω̇ + Ω̇ + ω × Ω,
+        a_H = v̇ + ω × v + ω̇ × h + ω × (ω × h),
+
+    (``J_H``, ``s`` the member's inertia and first moment about H, ``Ω``,
+    ``Ω̇`` its rates relative to the body, ``h`` the hinge, ``g_b`` gravity),
+    through the actuator's ``field``: ``q̈ = (load.force + τ)/load.inertia``
+    with ``load.force = −G`` at ``q̈ = 0`` and ``load.inertia = e·J_H e``.
+    The hinge therefore feels the body's rotation and acceleration.  Every
+    term is affine in ``a``, so the system's matrix is the exact Jacobian
+    (``jax.jacfwd``) and one linear solve gives ``a``.
+
+With the body held in steady motion (tethered: ``v̇ = ω̇ = 0``, constant
+``v``, ``ω``) only the coordinate rows remain: :func:`tethered_rates`.
+A second member is evaluated with the first-member formula in the paired
+world (body state, accelerations and gravity mapped by the pairing).
+"""
+
+from __future__ import annotations
+
+import jax
+import jax.numpy as jnp
+
+from flapjax.actuators import Load
+from flapjax.aero.wrench import both_members, stroke_wrench, to_body
+from flapjax.dynamics.wings import wing_mass_properties
+from flapjax.frames import PAIR_PHASE, pair_pseudovector, pair_vector
+from flapjax.kinematics.base import motion_from_angles, relative_omega_g
+
+
+def layout(vehicle):
+    """``[(actuator, member, start)]`` of the actuator states, in state-vector order."""
+    out, start = [], 0
+    for act in vehicle.actuators:
+        for member in range(2 if vehicle.surfaces[act.surface].paired else 1):
+            out.append((act, member, start))
+            start += act.size
+    return out
+
+
+def state_size(vehicle) -> int:
+    return sum(act.size for act, _, _ in layout(vehicle))
+
+
+def state_names(vehicle) -> tuple[str, ...]:
+    side = ("left", "right")
+    return tuple(f"{vehicle.surfaces[a.surface].name}_{a.coordinate}_{n}_{side[m]}"
+                 for a, m, _ in layout(vehicle) for n in a.state_names)
+
+
+def _member_world(pairing, member, *vectors):
+    """Polar vectors as the member's first-member formula sees them."""
+    return vectors if member == 0 else tuple(pair_vector(pairing, x) for x in vectors)
+
+
+def _member_rates(pairing, member, *pseudo):
+    return pseudo if member == 0 else tuple(pair_pseudovector(pairing, x) for x in pseudo)
+
+
+def commands(vehicle, t, u, z):
+    """Per actuator slot: ``(actuator, member, z_slot, command)``."""
+    p = vehicle.controls.wing_params(u)
+    f = 1.0 / vehicle.period(u)
+    out = []
+    for act, member, start in layout(vehicle):
+        s = vehicle.surfaces[act.surface]
+        lag = PAIR_PHASE[s.pairing] / f if member else 0.0
+        out.append((act, member, z[start:start + act.size], act.command(t + lag, act.take(p[member]))))
+    return out
+
+
+def member_motions(vehicle, t, u, slots, qdd):
+    """Motions of every surface's members (first-member formula each), actuators applied.
+
+    ``slots``: :func:`commands`; ``qdd``: the driven coordinates' accelerations, one per slot.
+    """
+    p = vehicle.controls.wing_params(u)
+    f = 1.0 / vehicle.period(u)
+    out = []
+    for k, s in enumerate(vehicle.surfaces):
+        pair = []
+        for member in range(2 if s.paired else 1):
+            lag = PAIR_PHASE[s.pairing] if member else 0.0
+            params = s.take(p[member])
+            a, da, dda = s.kinematics.angle_rates((t * f + lag) * jnp.ones(()), params)
+            for (act, m, z, _), acc in zip(slots, qdd, strict=True):
+                if act.surface == k and m == member:
+                    i = act.index
+                    a, da, dda = a.at[i].set(z[0]), da.at[i].set(z[1]), dda.at[i].set(acc)
+            pair.append((motion_from_angles(a, da, dda), a))
+        out.append(tuple(pair))
+    return tuple(out)
+
+
+def hinge_axis_b(surface, motion, angles, index):
+    """``e = ∂Ω/∂q̇`` of coordinate ``index``, in B (unit vector)."""
+    unit = jnp.zeros(3).at[index].set(1.0)
+    return surface.R_bs @ motion.R_sg @ relative_omega_g(angles, unit)
+
+
+def hinge_equation(surface, motion, angles, index, v, w, dv, dw, g_b):
+    """``(G, e·J_H e)`` of the module docstring for one member (first-member world)."""
+    wm = wing_mass_properties(surface.planform, surface.mass)
+    R = surface.R_bs @ motion.R_sg
+    e = hinge_axis_b(surface, motion, angles, index)
+    J, s = R @ wm.inertia_g @ R.T, R @ wm.first_moment_g
+    om, dom = R @ motion.omega_g, R @ motion.domega_g
+    ww = w + om
+    aw = dw + dom + jnp.cross(w, om)
+    h = surface.hinge_b
+    a_h = dv + jnp.cross(w, v) + jnp.cross(dw, h) + jnp.cross(w, jnp.cross(w, h))
+    m_aero = surface.R_bs @ stroke_wrench(surface, motion, v, w)[3:]
+    g = J @ aw + jnp.cross(ww, J @ ww) + jnp.cross(s, a_h) - m_aero - jnp.cross(s, g_b)
+    return e @ g, e @ J @ e
+
+
+def slot_rows(vehicle, t, u, slots, qdd, motions, v, w, dv, dw, g_b):
+    """Residual ``q̈ − field(…)[1]`` of every inertial slot (kinematic slots: none)."""
+    rows = []
+    for j, (act, member, z, cmd) in enumerate(slots):
+        if not act.inertial:
+            continue
+        s = vehicle.surfaces[act.surface]
+        vm, dvm, gm = _member_world(s.pairing, member, v, dv, g_b)
+        wm, dwm = _member_rates(s.pairing, member, w, dw)
+        motion, angles = motions[act.surface][member]
+        g, inertia = hinge_equation(s, motion, angles, act.index, vm, wm, dvm, dwm, gm)
+        # G is affine in this coordinate's own acceleration: the load excludes it
+        load = Load(force=-(g - inertia * qdd[j]), inertia=inertia)
+        rows.append(qdd[j] - act.field(t, z, cmd, load)[1])
+    return jnp.stack(rows) if rows else jnp.zeros(0)
+
+
+def kinematic_accelerations(t, slots):
+    """``q̈`` of each slot from its field (zero placeholder for inertial slots)."""
+    return [jnp.zeros(()) if act.inertial else act.field(t, z, cmd, None)[1]
+            for act, _, z, cmd in slots]
+
+
+def inertial_slots(slots):
+    return [j for j, (act, _, _, _) in enumerate(slots) if act.inertial]
+
+
+def _with(qdd, idx, x):
+    out = list(qdd)
+    for k, j in enumerate(idx):
+        out[j] = x[k]
+    return out
+
+
+def solve_affine(residual, n):
+    """``x`` with ``residual(x) = 0`` for an affine ``residual`` of ``n`` unknowns."""
+    zero = jnp.zeros(n)
+    r0 = residual(zero)
+    return jnp.linalg.solve(jax.jacfwd(residual)(zero), -r0)
+
+
+def slot_rates(t, slots, qdd):
+    """``ż`` of every slot, concatenated in state order."""
+    parts = [jnp.stack([z[1], acc]) if act.inertial else act.field(t, z, cmd, None)
+             for (act, _, z, cmd), acc in zip(slots, qdd, strict=True)]
+    return jnp.concatenate(parts) if parts else jnp.zeros(0)
+
+
+def _one_per_member(slots) -> bool:
+    seen = [(a.surface, m) for a, m, _, _ in slots if a.inertial]
+    return len(seen) == len(set(seen))
+
+
+def tethered_accelerations(vehicle, t, z, u, v_b=None, w_b=None):
+    """``(slots, q̈ per slot)`` with the body in steady motion (default at rest), no gravity.
+
+    With the body held, members do not interact; with one inertial coordinate
+    per member each ``q̈`` follows from one evaluation of its load at ``q̈ = 0``
+    (added mass, if on, then enters explicitly); otherwise the affine system
+    is solved.
+    """
+    v = jnp.zeros(3) if v_b is None else v_b
+    w = jnp.zeros(3) if w_b is None else w_b
+    zero = jnp.zeros(3)
+    slots = commands(vehicle, t, u, z)
+    qdd = kinematic_accelerations(t, slots)
+    idx = inertial_slots(slots)
+    if not idx:
+        return slots, qdd
+
+    def rows(q):
+        motions = member_motions(vehicle, t, u, slots, q)
+        return slot_rows(vehicle, t, u, slots, q, motions, v, w, zero, zero, zero)
+
+    if _one_per_member(slots):
+        # each row is q̈_j − q̈_j(load at q̈ = 0): the row at q̈ = 0 is −q̈_j
+        return slots, _with(qdd, idx, -rows(qdd))
+    return slots, _with(qdd, idx, solve_affine(lambda x: rows(_with(qdd, idx, x)), len(idx)))
+
+
+def tethered_rates(vehicle, t, z, u, v_b=None, w_b=None):
+    """``ż`` of the actuator states with the body in steady motion (default at rest), no gravity."""
+    slots, qdd = tethered_accelerations(vehicle, t, z, u, v_b, w_b)
+    return slot_rates(t, slots, qdd)
+
+
+def tethered_wrench(vehicle, t, z, u, v_b=None, w_b=None):
+    """Aerodynamic wrench (6,) of every surface, B about the CoM, actuator states ``z`` applied."""
+    slots, qdd = tethered_accelerations(vehicle, t, z, u, v_b, w_b)
+    motions = member_motions(vehicle, t, u, slots, qdd)
+    total = jnp.zeros(6)
+    for surface, pair in zip(vehicle.surfaces, motions, strict=True):
+        def side(k, lag, vb, wb, s=surface, pair=pair):
+            return to_body(s, stroke_wrench(s, pair[k][0], vb, wb))
+
+        total = total + both_members(surface, side, v_b, w_b)
+    return total
