@@ -74,6 +74,14 @@ def samara_values() -> dict:
     return out
 
 
+def passive_values(passive) -> dict:
+    """The passive-pitch hawkmoth: averaged wrench (32 samples) and the hinge steady state."""
+    import flapjax
+
+    return {"passive_pitch_wrench_32": flapjax.averaged_wrench(passive, n_samples=32),
+            "passive_pitch_z0": np.asarray(flapjax.periodic_steady_state(passive).flat)}
+
+
 def ndi_values(run) -> dict:
     from flapjax.control import samara_ndi as ndi
 
@@ -108,12 +116,14 @@ def _ndi_run():
 
 def main():
     import flapjax
+    from flapjax.vehicles.hawkmoth import passive_pitch_vehicle
 
     moth = flapjax.vehicle("hawkmoth")
     trim = flapjax.hover_trim(moth)
     values = {**hawkmoth_values(moth, trim),
               **floquet_values(flapjax.compare_averaging(moth, trim)),
-              **samara_values(), **ndi_values(_ndi_run())}
+              **samara_values(), **ndi_values(_ndi_run()),
+              **passive_values(passive_pitch_vehicle())}
     doc = {"source": "python tests/regression.py", "rtol": RTOL, "rtol_adaptive": RTOL_ADAPTIVE,
            "values": {k: np.asarray(v, dtype=float).tolist() for k, v in values.items()}}
     PATH.write_text(json.dumps(doc, indent=1) + "\n")

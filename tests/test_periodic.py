@@ -106,16 +106,23 @@ def passive():
 
 @pytest.mark.slow
 def test_passive_pitch_steady_state(passive):
+    import regression
+
+    from flapjax.analysis.steady import states_at
+
     ss = flapjax.periodic_steady_state(passive)
     assert np.max(np.abs(np.asarray(ss.residual))) < 1e-10
-    p1, _ = passive.controls.wing_params(passive.controls.nominal)
-    alpha = np.degrees(np.asarray(
-        eqx.filter_jit(lambda k, p: k.angles(jnp.linspace(0, 1, 64), p))(passive.kinematics, p1)[2]))
+    u = jnp.asarray(passive.controls.nominal)
+    zs = np.asarray(eqx.filter_jit(lambda v, z: states_at(v, z, u, np.linspace(0, 1, 65)))(
+        passive, ss.z0))
+    alpha = np.degrees(zs[:, 0])
     print(f"passive pitch amplitude {alpha.max():.1f} / {alpha.min():.1f} deg")
     assert 30 < alpha.max() < 70 and -70 < alpha.min() < -30
-    # the state at phase 0 is the same from states_at and from the steady state
-    z = eqx.filter_jit(lambda k, p: k.states_at(jnp.zeros(1), p))(passive.kinematics, p1)
-    np.testing.assert_allclose(np.asarray(z)[:, 0], np.asarray(ss.z0[0]), rtol=1e-9)
+    # the trajectory closes on the steady state, and both wings agree (symmetric inputs)
+    np.testing.assert_allclose(zs[-1], np.asarray(ss.z0), rtol=1e-9, atol=1e-9)
+    np.testing.assert_allclose(zs[:, :2], zs[:, 2:], rtol=1e-12, atol=1e-12)
+    # the same averages and states as the kinematics-family implementation it replaced
+    regression.assert_matches(regression.passive_values(passive))
 
 
 @pytest.mark.slow

@@ -36,7 +36,6 @@ import optax
 
 from flapjax.aero.blade_element import factorised_forces
 from flapjax.analysis.averaging import checked_controls, rule_for, wing_motions
-from flapjax.frames import PAIR_PHASE
 from flapjax.analysis.trim import (
     TRIM_SAMPLES,
     _initial,
@@ -46,6 +45,7 @@ from flapjax.analysis.trim import (
     make_problem,
     preset_module,
 )
+from flapjax.frames import PAIR_PHASE
 
 
 def _wing_power(surface, params, phase, weight):

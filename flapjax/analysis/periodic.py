@@ -48,13 +48,13 @@ import jax.numpy as jnp
 import numpy as np
 import scipy.optimize
 
-from flapjax.dynamics import rigid_body as rb
 from flapjax.analysis.steady import (  # noqa: F401  (re-exported)
     STEADY_TOL,
     ShootingError,
     SteadyState,
     periodic_steady_state,
 )
+from flapjax.dynamics import rigid_body as rb
 from flapjax.dynamics.vehicle import FlightDynamics
 from flapjax.frames import rotmat_to_quat
 
