@@ -82,23 +82,29 @@ class ControlSpace(eqx.Module):
         return check_controls(self, u)
 
 
-def check_controls(space: ControlSpace, u) -> np.ndarray:
+def check_controls(space: ControlSpace, u, name: str | None = None) -> np.ndarray:
     """:meth:`ControlSpace.check` for one vector ``(n,)`` or a grid ``(m, n)``.
 
-    The error names the input, its value and, for a grid, the first bad row.
+    The error names the input, its value and, for a grid, the first bad row;
+    ``name`` (the caller's argument name, e.g. ``"us"``) is added to it.
     """
-    u = np.asarray(u, dtype=float)
+    arg = "" if name is None else f" {name}"
+    try:
+        u = np.asarray(u, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"controls{arg} must be an array of numbers (SI), got {u!r}") from None
     n = len(space.names)
     if u.ndim not in (1, 2) or u.shape[-1] != n:
         want = f"({n},)" if u.ndim < 2 else f"(m, {n})"
-        raise ValueError(f"control vector must have shape {want}, got {u.shape}")
+        what = "control vector" if u.ndim < 2 else "control grid"
+        raise ValueError(f"{what}{arg} must have shape {want}, got {u.shape}")
     lim = np.asarray(space.limits)
     ok = np.isfinite(u) & (lim[:, 0] < u) & (u < lim[:, 1])
     if ok.all():
         return u
     row = 0 if u.ndim == 1 else int(np.flatnonzero(~ok.all(axis=1))[0])
     values = u if u.ndim == 1 else u[row]
-    where = "" if u.ndim == 1 else f"row {row} of the control grid: "
+    where = "" if u.ndim == 1 else f"row {row} of the control grid{arg}: "
     i = int(np.flatnonzero(~ok.reshape(-1, n)[row])[0])
     name, value = space.names[i], values[i]
     if not np.isfinite(value):

@@ -106,6 +106,42 @@ def as_model(model, *, wing_inertia=True, aerodynamics=True, gravity=True):
     return model
 
 
+def _expected_state(model) -> tuple[int | None, str]:
+    """State size of ``model`` (None where it does not say) and what its entries are."""
+    if isinstance(model, FlightDynamics):
+        rigid = (f"{rb.RIGID_SIZE} rigid-body states (position 3, quaternion 4, velocity 3, "
+                 "body rate 3)")
+        n_z = model.n_z
+        if n_z:
+            names = getattr(model.vehicle.kinematics, "state_names", None)
+            each = f" ({', '.join(names)} of each wing)" if names else f" ({n_z} per wing)"
+            rigid += f" then {2 * n_z} wing states{each}"
+        return model.size, f"the state of {model.vehicle.name} is {rigid}"
+    names = getattr(model, "state_names", None)
+    if names:
+        return len(names), f"one entry per state of the model: {', '.join(names)}"
+    return None, ""
+
+
+def check_state(model, x0, name: str = "x0") -> np.ndarray:
+    """Validate a concrete initial state of ``model`` (NumPy, before any solve): shape and finite."""
+    try:
+        y = np.asarray(x0, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be an array of numbers, got {x0!r}") from None
+    size, what = _expected_state(model)
+    if size is not None and y.shape != (size,):
+        raise ValueError(f"{name} must have shape ({size},), got shape {y.shape}: {what}")
+    if y.ndim != 1 or y.size == 0:
+        raise ValueError(f"{name} must be a non-empty 1-D state vector, got shape {y.shape}")
+    bad = np.flatnonzero(~np.isfinite(y))
+    if bad.size:
+        names = getattr(model, "state_names", None) or ()
+        label = f" ({names[bad[0]]})" if bad[0] < len(names) else ""
+        raise ValueError(f"{name} must be finite, got {name}[{bad[0]}]{label} = {y[bad[0]]}")
+    return y
+
+
 class _Constant(eqx.Module):
     value: jnp.ndarray
 
@@ -230,9 +266,7 @@ def simulate(
         if not hasattr(model, "hover_state"):
             raise ValueError("x0 is required for a model without hover_state()")
         x0 = model.hover_state()
-    x0 = jnp.asarray(x0, dtype=float)
-    if not np.all(np.isfinite(np.asarray(x0))):
-        raise ValueError(f"x0 must be finite, got {np.asarray(x0)}")
+    x0 = jnp.asarray(check_state(model, x0))
     u_fun = _controls_function(model, u) if controller is None else None
     if controller is not None and control_dt is None:
         veh = getattr(model, "vehicle", None)

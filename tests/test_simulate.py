@@ -60,6 +60,30 @@ def test_nan_vector_field_raises():
         simulate(Blowup(), jnp.array([1.0, np.nan]), 1.0, u=jnp.zeros(1), control_dt=0.25)
 
 
+def test_bad_initial_state_is_named(hawkmoth):
+    """The shape is the model's state size (wing states included), checked before any solve."""
+    from flapjax.vehicles.hawkmoth import passive_pitch_vehicle
+
+    u = np.asarray(hawkmoth.controls.nominal)
+    with pytest.raises(ValueError, match=r"x0 must have shape \(13,\), got shape \(5,\): the "
+                                         r"state of hawkmoth is 13 rigid-body states"):
+        simulate(hawkmoth, np.zeros(5), 0.1, u=u)
+    with pytest.raises(ValueError, match=r"x0 must have shape \(13,\), got shape \(1, 13\)"):
+        simulate(hawkmoth, np.zeros((1, 13)), 0.1, u=u)
+    y0 = np.array(as_model(hawkmoth).hover_state())
+    y0[4] = np.nan
+    with pytest.raises(ValueError, match=r"x0 must be finite, got x0\[4\] \(qx\) = nan"):
+        simulate(hawkmoth, y0, 0.1, u=u)
+    passive = passive_pitch_vehicle()
+    with pytest.raises(ValueError, match=r"x0 must have shape \(17,\), got shape \(13,\): .*13 "
+                                         r"rigid-body states .* then 4 wing states \(alpha, "
+                                         r"alpha_rate of each wing\)"):
+        simulate(passive, np.asarray(y0[:13]), 0.1)
+    with pytest.raises(ValueError, match=r"x0 must have shape \(2,\), got shape \(3,\): one "
+                                         r"entry per state of the model: x, v"):
+        simulate(Oscillator(), jnp.zeros(3), 1.0, u=jnp.zeros(1), control_dt=0.5)
+
+
 def test_bad_controls_rejected(hawkmoth):
     u = np.array(hawkmoth.controls.nominal)
     u[0] = 10.0

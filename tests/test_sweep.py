@@ -1,8 +1,10 @@
 import os
+import re
 import subprocess
 import sys
 import textwrap
 
+import jax
 import numpy as np
 import pytest
 
@@ -51,7 +53,8 @@ def test_default_sweep_values_follow_the_published_ranges(hawkmoth):
 def test_bad_grid_rows_are_named(hawkmoth):
     us = np.repeat(np.asarray(hawkmoth.controls.nominal)[None], 3, 0)
     us[2, 0] = np.nan
-    with pytest.raises(ValueError, match="row 2 .*phi_amp must be finite"):
+    with pytest.raises(ValueError, match="row 2 of the control grid us: input phi_amp must be "
+                                         "finite, got nan"):
         flapjax.sweep_batch(hawkmoth, us)
     us[1, hawkmoth.controls.index("alpha_amp")] = np.deg2rad(95.0)  # first bad row wins
     with pytest.raises(ValueError, match="row 1 .*alpha_amp = 95 deg is outside"):
@@ -83,21 +86,65 @@ def test_sharded_sweep_over_two_cpu_devices_matches():
     assert "ok" in out.stdout
 
 
-def test_chunked_sweep_memory_does_not_grow_with_the_grid(hawkmoth):
-    """Compile (no run) the chunked sweep for 10⁴ and 10⁶ points: beyond one chunk's
-    intermediates, XLA's temporaries grow only by copies of the inputs and outputs
-    (18 doubles a point); a plain vmap asks for ≈ 17 kB a point (17 GB at 10⁶)."""
-    import jax
+@pytest.mark.parametrize("chunk", [1, 3, 10])
+def test_sweep_batch_rows_equal_single_averages_for_any_chunk(hawkmoth, chunk):
+    """10 rows in chunks of 1, 3 (not dividing 10: the last chunk is padded) and 10: every row
+    must be that row's own averaged_wrench."""
+    rng = np.random.default_rng(1)
+    us = np.asarray(hawkmoth.controls.nominal) + np.deg2rad(rng.uniform(-10, 10, (10, 12)))
+    single = np.stack([flapjax.averaged_wrench(hawkmoth, u, n_samples=16) for u in us])
+    out = flapjax.sweep_batch(hawkmoth, us, 16, chunk=chunk)
+    assert out.shape == (10, 6)
+    np.testing.assert_allclose(out, single, rtol=1e-13, atol=1e-18)
+    assert np.all(np.abs(np.diff(single, axis=0)).max(axis=1) > 0)  # the rows differ
 
-    from flapjax.analysis.sweep import _wrench_fn
 
-    fn = _wrench_fn(hawkmoth, 64, "auto")
-    mapped = jax.jit(lambda us: jax.lax.map(fn, us, batch_size=256))
+def test_sweep_batch_memory_does_not_grow_with_the_grid(hawkmoth, monkeypatch):
+    """Compile (no run) the very function sweep_batch dispatches for chunks of 256, for 10⁴
+    and 10⁶ points: beyond one chunk's intermediates, XLA's temporaries grow only by copies of
+    the inputs and outputs (18 doubles a point); a plain vmap asks for ≈ 17 kB a point."""
+    from flapjax.analysis import dispatch
+
+    used = []
+    real_call = dispatch.call
+
+    def spy(fn, vehicle, *args, static=()):
+        used.append((fn, static))
+        return real_call(fn, vehicle, *args, static=static)
+
+    monkeypatch.setattr(dispatch, "call", spy)
+    us = np.repeat(np.asarray(hawkmoth.controls.nominal)[None], 256, axis=0)
+    flapjax.sweep_batch(hawkmoth, us, 64, chunk=256)
+    (fn, static), = used
+    arrays, structure, _ = dispatch._flatten(hawkmoth)
+    jitted = dispatch._jitted(fn, structure, static)
     temp = []
     for m in (10_000, 1_000_000):
         spec = jax.ShapeDtypeStruct((m, hawkmoth.controls.size), np.float64)
-        compiled = mapped.lower(spec).compile()
-        temp.append(compiled.memory_analysis().temp_size_in_bytes)
+        temp.append(jitted.lower(arrays, spec).compile().memory_analysis().temp_size_in_bytes)
     per_point = (temp[1] - temp[0]) / (1_000_000 - 10_000)
     assert per_point <= 2 * (12 + 6) * 8  # observed ≈ 144 bytes
     assert temp[1] < 300e6  # well under a gigabyte for a million points
+
+
+def test_bad_sweep_values_are_named(hawkmoth):
+    with pytest.raises(ValueError, match=r"values for input alpha0 is empty"):
+        flapjax.sweep(hawkmoth, "alpha0", [])
+    with pytest.raises(ValueError, match=r"values for input alpha0 must be finite, got "
+                                         r"values\[1\] = nan"):
+        flapjax.sweep(hawkmoth, "alpha0", [0.1, np.nan])
+    with pytest.raises(ValueError, match=r"values for input alpha0 must be a 1-D array.*"
+                                         r"shape \(2, 2\)"):
+        flapjax.sweep(hawkmoth, "alpha0", [[0.1, 0.2], [0.3, 0.4]])
+    with pytest.raises(ValueError, match=r"values for input alpha0 must be numbers"):
+        flapjax.sweep(hawkmoth, "alpha0", ["a"])
+
+
+@pytest.mark.parametrize("shape", [(0, 12), (0, 5), (12,), (3, 5), (2, 3, 12)])
+def test_bad_grid_shapes_are_named(hawkmoth, shape):
+    us = np.zeros(shape)
+    want = (r"control grid us is empty \(shape \(0, 12\)\); it must have shape \(m, 12\)"
+            if shape == (0, 12) else
+            rf"control grid us must have shape \(m, 12\).*got shape {re.escape(str(shape))}")
+    with pytest.raises(ValueError, match=want):
+        flapjax.sweep_batch(hawkmoth, us)

@@ -252,6 +252,41 @@ def _default_free(vehicle):
     return default_free(vehicle)
 
 
+def check_attitude(attitude_wb, name: str = "attitude_wb") -> np.ndarray:
+    """A concrete attitude ``R_wb``: a finite (3, 3) proper rotation matrix (NumPy check)."""
+    try:
+        r = np.asarray(attitude_wb, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a (3, 3) rotation matrix, got {attitude_wb!r}") from None
+    if r.shape != (3, 3):
+        raise ValueError(f"{name} must be a (3, 3) rotation matrix, got shape {r.shape}")
+    if not np.all(np.isfinite(r)):
+        raise ValueError(f"{name} must be finite, got {r.tolist()}")
+    if not (np.allclose(r @ r.T, np.eye(3), atol=1e-9) and np.linalg.det(r) > 0):
+        raise ValueError(f"{name} must be a proper rotation matrix (R Rᵀ = 1, det R = +1), "
+                         f"got {r.tolist()}")
+    return r
+
+
+def check_wing_states(dyn: FlightDynamics, z0, name: str = "z0") -> np.ndarray:
+    """Concrete starting wing states of both wings: shape ``(2 n_z,)`` and finite."""
+    try:
+        z = np.asarray(z0, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be an array of numbers, got {z0!r}") from None
+    n_z, kin = dyn.n_z, dyn.vehicle.kinematics
+    if z.shape != (2 * n_z,):
+        names = getattr(kin, "state_names", None)
+        per_wing = f" ({', '.join(names)})" if names else ""
+        what = (f"{n_z} states per wing{per_wing}, first wing then second" if n_z
+                else f"kinematics {type(kin).__name__} has no wing states")
+        raise ValueError(f"{name} must have shape ({2 * n_z},) ({what}), got shape {z.shape}")
+    bad = np.flatnonzero(~np.isfinite(z))
+    if bad.size:
+        raise ValueError(f"{name} must be finite, got {name}[{bad[0]}] = {z[bad[0]]}")
+    return z
+
+
 def periodic_orbit(
     vehicle, u0=None, *, free=None, attitude_wb=None, z0=None, wing_inertia: bool = True,
     aerodynamics: bool = True, gravity: bool = True, solver=None, steps: int | None = 256,
@@ -275,12 +310,12 @@ def periodic_orbit(
 
     dyn = FlightDynamics(vehicle, bool(wing_inertia), bool(aerodynamics), bool(gravity))
     u_base = jnp.asarray(checked_controls(vehicle, u0))
+    att = vehicle.attitude_wb if attitude_wb is None else check_attitude(attitude_wb)
+    z_start = jnp.zeros(2 * dyn.n_z) if z0 is None else jnp.asarray(check_wing_states(dyn, z0))
     free = _default_free(vehicle) if free is None else ((free,) if isinstance(free, str)
                                                        else tuple(free))
     problem = _orbit_problem(vehicle, free, u_base, dyn.n_z)
-    att = vehicle.attitude_wb if attitude_wb is None else attitude_wb
     y_start = rb.rigid_state(quat_wb=rotmat_to_quat(np.asarray(att)))
-    z_start = jnp.zeros(2 * dyn.n_z) if z0 is None else jnp.asarray(z0, float)
     y_start = jnp.concatenate([y_start, z_start])
     setup = flow_setup(solver or diffrax.Tsit5(), rtol, atol, steps, max_steps)
     y0, u, res, mono, ok, iters, history = _newton(problem, dyn, y_start, u_base, setup, tol,

@@ -47,12 +47,24 @@ def _map_rows(vehicle, us, quantity, n_samples, method, chunk, devices):
     )(us)
 
 
-def check_grid(vehicle, us) -> np.ndarray:
-    """Validate a concrete ``(m, n)`` control grid, naming the first bad row."""
-    us = np.asarray(us, dtype=float)
-    if us.ndim != 2:  # a single vector would pass check_controls
-        raise ValueError(f"control grid must have shape (m, {vehicle.controls.size}), got {us.shape}")
-    return check_controls(vehicle.controls, us)
+def check_grid(vehicle, us, name: str = "us") -> np.ndarray:
+    """Validate a concrete ``(m, n)`` control grid (argument ``name``), naming the first bad row."""
+    try:
+        us = np.asarray(us, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"control grid {name} must be an array of numbers (SI), got {us!r}") from None
+    n = vehicle.controls.size
+    if us.ndim != 2 or us.shape[1] != n:  # a single vector would pass check_controls
+        raise ValueError(
+            f"control grid {name} must have shape (m, {n}): one row of the {n} inputs per "
+            f"point, got shape {us.shape}"
+        )
+    if us.shape[0] == 0:
+        raise ValueError(
+            f"control grid {name} is empty (shape {us.shape}); it must have shape (m, {n}) "
+            "with at least one row"
+        )
+    return check_controls(vehicle.controls, us, name)
 
 
 def sweep_batch(
@@ -90,11 +102,34 @@ def sweep_batch(
     return np.concatenate(out, axis=0)
 
 
+def check_values(name: str, values) -> np.ndarray:
+    """Validate the concrete sweep ``values`` of input ``name``: a non-empty, finite 1-D array."""
+    try:
+        out = np.asarray(values, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"values for input {name} must be numbers (SI), got {values!r}") from None
+    if out.ndim > 1:
+        raise ValueError(
+            f"values for input {name} must be a 1-D array, one value per point, "
+            f"got shape {out.shape}"
+        )
+    out = np.atleast_1d(out)
+    if out.size == 0:
+        raise ValueError(f"values for input {name} is empty: give at least one value (SI)")
+    bad = np.flatnonzero(~np.isfinite(out))
+    if bad.size:
+        raise ValueError(f"values for input {name} must be finite, got values[{bad[0]}] = "
+                         f"{out[bad[0]]}")
+    return out
+
+
 def one_at_a_time(vehicle, name: str, values, u0=None) -> np.ndarray:
     """Control grid varying input ``name`` over ``values`` (SI), others at ``u0``/nominal."""
     j = vehicle.controls.index(name)
+    values = check_values(name, values)
     base = np.asarray(vehicle.controls.nominal if u0 is None else u0, dtype=float)
-    values = np.atleast_1d(np.asarray(values, dtype=float))
+    if base.shape != (vehicle.controls.size,):
+        raise ValueError(f"u0 must have shape ({vehicle.controls.size},), got {base.shape}")
     grid = np.repeat(base[None, :], values.shape[0], axis=0)
     grid[:, j] = values
     return grid
