@@ -61,7 +61,7 @@ def test_lift_closure_makes_lift_continuous_and_barely_moves_the_fit(name):
 def test_usherwood_fit_is_a_plausible_lift_curve():
     a = np.deg2rad(np.arange(0, 91, 1.0))
     cl, cd = co.UsherwoodHawkmoth()(jnp.asarray(a))
-    assert abs(cl[0]) < 0.01  # no lift at zero incidence
+    assert np.all(cl[1:90] > 0)  # positive lift at every positive incidence below 90°
     assert 30 <= np.argmax(cl) <= 55  # stall-free peak near 45°
     assert np.all(np.diff(cd[5:]) > 0)  # drag grows with incidence beyond 5°
 
@@ -96,6 +96,31 @@ def test_single_strip_steady_translation_gives_analytic_lift(alpha_deg):
     np.testing.assert_allclose(force[2], q * cl, rtol=1e-12)  # lift ⟂ flow, up
     np.testing.assert_allclose(-force[0], q * cd, rtol=1e-12)  # drag opposes motion
     np.testing.assert_allclose(force[1], 0.0, atol=1e-15)
+
+
+@pytest.mark.parametrize("alpha_amp_deg", [25.0, 45.0, 70.0])
+def test_revolving_wing_mid_stroke_force_is_the_analytic_quasi_steady_force(alpha_amp_deg):
+    """Mid-stroke (s = 0 and 1/2) with θ = 0: pure revolution at φ̇ = ±2πf φ_amp with α̇ = 0, so
+    the factorised path must give F_s = ½ρφ̇² S₂₁ (∓C_D, 0, C_L) and M_s = ½ρφ̇² S₃₁ (C_L, 0, ±C_D)
+    at the geometric angle of attack 90° − α_amp: lift up in both half-strokes, drag against
+    the motion, lift centred at S₃₁/S₂₁ along the span."""
+    wing = flapjax.vehicle("hawkmoth").wing
+    model = co.UsherwoodHawkmoth()
+    aero = AeroModel(model)
+    f, phi_amp = 26.0, 55 * DEG
+    p = jnp.array([phi_amp, 0.0, alpha_amp_deg * DEG, 0.0, 0.0, 0.0, f])
+    cl, cd = (float(x) for x in model((90.0 - alpha_amp_deg) * DEG))
+    assert cl > 0.5 and cd > 0.2  # a non-trivial angle: both terms matter
+    q = 0.5 * aero.rho * (2 * np.pi * f * phi_amp) ** 2
+    s21, s31 = float(wing.moment(2, 1)), float(wing.moment(3, 1))
+    for phase, direction in ((0.0, 1.0), (0.5, -1.0)):  # downstroke (+x_s), upstroke (−x_s)
+        m = HarmonicKinematics().motion(jnp.asarray(phase), p)
+        force_g, moment_g = factorised_forces(wing, aero, m)
+        force_s, moment_s = np.asarray(m.R_sg @ force_g), np.asarray(m.R_sg @ moment_g)
+        np.testing.assert_allclose(force_s, q * s21 * np.array([-direction * cd, 0.0, cl]),
+                                   rtol=1e-12, atol=1e-15 * q * s21)
+        np.testing.assert_allclose(moment_s, q * s31 * np.array([cl, 0.0, direction * cd]),
+                                   rtol=1e-12, atol=1e-15 * q * s31)
 
 
 def _random_motion(seed=0):

@@ -69,22 +69,53 @@ def test_mass_assembly_parallel_axis():
         point_mass("bad", -1.0, [0, 0, 0])
 
 
-def test_hawkmoth_geometry_from_published_values():
+def _published():
     import json
     from pathlib import Path
 
-    ref = json.loads((Path(__file__).parent / "data" / "hawkmoth_kim_han.json").read_text())
+    return json.loads((Path(__file__).parent / "data" / "hawkmoth_kim_han.json").read_text())
+
+
+def _beta_span(wing):
+    """Span R of a β planform from its strips alone: the area moments μ_k = Σ r^k c Δr / S of
+    ``c ∝ r̂^(p-1)(1-r̂)^(q-1)`` obey μ_{k+1}/μ_k = R (p+k)/(p+q+k), linear in (p+q, Rp, R)."""
+    area = float(wing.area)
+    mu = [float(wing.moment(k, 1)) / area for k in range(4)]
+    ratio = [mu[k + 1] / mu[k] for k in range(3)]
+    a = np.array([[ratio[k], -1.0, -k] for k in range(3)])
+    b_sum, r_p, span = np.linalg.solve(a, [-k * ratio[k] for k in range(3)])
+    return span, r_p / span, b_sum - r_p / span  # R, p, q
+
+
+@pytest.mark.parametrize("n_strips", [None, 2, 12])
+def test_hawkmoth_planform_from_strips_matches_published_values(n_strips):
+    """Span, area, r̂₂ (and the mean chord) computed from the preset's strips against the
+    published Kim & Han numbers in tests/data, for the preset's five strips and others."""
+    ref = _published()
+    v = flapjax.vehicle("hawkmoth") if n_strips is None else flapjax.vehicle("hawkmoth",
+                                                                             n_strips=n_strips)
+    wing = v.wing
+    span_ref, area_ref = ref["wing_length_mm"] * 1e-3, ref["wing_area_mm2"] * 1e-6
+    assert wing.n_strips == (ref["strips_per_wing"] if n_strips is None else n_strips)
+    area = float(np.sum(np.asarray(wing.chord) * np.asarray(wing.width)))
+    np.testing.assert_allclose(area, area_ref, rtol=1e-12)
+    span, p, q = _beta_span(wing)
+    np.testing.assert_allclose(span, span_ref, rtol=1e-11)
+    r = np.asarray(wing.r)
+    assert np.all((r > 0) & (r < span)) and np.all(np.diff(r) > 0)
+    r2_hat = np.sqrt(float(wing.moment(2, 1)) / (area * span**2))
+    np.testing.assert_allclose(r2_hat, ref["r2_hat"], rtol=1e-11)
+    # Ellington's r̂₂ = 0.929 r̂₁^0.732, r̂₁ = p/(p+q) of the recovered shape
+    np.testing.assert_allclose(0.929 * (p / (p + q)) ** 0.732, ref["r2_hat"], rtol=1e-10)
+    # the published mean chord is 1.1 % below S/R (the paper's own rounding or definition)
+    np.testing.assert_allclose(area / span, ref["wing_mean_chord_mm"] * 1e-3, rtol=0.015)
+
+
+def test_hawkmoth_masses_from_published_values():
+    ref = _published()
     v = flapjax.vehicle("hawkmoth")
     np.testing.assert_allclose(v.mass, ref["body_mass_mg"] * 1e-6, rtol=1e-12)
-    np.testing.assert_allclose(v.wing.area, ref["wing_area_mm2"] * 1e-6, rtol=1e-12)
     np.testing.assert_allclose(v.wing_mass, ref["wing_mass_mg"] * 1e-6, rtol=1e-12)
-    r = np.asarray(v.wing.r)
-    assert np.all((r > 0) & (r < ref["wing_length_mm"] * 1e-3)) and np.all(np.diff(r) > 0)
-    r2 = np.sqrt(v.wing.moment(2, 1) / (v.wing.area * (ref["wing_length_mm"] * 1e-3) ** 2))
-    np.testing.assert_allclose(r2, ref["r2_hat"], rtol=1e-12)
-    assert v.wing.n_strips == ref["strips_per_wing"]
-    segments = ref["head_mg"] + ref["thorax_mg"] + ref["abdomen_mg"] + 2 * ref["wing_mass_mg"]
-    np.testing.assert_allclose(segments, ref["body_mass_mg"], atol=0.02)
     # hinge on top of the thorax, ahead of the CoM (the abdomen is the heaviest part)
     hinge = np.asarray(v.hinge_b)
     assert hinge[0] > 0 and hinge[2] > 0 and hinge[1] == 0

@@ -1,4 +1,3 @@
-import jax
 import jax.numpy as jnp
 import numpy as np
 from hypothesis import given, settings
@@ -79,9 +78,24 @@ def test_omega_formula_zero_for_frozen_wing():
     np.testing.assert_allclose(relative_omega_g(a, jnp.array([0.0, 0.0, 2.0])), [0, -2.0, 0])
 
 
-def test_jvp_is_exact_not_finite_difference():
+def test_rates_match_the_analytic_derivatives_of_the_waveforms():
+    """φ = φ_amp sin x + φ₀, θ = θ_amp cos 2x + θ₀, α = (α_amp/tanh C) tanh(C g) + α₀ with
+    x = 2πs, g = −cos x: first and second time derivatives written out by hand (d/dt = f d/ds)."""
     p = params()
-    s = jnp.asarray(0.123)
-    _, da, _ = KIN.angle_rates(s, p)
-    da_fwd = jax.jacfwd(lambda x: KIN.angles(x, p))(s) * p[6]
-    np.testing.assert_array_equal(da, da_fwd)
+    phi_amp, _, alpha_amp, _, theta_amp, _, f = np.asarray(p)
+    c = KIN.c_alpha
+    s = np.linspace(0.0, 1.3, 27)  # off the unit interval too: phase is not wrapped
+    _, da, dda = (np.asarray(x) for x in KIN.angle_rates(jnp.asarray(s), p))
+    w, x = 2 * np.pi * f, 2 * np.pi * s
+    g, dg, ddg = -np.cos(x), w * np.sin(x), w**2 * np.cos(x)
+    sech2 = 1.0 / np.cosh(c * g) ** 2
+    k = alpha_amp / np.tanh(c)
+    rates = np.stack([phi_amp * w * np.cos(x),
+                      -2 * w * theta_amp * np.sin(2 * x),
+                      k * c * sech2 * dg])
+    accelerations = np.stack([-phi_amp * w**2 * np.sin(x),
+                              -4 * w**2 * theta_amp * np.cos(2 * x),
+                              k * c * sech2 * (ddg - 2 * c * np.tanh(c * g) * dg**2)])
+    for got, want in ((da, rates), (dda, accelerations)):
+        scale = np.abs(want).max(axis=1, keepdims=True)
+        np.testing.assert_allclose(got / scale, want / scale, rtol=0, atol=1e-13)
