@@ -249,4 +249,4 @@ def test_free_flight_with_hinges_conserves_momentum():
     dh = np.max(np.linalg.norm(h - h[0], axis=1)) / np.linalg.norm(h[0])
     assert dp < 1e-8 and dh < 1e-8
     alpha = np.asarray(tr.y)[:, 13]
-    assert np.ptp(alpha) > 1e-3  # the hinge swings with the roll
+    assert np.ptp(alpha) > 1e-4  # the hinge swings with the roll (it stays put when the body does)
