@@ -30,12 +30,17 @@ from flapjax.analysis.stability import stability_derivatives  # noqa: E402
 from flapjax.analysis.sweep import sweep, sweep_batch  # noqa: E402
 from flapjax.analysis.trim import TrimError, TrimResult, hover_trim  # noqa: E402
 from flapjax.simulate import Trajectory, simulate  # noqa: E402
+from flapjax.status import ConvergenceError, IntegrationError, ShootingError, Status  # noqa: E402
 from flapjax.vehicle import Vehicle  # noqa: E402
 from flapjax.vehicles import get as vehicle  # noqa: E402
 
 __all__ = [
+    "ConvergenceError",
     "Effectiveness",
+    "IntegrationError",
     "LinearModel",
+    "ShootingError",
+    "Status",
     "TrimError",
     "TrimResult",
     "Trajectory",

@@ -164,7 +164,7 @@ def test_stability_derivatives(hawkmoth, trim, model):
 def test_linearize_refuses_a_failed_trim(hawkmoth, trim):
     import equinox as eqx
 
-    bad = eqx.tree_at(lambda r: r.converged, trim, jnp.asarray(False))
+    bad = eqx.tree_at(lambda r: r.status, trim, flapjax.Status.residual_too_large)
     with pytest.raises(flapjax.TrimError, match="cannot linearise"):
         flapjax.linearize(hawkmoth, bad)
 

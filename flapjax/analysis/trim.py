@@ -12,9 +12,9 @@ perturbations of the ZYX Euler angles of the vehicle's hover attitude
 The stroke plane is fixed to the body, so tilting the body tilts the
 aerodynamic force with it and only gravity changes in B.
 
-The solver works on scaled variables: each input divided by its typical
-magnitude (:meth:`~flapjax.controls.ControlSpace.scale`), attitude angles by
-25°, forces divided by the weight and moments by weight × wing length.  A
+The solver works on scaled variables (:mod:`flapjax.analysis.scales`): each
+input divided by its typical magnitude, attitude angles by 25°, forces divided
+by the weight and moments by weight × wing length.  A
 square system (as many free variables as equations) is solved by Newton's
 method; any other by Levenberg–Marquardt (optimistix, Jacobians by forward
 mode), which for an under-determined system stays near the starting point.
@@ -26,9 +26,10 @@ components of the residual and on the free inputs staying inside their
 physical limits — a least-squares solver also "succeeds" at a non-zero
 minimum of an unsolvable system.
 
-``throw=True`` raises :class:`TrimError` naming the largest residual component
-and the inputs at or beyond their range bounds; ``throw=False`` returns the
-status in :class:`TrimResult` (traceable, so ``jax.vmap`` trims a batch).
+``throw=True`` raises :class:`TrimError` naming the status, the largest residual
+component and the inputs at or beyond their range bounds; ``throw=False``
+returns :class:`TrimResult` with its ``status`` (a :class:`flapjax.status.Status`;
+``converged`` is its success), traceable, so ``jax.vmap`` trims a batch.
 The solve uses optimistix's implicit adjoint, so derivatives of the trim
 with respect to any vehicle parameter (``jax.jacfwd`` over ``mass``, …) come
 from the implicit function theorem, not from differentiating the iterations.
@@ -36,113 +37,44 @@ from the implicit function theorem, not from differentiating the iterations.
 
 from __future__ import annotations
 
-import dataclasses
 import importlib
 
 import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
-import optimistix as optx
 
 from flapjax.analysis import dispatch
-from flapjax.analysis.averaging import DEFAULT_SAMPLES, averaged_wrench_traced, checked_controls
-from flapjax.analysis.effectiveness import WRENCH_NAMES, WRENCH_UNITS
-from flapjax.controls import display_unit
-from flapjax.frames import euler_zyx_to_rotmat, rotmat_to_euler_zyx
+from flapjax.analysis.averaging import DEFAULT_SAMPLES, checked_controls
+from flapjax.analysis.effectiveness import WRENCH_NAMES
+from flapjax.analysis.scales import ATTITUDE_SCALE, input_scale, wrench_scale
+from flapjax.analysis.trim_result import (  # noqa: F401  (re-exported)
+    ATTITUDE_NAMES,
+    TrimResult,
+    check,
+    failure_message,
+    within_ranges,
+)
+from flapjax.analysis.trim_solve import (  # noqa: F401  (re-exported)
+    TrimProblem,
+    _bounds_flags,
+    _initial,
+    _scaled_fn,
+    _solve_jit,
+    gravity_wrench,
+    solve,
+    trim_residual,
+    trim_status,
+    trimmed_attitude,
+    unpack,
+)
+from flapjax.frames import rotmat_to_euler_zyx
+from flapjax.status import TrimError  # noqa: F401  (re-exported)
 
-ATTITUDE_NAMES = ("pitch", "roll")
-ATTITUDE_SCALE = 25.0 * np.pi / 180.0  # rad
 TRIM_SAMPLES = DEFAULT_SAMPLES  # = averaged_wrench default, so re-evaluation reproduces the balance
 DEFAULT_TOL = 1e-10  # on the scaled residual (force / weight, moment / (weight × R))
 LONGITUDINAL = ("Fx", "Fz", "My")
-
-
-class TrimError(RuntimeError):
-    """No hover trim was found; ``.result`` holds the :class:`TrimResult`."""
-
-    def __init__(self, message: str, result=None):
-        super().__init__(message)
-        self.result = result
-
-
-@dataclasses.dataclass(frozen=True)
-class TrimProblem:
-    """Static description of a trim problem (hashable: part of the compiled solve)."""
-
-    free: tuple[str, ...]
-    input_index: tuple[int, ...]  # control indices of the free inputs
-    attitude: tuple[str, ...]  # free attitude angles, a subset of ATTITUDE_NAMES
-    equations: tuple[int, ...]  # wrench components solved
-    scale: tuple[float, ...]  # per free variable
-    n_samples: int
-    method: str
-    tol: float
-    max_steps: int
-
-    @property
-    def square(self) -> bool:
-        return len(self.free) == len(self.equations)
-
-    @property
-    def solver_name(self) -> str:
-        return "Newton" if self.square else "Levenberg-Marquardt"
-
-
-class TrimResult(eqx.Module):
-    """A hover trim.  Arrays gain a leading axis when trims are vmapped.
-
-    ``u``: full control vector (SI); ``x``: free variables in the order of
-    ``free`` (SI inputs, rad angles); ``attitude``: (pitch, roll) perturbations
-    of the hover attitude (rad, zero unless free); ``attitude_wb``: trimmed
-    ``R_wb``; ``residual``: (6,) in N and N·m, B about the CoM; ``iterations``;
-    ``converged``; ``outside_range`` / ``outside_limits`` per free variable.
-    """
-
-    u: jnp.ndarray
-    x: jnp.ndarray
-    attitude: jnp.ndarray
-    attitude_wb: jnp.ndarray
-    residual: jnp.ndarray
-    scaled_residual: jnp.ndarray
-    iterations: jnp.ndarray
-    converged: jnp.ndarray
-    solver_success: jnp.ndarray
-    outside_range: jnp.ndarray
-    outside_limits: jnp.ndarray
-    free: tuple[str, ...] = eqx.field(static=True)
-    equations: tuple[str, ...] = eqx.field(static=True)
-    solver: str = eqx.field(static=True)
-    vehicle_name: str = eqx.field(static=True)
-    tol: float = eqx.field(static=True)  # on the scaled residual
-    n_samples: int = eqx.field(static=True)  # quadrature samples per wingbeat
-    method: str = eqx.field(static=True)
-
-    def value(self, name: str):
-        """Trimmed value of one free variable (SI / rad)."""
-        return self.x[..., self.free.index(name)]
-
-    def to_dict(self) -> dict:
-        """SI document of a single (not batched) trim."""
-        return {
-            "vehicle": self.vehicle_name,
-            "converged": bool(self.converged),
-            "solver": self.solver,
-            "iterations": int(self.iterations),
-            "free": list(self.free),
-            "free_values": [float(v) for v in np.asarray(self.x)],
-            "equations_solved": list(self.equations),
-            "u": np.asarray(self.u).tolist(),
-            "attitude_pitch_roll_rad": np.asarray(self.attitude).tolist(),
-            "attitude_wb": np.asarray(self.attitude_wb).tolist(),
-            "residual": np.asarray(self.residual).tolist(),
-            "residual_names": list(WRENCH_NAMES),
-            "residual_units": list(WRENCH_UNITS),
-            "outside_range": [n for n, b in zip(self.free, np.asarray(self.outside_range),
-                                                strict=True) if b],
-            "outside_limits": [n for n, b in zip(self.free, np.asarray(self.outside_limits),
-                                                 strict=True) if b],
-        }
+residual_scale = wrench_scale  # (6,) weight (N) and weight × wing length (N·m)
 
 
 # --- problem set-up (trace time, concrete) -----------------------------------------------------
@@ -229,8 +161,7 @@ def make_problem(vehicle, free=None, u_base=None, *, equations=None, n_samples=T
         raise ValueError(f"tol must be positive, got {tol!r}")
     if int(max_steps) < 1:
         raise ValueError(f"max_steps must be ≥ 1, got {max_steps!r}")
-    s = vehicle.controls.scale()
-    scale = tuple(float(s[j]) for j in index) + (ATTITUDE_SCALE,) * len(attitude)
+    scale = tuple(float(s) for s in input_scale(vehicle, index)) + (ATTITUDE_SCALE,) * len(attitude)
     return TrimProblem(
         free=free, input_index=index, attitude=attitude,
         equations=_parse_equations(vehicle, equations, free, index, attitude, u_base),
@@ -238,113 +169,6 @@ def make_problem(vehicle, free=None, u_base=None, *, equations=None, n_samples=T
         max_steps=int(max_steps),
     )
 
-
-# --- traceable pieces --------------------------------------------------------------------------
-
-
-def trimmed_attitude(vehicle, pitch, roll):
-    """``R_wb`` with the ZYX pitch and roll of the hover attitude perturbed (rad)."""
-    yaw0, pitch0, roll0 = rotmat_to_euler_zyx(vehicle.attitude_wb)
-    return euler_zyx_to_rotmat(yaw0, pitch0 + pitch, roll0 + roll)
-
-
-def gravity_wrench(vehicle, attitude_wb):
-    """Weight as a wrench in B about the CoM, ``(m R_wbᵀ (0, 0, −g), 0)``."""
-    g_w = jnp.stack([0.0 * vehicle.mass, 0.0 * vehicle.mass, -vehicle.gravity + 0.0 * vehicle.mass])
-    return jnp.concatenate([vehicle.mass * (attitude_wb.T @ g_w), jnp.zeros(3)])
-
-
-def residual_scale(vehicle):
-    """(6,) scale of the residual: weight (N) and weight × wing length (N·m)."""
-    w = vehicle.mass * vehicle.gravity
-    length = vehicle.wing.tip_radius
-    return jnp.stack([w, w, w, w * length, w * length, w * length])
-
-
-def unpack(problem: TrimProblem, vehicle, u_base, x):
-    """Free variables ``x`` → ``(u, (pitch, roll))``."""
-    k = len(problem.input_index)
-    u = u_base.at[jnp.asarray(problem.input_index, dtype=int)].set(x[:k]) if k else u_base
-    angles = {n: x[k + i] for i, n in enumerate(problem.attitude)}
-    zero = 0.0 * jnp.sum(x)
-    return u, jnp.stack([angles.get("pitch", zero), angles.get("roll", zero)])
-
-
-def trim_residual(problem: TrimProblem, vehicle, u_base, x):
-    """Full (6,) residual (N, N·m) at free variables ``x``."""
-    u, att = unpack(problem, vehicle, u_base, x)
-    r_wb = trimmed_attitude(vehicle, att[0], att[1])
-    aero = averaged_wrench_traced(vehicle, u, n_samples=problem.n_samples, method=problem.method)
-    return aero + gravity_wrench(vehicle, r_wb)
-
-
-def _scaled_fn(problem: TrimProblem):
-    scale = np.asarray(problem.scale)
-    rows = np.asarray(problem.equations)
-
-    def fn(z, args):
-        vehicle, u_base = args
-        r = trim_residual(problem, vehicle, u_base, z * scale)
-        return (r / residual_scale(vehicle))[rows]
-
-    return fn
-
-
-def _initial(problem, u_base):
-    k = len(problem.input_index)
-    x_in = u_base[jnp.asarray(problem.input_index, dtype=int)] if k else jnp.zeros(0)
-    return jnp.concatenate([x_in, jnp.zeros(len(problem.attitude))])
-
-
-def _bounds_flags(problem, vehicle, x):
-    k = len(problem.input_index)
-    idx = np.asarray(problem.input_index, dtype=int)
-    rng, lim = vehicle.controls.ranges[idx], vehicle.controls.limits[idx]
-    xi = x[:k]
-    out_range = (xi <= rng[:, 0]) | (xi >= rng[:, 1])
-    out_lim = ~((xi > lim[:, 0]) & (xi < lim[:, 1]))
-    xa = x[k:]
-    att_lim = ~(jnp.abs(xa) < 0.5 * jnp.pi)
-    no = jnp.zeros(len(problem.attitude), dtype=bool)
-    return jnp.concatenate([out_range, no]), jnp.concatenate([out_lim, att_lim])
-
-
-def solve(problem: TrimProblem, vehicle, u_base, x0) -> TrimResult:
-    """Traceable trim solve (no validation, never raises)."""
-    scale = jnp.asarray(problem.scale)
-    fn = _scaled_fn(problem)
-    args = (vehicle, u_base)
-    z0 = x0 / scale
-    if problem.square:
-        sol = optx.root_find(
-            fn, optx.Newton(rtol=problem.tol, atol=problem.tol), z0, args,
-            max_steps=problem.max_steps, adjoint=optx.ImplicitAdjoint(), throw=False,
-        )
-    else:
-        sol = optx.least_squares(
-            fn, optx.LevenbergMarquardt(rtol=1e-13, atol=1e-30), z0, args,
-            max_steps=problem.max_steps, adjoint=optx.ImplicitAdjoint(), throw=False,
-        )
-    x = sol.value * scale
-    u, att = unpack(problem, vehicle, u_base, x)
-    residual = trim_residual(problem, vehicle, u_base, x)
-    scaled = residual / residual_scale(vehicle)
-    out_range, out_lim = _bounds_flags(problem, vehicle, x)
-    small = jnp.all(jnp.abs(scaled) <= problem.tol) & jnp.all(jnp.isfinite(x))
-    ok = small & ~jnp.any(out_lim)
-    return TrimResult(
-        u=u, x=x, attitude=att, attitude_wb=trimmed_attitude(vehicle, att[0], att[1]),
-        residual=residual, scaled_residual=scaled,
-        iterations=jnp.asarray(sol.stats["num_steps"]), converged=ok,
-        solver_success=sol.result == optx.RESULTS.successful,
-        outside_range=out_range, outside_limits=out_lim, free=problem.free,
-        equations=tuple(WRENCH_NAMES[i] for i in problem.equations),
-        solver=problem.solver_name, vehicle_name=vehicle.name, tol=problem.tol,
-        n_samples=problem.n_samples, method=problem.method,
-    )
-
-
-_solve_jit = eqx.filter_jit(solve)
 
 
 # --- public ------------------------------------------------------------------------------------
@@ -366,7 +190,7 @@ def hover_trim(
     moment / (weight × wing length)).  ``bounds="ranges"`` also rejects trims
     outside the inputs' published ranges (default: only the physical limits).
     With ``throw=True`` a failed trim raises :class:`TrimError`; with
-    ``throw=False`` the result carries ``converged`` (use this under ``vmap``).
+    ``throw=False`` the result carries ``status`` and ``converged`` (use this under ``vmap``).
     """
     if bounds not in ("limits", "ranges"):
         raise ValueError(f"bounds must be 'limits' or 'ranges', got {bounds!r}")
@@ -376,7 +200,7 @@ def hover_trim(
     if throw and not _is_concrete((vehicle, u_base)):
         raise ValueError(
             "hover_trim(throw=True) needs concrete values; under jax.vmap/jit pass "
-            "throw=False and check .converged"
+            "throw=False and check .status (or .converged)"
         )
     problem = make_problem(
         vehicle, free, u_base, equations=equations, n_samples=n_samples, method=method,
@@ -388,64 +212,6 @@ def hover_trim(
     return check(result, vehicle) if throw else result
 
 
-def within_ranges(result: TrimResult) -> TrimResult:
-    """The result with ``converged`` also requiring the free inputs inside their ranges."""
-    ok = result.converged & ~jnp.any(result.outside_range, axis=-1)
-    return eqx.tree_at(lambda r: r.converged, result, ok)
-
-
-def _fmt_value(vehicle, name, value):
-    if name in ATTITUDE_NAMES:
-        return f"{np.degrees(value):.4g} deg"
-    unit, k = display_unit(vehicle.controls.units[vehicle.controls.index(name)])
-    return f"{value * k:.4g} {unit}"
-
-
-def _fmt_range(vehicle, name, which):
-    j = vehicle.controls.index(name)
-    unit, k = display_unit(vehicle.controls.units[j])
-    lo, hi = np.asarray(getattr(vehicle.controls, which))[j] * k
-    return f"{lo:.4g} to {hi:.4g} {unit}"
-
-
-def failure_message(result: TrimResult, vehicle) -> str:
-    """A one-paragraph account of why a (concrete, single) trim failed."""
-    scaled = np.asarray(result.scaled_residual)
-    res = np.asarray(result.residual)
-    i = int(np.argmax(np.abs(scaled)))
-    unit = WRENCH_UNITS[i]
-    parts = [
-        f"hover trim of {vehicle.name} failed ({result.solver}, {int(result.iterations)} "
-        f"iterations, free: {', '.join(result.free)}): largest residual {WRENCH_NAMES[i]} = "
-        f"{res[i]:.4g} {unit} ({abs(scaled[i]):.2g} of weight{'' if i < 3 else ' x wing length'}, "
-        f"tolerance {result.tol:.0e})"
-    ]
-    x = np.asarray(result.x)
-    over_lim = [n for n, b in zip(result.free, np.asarray(result.outside_limits), strict=True) if b]
-    over_rng = [n for n, b in zip(result.free, np.asarray(result.outside_range), strict=True) if b]
-    if over_lim:
-        parts.append("beyond physical limits: " + "; ".join(
-            f"{n} = {_fmt_value(vehicle, n, x[result.free.index(n)])}"
-            + (f" (limits {_fmt_range(vehicle, n, 'limits')})" if n not in ATTITUDE_NAMES
-               else " (|angle| < 90 deg)")
-            for n in over_lim))
-    if over_rng:
-        parts.append("at or beyond range bounds: " + "; ".join(
-            f"{n} = {_fmt_value(vehicle, n, x[result.free.index(n)])} "
-            f"(range {_fmt_range(vehicle, n, 'ranges')})" for n in over_rng))
-    if not over_lim and not over_rng:
-        parts.append("no free input reached its range bounds")
-    parts.append("free more inputs (or the attitude), lighten the vehicle, or start from another u0")
-    return "; ".join(parts)
-
-
-def check(result: TrimResult, vehicle) -> TrimResult:
-    """Raise :class:`TrimError` unless a concrete, single trim converged."""
-    if np.ndim(result.converged) != 0:
-        raise ValueError("check() takes a single trim; index the batch first")
-    if not bool(result.converged):
-        raise TrimError(failure_message(result, vehicle), result)
-    return result
 
 
 def trim_batch(vehicle, masses=None, *, free=None, u0=None, chunk: int | None = None,
@@ -459,7 +225,7 @@ def trim_batch(vehicle, masses=None, *, free=None, u0=None, chunk: int | None = 
     CPU, measured fastest there: 6 ms per trim against 10 ms in chunks of 64).  The
     same results as ``jax.vmap`` of :func:`hover_trim`.  Options as for
     :func:`hover_trim`; never raises for a failed member: check
-    ``.converged`` (shape ``(n,)``).
+    ``.status`` / ``.converged`` (shape ``(n,)``).
     """
     masses = jnp.asarray(vehicle.mass if masses is None else masses, dtype=float)
     if masses.ndim != 1:

@@ -1,0 +1,120 @@
+"""One status for every solver-backed result, and one family of errors.
+
+:class:`Status` is an :class:`equinox.Enumeration` that extends diffrax's
+``RESULTS`` (itself an extension of optimistix's and lineax's), so the result
+of any of those solvers is promoted into it unchanged
+(``Status.promote(sol.result)``, see :func:`from_solver`) and flapjax adds the
+outcomes the solvers cannot see: a residual above flapjax's own tolerance, a
+solution beyond an input's physical limits or published range.  An item is a
+pytree: it passes through ``jax.jit``, gains a leading axis under ``jax.vmap``
+or ``lax.map``, and ``Status[item]`` gives its message (vectorised over a
+batch).
+
+Every public solver function takes ``throw``: ``throw=True`` raises a
+:class:`ConvergenceError` subclass whose message names the residual and what
+to try; ``throw=False`` returns the result with its ``status`` for the caller
+(or a batch) to inspect.
+"""
+
+from __future__ import annotations
+
+import diffrax
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+
+class Status(diffrax.RESULTS):  # pyright: ignore
+    """Outcome of a solve: the lineax/optimistix/diffrax results plus flapjax's own checks."""
+
+    residual_too_large = (
+        "The solver stopped, but the residual is above the requested tolerance (a "
+        "least-squares solver also stops at a non-zero minimum of an unsolvable system)."
+    )
+    outside_limits = "The solution lies beyond the physical limits of a free input."
+    outside_ranges = "The solution lies outside the published range of a free input."
+
+
+_NAMES = {int(item._value): name for name, item in Status._name_to_item.items()}
+
+
+class ConvergenceError(RuntimeError):
+    """A solve did not converge; ``.result`` holds the result (with its ``status``) where one exists."""
+
+    def __init__(self, message: str, result=None):
+        super().__init__(message)
+        self.result = result
+
+    @property
+    def status(self):
+        return getattr(self.result, "status", None)
+
+
+class TrimError(ConvergenceError):
+    """No hover trim was found; ``.result`` holds the :class:`~flapjax.analysis.trim.TrimResult`."""
+
+
+class ShootingError(ConvergenceError):
+    """A periodic-orbit or steady-state shooting solve did not close; the message gives the residual."""
+
+
+class IntegrationError(ConvergenceError):
+    """The ODE solver failed (max steps, non-finite state); the message says where."""
+
+
+def from_solver(result) -> Status:
+    """A lineax / optimistix / diffrax result (or a :class:`Status`) as a :class:`Status`."""
+    return result if isinstance(result, Status) else Status.promote(result)
+
+
+def ok(status) -> jnp.ndarray:
+    """``status == successful`` (bool array, batched like ``status``)."""
+    return status == Status.successful
+
+
+def first(default, *checks) -> Status:
+    """``default`` unless a ``(pred, item)`` of ``checks`` holds; the first that holds wins.
+
+    Traceable: ``pred`` may be an array (batched, under vmap).
+    """
+    out = default
+    for pred, item in reversed(checks):
+        out = Status.where(pred, item, out)
+    return out
+
+
+def where_ok(status, pred, item) -> Status:
+    """``item`` where ``status`` is successful and ``pred`` holds, else ``status``."""
+    return Status.where(ok(status) & pred, item, status)
+
+
+def index(status, i) -> Status:
+    """The ``i``-th member of a batched status."""
+    return jax.tree.map(lambda v: v[i], status)
+
+
+def name(status) -> str | np.ndarray:
+    """The item's name, e.g. ``"max_steps_reached"`` (an array of names for a concrete batch)."""
+    v = np.asarray(status._value)
+    if v.ndim == 0:
+        return _NAMES[int(v)]
+    return np.vectorize(lambda i: _NAMES[int(i)])(v)
+
+
+def message(status) -> str:
+    """The item's message (``"successful"`` for success)."""
+    if np.ndim(status._value) == 0 and bool(ok(status)):
+        return "successful"
+    return Status[status]
+
+
+def describe(status) -> str:
+    """``"name (message)"`` of a single concrete status, for error messages."""
+    text = message(status)
+    return name(status) if text == "successful" else f"{name(status)}: {text}"
+
+
+def error_if(x, pred, msg: str):
+    """:func:`equinox.error_if`, kept in one place so every in-trace failure reads alike."""
+    return eqx.error_if(x, pred, msg)
