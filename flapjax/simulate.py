@@ -18,7 +18,10 @@ The model is a :class:`~flapjax.Vehicle` (wrapped in
 
 A solve that hits ``max_steps`` (per control interval) or produces a
 non-finite state raises :class:`IntegrationError` naming the interval, the
-solver's message and the state norm; nothing returns NaN silently.
+solver's message and the state norm; nothing returns NaN silently.  With
+``throw=False`` the integration stops at the failed interval instead and the
+:class:`Trajectory` (up to the last good interval) carries diffrax's result as
+its ``status`` (:class:`flapjax.status.Status`).
 """
 
 from __future__ import annotations
@@ -32,23 +35,32 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from flapjax import status as st
+from flapjax.analysis.scales import bryson_weights
 from flapjax.dynamics import rigid_body as rb
 from flapjax.dynamics.vehicle import FlightDynamics
+from flapjax.status import IntegrationError, Status  # noqa: F401  (re-exported)
 from flapjax.vehicle import Vehicle
 
 
-class IntegrationError(RuntimeError):
-    """The ODE solver failed (max steps, non-finite state); the message says where."""
-
-
 class Trajectory(eqx.Module):
-    """Saved states ``y (n, n_y)`` at times ``t (n,)`` (s) and the controls ``u (n, n_u)`` held there."""
+    """Saved states ``y (n, n_y)`` at times ``t (n,)`` (s) and the controls ``u (n, n_u)`` held there.
+
+    ``status``: diffrax's result of the first failed interval (``nonfinite`` for
+    a non-finite state), ``successful`` if the whole horizon was integrated.
+    """
 
     t: np.ndarray
     y: np.ndarray
     u: np.ndarray
     state_names: tuple[str, ...] = eqx.field(static=True)
     num_steps: int = eqx.field(static=True, default=0)
+    status: Status = eqx.field(default_factory=lambda: Status.successful)
+
+    @property
+    def converged(self) -> bool:
+        """Was the whole horizon integrated?"""
+        return bool(st.ok(self.status))
 
     def __getitem__(self, name: str) -> np.ndarray:
         try:
@@ -94,6 +106,7 @@ class Trajectory(eqx.Module):
             "controls": self.u.tolist(),
             "units": dict(zip(rb.RIGID_NAMES, rb.RIGID_UNITS, strict=True)),
             "num_steps": self.num_steps,
+            "status": st.name(self.status),
         }
 
 
@@ -125,7 +138,7 @@ class Setup(eqx.Module):
 
 
 def solve_interval(model, setup: Setup, y0, t_a, t_b, u_fun):
-    """One adaptive solve on ``[t_a, t_b]`` with controls ``u_fun(t)``; ``(ys, ok, steps)``."""
+    """One adaptive solve on ``[t_a, t_b]`` with controls ``u_fun(t)``; ``(ys, status, steps)``."""
     frac = jnp.arange(1, setup.n_save + 1) / setup.n_save
     term = diffrax.ODETerm(lambda t, y, a: model(t, y, a(t)))
     sol = diffrax.diffeqsolve(
@@ -134,8 +147,7 @@ def solve_interval(model, setup: Setup, y0, t_a, t_b, u_fun):
         stepsize_controller=diffrax.PIDController(rtol=setup.rtol, atol=setup.atol),
         max_steps=setup.max_steps, throw=False, adjoint=setup.adjoint,
     )
-    ok = sol.result == diffrax.RESULTS.successful
-    return sol.ys, ok, sol.stats["num_steps"]
+    return sol.ys, st.from_solver(sol.result), sol.stats["num_steps"]
 
 
 @eqx.filter_jit
@@ -148,29 +160,32 @@ def _run_chunk(model, setup, controller, u_fun, y0, memory, t_a, t_b):
         else:
             u_k, mem = controller(ta, y, mem)
             uf = _Constant(u_k)
-        ys, ok, steps = solve_interval(model, setup, y, ta, tb, uf)
+        ys, status, steps = solve_interval(model, setup, y, ta, tb, uf)
         us = jax.vmap(uf)(ta + (tb - ta) * jnp.arange(1, setup.n_save + 1) / setup.n_save)
-        finite = jnp.all(jnp.isfinite(ys))
-        return (ys[-1], mem), (ys, us, ok, finite, steps, jnp.sqrt(y @ y))
+        status = st.where_ok(status, ~jnp.all(jnp.isfinite(ys)), Status.nonfinite)
+        return (ys[-1], mem), (ys, us, status, steps, jnp.sqrt(y @ y))
 
     (y, mem), out = jax.lax.scan(step, (y0, memory), (t_a, t_b))
     return y, mem, out
 
 
-def _check_chunk(out, t_a, t_b, setup):
-    _, _, solver_ok, finite, _, ynorm = out
-    solver_ok, finite = np.asarray(solver_ok), np.asarray(finite)
-    if solver_ok.all() and finite.all():
-        return
-    k = int(np.argmin(solver_ok & finite))
+def _first_failure(out):
+    """Index of the first failed interval of a chunk, or ``None``."""
+    good = np.asarray(st.ok(out[2]))
+    return None if good.all() else int(np.argmin(good))
+
+
+def _failure_message(out, k, t_a, t_b, setup):
+    status = st.index(out[2], k)
     why = (f"the solver reached max_steps={setup.max_steps} (steps also collapse where the "
-           "vector field returns NaN/inf)" if not solver_ok[k]
-           else "the state became non-finite (NaN/inf)")
-    raise IntegrationError(
+           "vector field returns NaN/inf)" if st.name(status) == "max_steps_reached"
+           else "the state became non-finite (NaN/inf)" if st.name(status) == "nonfinite"
+           else f"the solver failed ({st.describe(status)})")
+    return (
         f"integration failed on the control interval t = {float(t_a[k]):.6g} … "
-        f"{float(t_b[k]):.6g} s: {why}; |y| at the interval start = {float(ynorm[k]):.6g}, "
-        f"rtol={setup.rtol:g}, atol={setup.atol:g} (raise max_steps or loosen the tolerances "
-        f"if the motion is genuine)"
+        f"{float(t_b[k]):.6g} s: {why} (status {st.name(status)}); |y| at the interval start = "
+        f"{float(out[4][k]):.6g}, rtol={setup.rtol:g}, atol={setup.atol:g} (raise max_steps or "
+        f"loosen the tolerances if the motion is genuine)"
     )
 
 
@@ -215,12 +230,15 @@ def simulate(
     adjoint: diffrax.AbstractAdjoint | None = None,
     chunk_time: float | None = None,
     progress: Callable[[float, float], None] | None = None,
+    throw: bool = True,
 ) -> Trajectory:
     """Integrate ``model`` from state ``x0`` at ``t0`` to ``t1`` (s); see the module docstring.
 
     ``x0`` defaults to rest in the hover attitude.  ``max_steps`` bounds each
     control interval; ``chunk_time`` (s, default two intervals' worth of at least
     two wingbeats) sets how often the status is checked and ``progress`` called.
+    ``throw=False``: a failed interval ends the trajectory there (``status`` says why)
+    instead of raising :class:`IntegrationError`.
     """
     model = as_model(model, wing_inertia=wing_inertia, aerodynamics=aerodynamics,
                      gravity=gravity)
@@ -249,25 +267,34 @@ def simulate(
     setup = Setup(solver or diffrax.Tsit5(), float(rtol), float(atol), int(max_steps),
                   int(saves_per_interval), adjoint or diffrax.RecursiveCheckpointAdjoint())
     ys, us, steps, y, mem = [x0[None]], [], 0, x0, memory
+    status, u_first, n_done = Status.successful, None, 0
     for c in range(n_chunks):
         t_a = jnp.asarray(edges[c * per_chunk:(c + 1) * per_chunk])
         t_b = jnp.asarray(edges[c * per_chunk + 1:(c + 1) * per_chunk + 1])
         y, mem, out = _run_chunk(model, setup, controller, u_fun, y, mem, t_a, t_b)
-        _check_chunk(out, t_a, t_b, setup)
-        ys.append(np.asarray(out[0]).reshape(-1, x0.shape[0]))
-        us.append(np.asarray(out[1]).reshape(-1, out[1].shape[-1]))
-        steps += int(np.sum(out[4]))
+        u_first = np.asarray(out[1])[0, :1] if u_first is None else u_first
+        k = _first_failure(out)
+        if k is not None and throw:
+            raise IntegrationError(_failure_message(out, k, t_a, t_b, setup))
+        done = len(t_a) if k is None else k
+        ys.append(np.asarray(out[0])[:done].reshape(-1, x0.shape[0]))
+        us.append(np.asarray(out[1])[:done].reshape(-1, out[1].shape[-1]))
+        steps += int(np.sum(np.asarray(out[3])[:done]))
+        n_done += done
+        if k is not None:
+            status = st.index(out[2], k)
+            break
         if progress is not None:
             progress(float(edges[(c + 1) * per_chunk]) - t0, t1 - t0)
+    edges = edges[:n_done + 1]
     frac = np.arange(1, saves_per_interval + 1) / saves_per_interval
     times = (edges[:-1, None] + (edges[1:] - edges[:-1])[:, None] * frac).reshape(-1)
     keep = np.concatenate([[True], np.repeat(edges[1:] > edges[:-1], saves_per_interval)])
     y_all = np.concatenate(ys)[keep]
-    u_all = np.concatenate(us)
-    u_all = np.concatenate([u_all[:1], u_all])[keep]
+    u_all = np.concatenate([u_first, *us])[keep]
     names = tuple(getattr(model, "state_names", None) or
                   tuple(f"y{i}" for i in range(x0.shape[0])))
-    return Trajectory(np.concatenate([[t0], times])[keep], y_all, u_all, names, steps)
+    return Trajectory(np.concatenate([[t0], times])[keep], y_all, u_all, names, steps, status)
 
 
 # --- feedback controllers ----------------------------------------------------------------------
@@ -315,8 +342,7 @@ def discrete_lqr(model, dt, Q=None, R=None, *, inputs=None):
 
     idx = list(range(model.n_inputs)) if inputs is None else [model.input_index(n) for n in inputs]
     n, m = model.n_states, len(idx)
-    q = np.diag(1.0 / model.state_scale**2) if Q is None else np.asarray(Q, dtype=float)
-    r = np.diag(1.0 / model.input_scale[idx] ** 2) if R is None else np.asarray(R, dtype=float)
+    q, r = bryson_weights(model.state_scale, model.input_scale[idx], Q, R)
     blk = np.zeros((n + m, n + m))
     blk[:n, :n], blk[:n, n:] = model.A, model.B[:, idx]
     e = scipy.linalg.expm(blk * dt)

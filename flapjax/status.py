@@ -76,17 +76,17 @@ def ok(status) -> jnp.ndarray:
 def first(default, *checks) -> Status:
     """``default`` unless a ``(pred, item)`` of ``checks`` holds; the first that holds wins.
 
-    Traceable: ``pred`` may be an array (batched, under vmap).
+    Traceable; ``pred`` may be an array (the status then has its shape).
     """
     out = default
     for pred, item in reversed(checks):
-        out = Status.where(pred, item, out)
+        out = jax.tree.map(lambda a, b, p=pred: jnp.where(p, a, b), item, out)
     return out
 
 
 def where_ok(status, pred, item) -> Status:
     """``item`` where ``status`` is successful and ``pred`` holds, else ``status``."""
-    return Status.where(ok(status) & pred, item, status)
+    return first(status, (ok(status) & pred, item))
 
 
 def index(status, i) -> Status:
@@ -115,6 +115,27 @@ def describe(status) -> str:
     return name(status) if text == "successful" else f"{name(status)}: {text}"
 
 
-def error_if(x, pred, msg: str):
-    """:func:`equinox.error_if`, kept in one place so every in-trace failure reads alike."""
-    return eqx.error_if(x, pred, msg)
+_DECADES = tuple(range(-16, 7))  # residual decades an in-trace error can name
+
+
+def residual_messages(what: str, tol: float, advice: str) -> list[str]:
+    """Messages of :func:`error_if_residual`: non-finite first, then one per decade."""
+    tail = f" > tol {tol:.0e}; {advice}"
+    msgs = [f"{what} did not converge: residual is not finite (NaN/inf){tail}"]
+    msgs += [f"{what} did not converge: residual ~ 1e{d:+03d}{tail}" for d in _DECADES]
+    return msgs
+
+
+def error_if_residual(x, residual, tol: float, what: str, advice: str):
+    """``x`` unchanged, or an in-trace error naming ``what`` and ``max |residual|`` (to the decade).
+
+    Raises (``EquinoxRuntimeError`` under jit, also inside ``vmap``, ``jacfwd``,
+    ``lax.map``) when ``max |residual| > tol`` or is not finite; equinox errors
+    carry static text, so the residual is named by its decade.
+    """
+    worst = jnp.max(jnp.abs(residual))
+    finite = jnp.isfinite(worst)
+    bad = ~finite | (worst > tol)
+    decade = jnp.floor(jnp.log10(jnp.where(finite & (worst > 0), worst, 1.0)))
+    index = jnp.where(finite, 1 + jnp.clip(decade - _DECADES[0], 0, len(_DECADES) - 1), 0)
+    return eqx.branched_error_if(x, bad, index.astype(int), residual_messages(what, tol, advice))

@@ -27,7 +27,13 @@ hover and axial climb (not in the vortex-ring state of descent).
 The root of each annulus is found by a bracketed (safeguarded) Newton
 iteration written with :mod:`jax.lax`, ``jax.vmap``-ed over the strips, and
 differentiated implicitly through :func:`jax.lax.custom_root` (derivatives
-from the implicit function theorem, for ``jvp`` and ``vjp`` alike).
+from the implicit function theorem, for ``jvp`` and ``vjp`` alike).  The
+bracket safeguard is why this is not an optimistix root find: optimistix's
+Newton only clips to bounds, and the momentum term ``|V_c + v| v`` has a kink.
+After the iterations the balance is re-evaluated: :meth:`MomentumInflow.solution`
+reports each annulus's relative residual ``|g(v)| / |g(0)|`` and its
+:class:`~flapjax.status.Status`; with ``throw=True`` (default) a residual
+above ``tol`` raises inside the trace of any average that uses the inflow.
 Units: SI (m/s, m, kg/m³).
 """
 
@@ -37,7 +43,13 @@ import equinox as eqx
 import jax
 import jax.numpy as jnp
 
+from flapjax import status as st
 from flapjax.aero.blade_element import _strip_translational, safe_norm2
+from flapjax.status import Status
+
+INFLOW = "BEMT inflow (momentum balance of the rotor annuli, MomentumInflow)"
+INFLOW_ADVICE = ("raise MomentumInflow.iterations, or check that the rotor is in hover or climb "
+                 "(momentum theory does not hold in the vortex-ring state of descent)")
 
 
 def _safe_div(a, b):
@@ -71,10 +83,16 @@ def bracketed_newton(g, g0, width, iterations: int):
 
 
 class MomentumInflow(eqx.Module):
-    """Annulus momentum-theory inflow; ``n_blades`` blades share each annulus."""
+    """Annulus momentum-theory inflow; ``n_blades`` blades share each annulus.
+
+    ``tol``: on the relative residual ``|g(v)| / |g(0)|`` of each annulus;
+    ``throw``: raise (in the trace) when an annulus misses it.
+    """
 
     n_blades: int = eqx.field(static=True, default=2)
     iterations: int = eqx.field(static=True, default=60)
+    tol: float = eqx.field(static=True, default=1e-9)
+    throw: bool = eqx.field(static=True, default=True)
 
     def residual(self, v, aero, z_g, axial, r, c, u_c0, u_n0):
         """Scaled annulus balance ``(N_b dT − dT_momentum) / (ρ Δr)`` (N/m per kg/m³)."""
@@ -86,6 +104,10 @@ class MomentumInflow(eqx.Module):
 
     def annulus(self, aero, z_g, axial, r, c, u_c0, u_n0):
         """Induced velocity (m/s, along ``−z_s``) of one annulus; implicit derivatives."""
+        return self.annulus_solution(aero, z_g, axial, r, c, u_c0, u_n0)[0]
+
+    def annulus_solution(self, aero, z_g, axial, r, c, u_c0, u_n0):
+        """``(v, relative residual |g(v)| / |g(0)|)`` of one annulus."""
         g = lambda v: self.residual(v, aero, z_g, axial, r, c, u_c0, u_n0)
         g0 = g(jnp.zeros_like(r))
         # with the thrust held at g0 the momentum term alone bounds the root
@@ -98,7 +120,10 @@ class MomentumInflow(eqx.Module):
         def tangent_solve(lin, y):
             return _safe_div(y, lin(jnp.ones_like(y)))
 
-        return jax.lax.custom_root(g, jnp.zeros_like(r), solve, tangent_solve)
+        v = jax.lax.custom_root(g, jnp.zeros_like(r), solve, tangent_solve)
+        g0s = jax.lax.stop_gradient(g0)
+        rel = _safe_div(jnp.abs(g(jax.lax.stop_gradient(v))), jnp.abs(g0s))
+        return v, jnp.where(g0s == 0, jnp.abs(g(jax.lax.stop_gradient(v))), rel)
 
     def rotor_state(self, R_sg, omega_g, hinge_v_s):
         """``(spin Ω_s (rad/s) about z_s, hub climb speed (m/s), z_s in G, e_z × span in G)``."""
@@ -107,14 +132,25 @@ class MomentumInflow(eqx.Module):
         tangential_s = jnp.stack([-span_s[1], span_s[0], 0.0 * span_s[0]])  # e_z × span
         return spin, hinge_v_s[2], R_sg[2, :], R_sg.T @ tangential_s
 
+    def solution(self, wing, aero, R_sg, omega_g, hinge_v_s):
+        """``(v (n,) m/s, relative residual (n,), status (n,))`` per strip; never raises."""
+        spin, axial, z_g, t_g = self.rotor_state(R_sg, omega_g, hinge_v_s)
+        u_c0 = wing.r * spin * t_g[0] + axial * z_g[0]
+        u_n0 = wing.r * spin * t_g[2] + axial * z_g[2]
+        one = jax.vmap(self.annulus_solution, in_axes=(None, None, None, 0, 0, 0, 0))
+        v, residual = one(aero, z_g, axial, wing.r, wing.chord, u_c0, u_n0)
+        status = st.first(Status.successful, (~jnp.isfinite(residual), Status.nonfinite),
+                          (residual > self.tol, Status.max_steps_reached))
+        return v, residual, status
+
     def induced_velocity(self, wing, aero, R_sg, omega_g, hinge_v_s):
         """Per-strip induced velocity (n,) m/s along ``−z_s``.
 
         ``omega_g``: the wing's total angular velocity in G; ``hinge_v_s``: the
-        hinge (hub) velocity in S.
+        hinge (hub) velocity in S.  With ``throw`` a strip whose momentum
+        balance misses ``tol`` raises (module docstring).
         """
-        spin, axial, z_g, t_g = self.rotor_state(R_sg, omega_g, hinge_v_s)
-        u_c0 = wing.r * spin * t_g[0] + axial * z_g[0]
-        u_n0 = wing.r * spin * t_g[2] + axial * z_g[2]
-        one = jax.vmap(self.annulus, in_axes=(None, None, None, 0, 0, 0, 0))
-        return one(aero, z_g, axial, wing.r, wing.chord, u_c0, u_n0)
+        v, residual, _ = self.solution(wing, aero, R_sg, omega_g, hinge_v_s)
+        if self.throw:
+            v = st.error_if_residual(v, residual, self.tol, INFLOW, INFLOW_ADVICE)
+        return v

@@ -16,25 +16,16 @@ Hover limit cycle (:func:`periodic_orbit`)
     ``M``, from one ``jax.jacfwd`` through ``diffeqsolve``
     (``adjoint=diffrax.ForwardMode()``) per iteration.  The closure ``‖Φ_T(y₀) ⊖ y₀‖`` is
     checked on all components; a non-converged solve raises
-    :class:`ShootingError` with that residual.
+    :class:`ShootingError` with that residual (``throw=False``: the orbit's
+    ``status`` says why).  The Newton loop runs in NumPy around the jitted
+    flow map and its Jacobians (:func:`_shoot`): one ``jacfwd`` gives both the
+    Newton matrix and the monodromy.
+
+Floquet analysis and the comparison with the averaged model are in
+:mod:`flapjax.analysis.floquet`; the tethered steady state of the wings' own
+ODE states in :mod:`flapjax.analysis.steady_state` (both re-exported here).
 
 Floquet analysis
-    The monodromy matrix ``M = ∂(Φ_T(y₀ ⊞ δ) ⊖ y₀)/∂δ`` at ``δ = 0`` by
-    ``jax.jacfwd``; multipliers ``μ = eig M``, exponents ``λ = log μ / T``
-    (1/s; principal branch).  Translations and yaw about the vertical leave the
-    dynamics unchanged, so four multipliers are exactly 1.
-    :func:`compare_averaging` puts the exponents beside the eigenvalues of the
-    cycle-averaged model's ``A`` (:func:`flapjax.analysis.linearize.linearize`),
-    with the wings' inertia on and off.
-
-Wing states (:func:`periodic_steady_state`)
-    For kinematics families whose wings carry ODE states (e.g.
-    :class:`~flapjax.kinematics.passive_pitch.PassivePitchKinematics`), the
-    periodic steady state of one wing with the body held still: ``z₀`` with
-    ``φ_T(z₀; p) = z₀``, by Newton shooting.  ``optimistix.root_find``'s
-    implicit adjoint differentiates it by the implicit function theorem,
-    ``dz₀/dp = (1 − ∂φ_T/∂z)⁻¹ ∂φ_T/∂p``, so cycle averages, effectiveness and
-    trims differentiate through it unchanged.
 """
 
 from __future__ import annotations
@@ -46,19 +37,29 @@ import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
-import scipy.optimize
 
+from flapjax import status as st
+from flapjax.analysis.floquet import (  # noqa: F401  (re-exported)
+    AveragingComparison,
+    _c,
+    _relative,
+    compare_averaging,
+    floquet,
+    match,
+)
+from flapjax.analysis.scales import input_scale, state_scale
+from flapjax.analysis.steady_state import (  # noqa: F401  (re-exported)
+    STEADY_TOL,
+    SteadyState,
+    periodic_steady_state,
+)
 from flapjax.dynamics import rigid_body as rb
-from flapjax.dynamics.vehicle import FlightDynamics, wing_state_size
+from flapjax.dynamics.vehicle import FlightDynamics
 from flapjax.frames import rotmat_to_quat
+from flapjax.status import ShootingError, Status  # noqa: F401  (re-exported)
 
 LONGITUDINAL_CHART = (0, 2, 4, 6, 8, 10)  # x, z, dtheta_y, u, w, q
 LONGITUDINAL_RATES = (0, 2, 4)  # u, w, q within (v_b, omega_b)
-
-
-class ShootingError(RuntimeError):
-    """A periodic-orbit or steady-state shooting solve did not close; the message gives the residual."""
-
 
 class FlowSetup(eqx.Module):
     """ODE solver settings of a flow map: adaptive (``steps=None``) or ``steps`` equal steps."""
@@ -78,7 +79,7 @@ def flow_setup(solver=None, rtol=1e-11, atol=1e-13, steps=None, max_steps=20000)
 def flow(field, y0, args, t0, t1, setup: FlowSetup):
     """``y(t1)`` from ``y(t0) = y0`` under ``field(t, y, args)``; forward-mode differentiable.
 
-    Returns ``(y1, ok)``; ``ok`` is False if the solver failed (max steps).
+    Returns ``(y1, status)``: diffrax's result as a :class:`~flapjax.status.Status`.
     """
     if setup.steps is None:
         ctrl, dt0 = diffrax.PIDController(rtol=setup.rtol, atol=setup.atol), None
@@ -89,7 +90,7 @@ def flow(field, y0, args, t0, t1, setup: FlowSetup):
         stepsize_controller=ctrl, max_steps=setup.max_steps, throw=False,
         adjoint=diffrax.ForwardMode(), saveat=diffrax.SaveAt(t1=True),
     )
-    return sol.ys[-1], sol.result == diffrax.RESULTS.successful
+    return sol.ys[-1], st.from_solver(sol.result)
 
 
 # --- hover periodic orbit ---------------------------------------------------------------------
@@ -111,7 +112,10 @@ class PeriodicOrbit(eqx.Module):
 
     ``y0``: state at ``t = 0`` on the orbit; ``u``: controls; ``period`` (s);
     ``residual``: ``Φ_T(y₀) ⊖ y₀`` (all components); ``monodromy`` (n × n);
-    ``multipliers``; ``exponents`` (1/s).
+    ``multipliers``; ``exponents`` (1/s); ``status``
+    (:class:`~flapjax.status.Status`): ``successful``, the flow map's diffrax
+    failure (e.g. ``max_steps_reached``), ``nonfinite``, or
+    ``nonlinear_max_steps_reached`` when Newton ran out of iterations.
     """
 
     y0: np.ndarray
@@ -124,6 +128,11 @@ class PeriodicOrbit(eqx.Module):
     exponents: np.ndarray | None
     free: tuple[str, ...] = eqx.field(static=True)
     wing_inertia: bool = eqx.field(static=True)
+    status: Status
+
+    @property
+    def converged(self) -> bool:
+        return bool(st.ok(self.status))
 
     @property
     def residual_norm(self) -> float:
@@ -147,30 +156,23 @@ def chart_flow(dyn: FlightDynamics, y_ref, u, period, setup):
     return g
 
 
-def _scales(dyn: FlightDynamics, u):
-    """Typical magnitudes of the chart coordinates: R, 1 rad, R f, f (R wing length)."""
-    f = float(1.0 / dyn.period(u))
-    length = float(dyn.vehicle.wing.tip_radius)
-    return np.array([length] * 3 + [1.0] * 3 + [length * f] * 3 + [f] * 3 + [1.0] * 2 * dyn.n_z)
-
-
 @eqx.filter_jit
 def _shoot(dyn, y_ref, u, input_index, setup):
     """Closure residual ``Φ_T(y_ref) ⊖ y_ref`` with its Jacobians in ``δ`` (monodromy) and free ``u``.
 
-    Returns ``(residual, M, B, ok)``.
+    Returns ``(residual, M, B, status)``, ``status`` the flow map's.
     """
     n = 12 + 2 * dyn.n_z
     idx = jnp.asarray(input_index, dtype=int)
 
     def g(delta, du):
         uu = u.at[idx].add(du)
-        y1, ok = flow(dyn, _plus(y_ref, delta), uu, 0.0, dyn.period(uu), setup)
-        return _minus(y1, y_ref), (_minus(y1, y_ref), ok)
+        y1, status = flow(dyn, _plus(y_ref, delta), uu, 0.0, dyn.period(uu), setup)
+        return _minus(y1, y_ref), (_minus(y1, y_ref), status)
 
-    (m, b), (res, ok) = jax.jacfwd(g, argnums=(0, 1), has_aux=True)(
+    (m, b), (res, status) = jax.jacfwd(g, argnums=(0, 1), has_aux=True)(
         jnp.zeros(n), jnp.zeros(len(input_index)))
-    return res, m, b, ok
+    return res, m, b, status
 
 
 def _plus(y_ref, delta):
@@ -187,24 +189,29 @@ def _newton(problem, dyn, y0, u, setup, tol, max_iter):
     """Newton iterations on the closure residual; Jacobian ``[(M − 1)_cols, B]`` per step.
 
     The unknowns are the free rate components (and wing states) of ``y0`` and
-    the free inputs; position and attitude at ``t = 0`` stay fixed.
+    the free inputs; position and attitude at ``t = 0`` stay fixed.  Returns
+    ``(y0, u, residual, monodromy, status, iterations, residual history)``.
     """
     n = 12 + 2 * problem.n_z
     cols = np.array([6 + i for i in problem.rate_index] + list(range(12, n)), dtype=int)
     rows = np.array(problem.equations + tuple(range(12, n)), dtype=int)
-    scale = _scales(dyn, u)
+    scale = state_scale(dyn.vehicle, u, dyn.n_z)
     in_scale = np.asarray(problem.input_scale)
     y0, u = jnp.asarray(y0), jnp.asarray(u)
     history = []
     for it in range(max_iter + 1):
-        res, m, b, ok = (np.asarray(a) for a in _shoot(dyn, y0, u, problem.input_index, setup))
-        if not bool(ok) or not np.all(np.isfinite(res)):
-            return y0, u, res, m, bool(ok), it, history
+        res, m, b, flow_status = _shoot(dyn, y0, u, problem.input_index, setup)
+        res, m, b = np.asarray(res), np.asarray(m), np.asarray(b)
+        if not bool(st.ok(flow_status)):
+            return y0, u, res, m, flow_status, it, history
+        if not np.all(np.isfinite(res)):
+            return y0, u, res, m, Status.nonfinite, it, history
         norm = float(np.linalg.norm(res))
         history.append(norm)
         stalled = len(history) > 1 and norm > 0.25 * history[-2]
         if (norm <= tol and (norm <= 1e-3 * tol or stalled)) or it == max_iter:
-            return y0, u, res, m, True, it, history
+            status = Status.successful if norm <= tol else Status.nonlinear_max_steps_reached
+            return y0, u, res, m, status, it, history
         jac = np.concatenate([(m - np.eye(n))[np.ix_(rows, cols)], b[rows]], axis=1)
         jac_s = jac / scale[rows, None] * np.concatenate([scale[cols], in_scale])
         step = np.linalg.lstsq(jac_s, -res[rows] / scale[rows], rcond=None)[0]
@@ -216,19 +223,11 @@ def _newton(problem, dyn, y0, u, setup, tol, max_iter):
     raise AssertionError("unreachable")
 
 
-def floquet(monodromy, period):
-    """Multipliers ``eig M`` and exponents ``log μ / T`` (1/s), sorted by decreasing real exponent."""
-    mu = np.linalg.eigvals(np.asarray(monodromy))
-    lam = np.log(mu.astype(complex)) / period
-    order = np.argsort(-lam.real, kind="stable")
-    return mu[order], lam[order]
-
-
 def _orbit_problem(vehicle, free, u_base, n_z):
     c = vehicle.controls
     free = tuple(free)
     index = tuple(c.index(n) for n in free)
-    scale = tuple(float(c.scale()[j]) for j in index)
+    scale = tuple(float(s) for s in input_scale(vehicle, index))
     if len(free) == 6:
         return OrbitProblem(index, tuple(range(6)), tuple(range(12)), n_z, scale)
     if len(free) == 3:
@@ -269,7 +268,8 @@ def periodic_orbit(
     smooth map on which Newton converges to round-off; ``steps=None`` selects
     adaptive steps (``rtol``, ``atol``; closure then limited by the solver's
     step selection).  ``throw=False`` returns a non-closing orbit (with
-    ``monodromy`` at the last iterate) instead of raising :class:`ShootingError`.
+    ``monodromy`` at the last iterate) and its ``status`` instead of raising
+    :class:`ShootingError`.
     """
     from flapjax.analysis.averaging import checked_controls
 
@@ -283,182 +283,32 @@ def periodic_orbit(
     z_start = jnp.zeros(2 * dyn.n_z) if z0 is None else jnp.asarray(z0, float)
     y_start = jnp.concatenate([y_start, z_start])
     setup = flow_setup(solver or diffrax.Tsit5(), rtol, atol, steps, max_steps)
-    y0, u, res, mono, ok, iters, history = _newton(problem, dyn, y_start, u_base, setup, tol,
-                                                   max_iter)
+    y0, u, res, mono, status, iters, history = _newton(problem, dyn, y_start, u_base, setup, tol,
+                                                       max_iter)
     period = float(dyn.period(u))
-    closed = ok and np.all(np.isfinite(res)) and np.linalg.norm(res) <= tol
-    if not closed and throw:
-        raise ShootingError(_orbit_failure(res, ok, iters, tol, free, max_steps, history))
     mu, lam = floquet(mono, period) if np.all(np.isfinite(mono)) else (None, None)
-    return PeriodicOrbit(np.asarray(y0), np.asarray(u), period, res, iters, mono, mu, lam,
-                         free, bool(wing_inertia))
+    orbit = PeriodicOrbit(np.asarray(y0), np.asarray(u), period, res, iters, mono, mu, lam,
+                          free, bool(wing_inertia), status)
+    if throw and not orbit.converged:
+        raise ShootingError(_orbit_failure(res, status, iters, tol, free, max_steps, history),
+                            orbit)
+    return orbit
 
 
-def _orbit_failure(full, ok, iters, tol, free, max_steps, history):
+def _orbit_failure(full, status, iters, tol, free, max_steps, history):
     names = rb.CHART_NAMES + tuple(f"z{i}" for i in range(full.shape[0] - 12))
-    if not ok:
-        why = f"the one-period integration hit max_steps={max_steps} or failed"
+    if st.name(status) not in ("nonfinite", "nonlinear_max_steps_reached"):
+        why = (f"the one-period integration failed ({st.name(status)}; max_steps={max_steps}): "
+               "raise max_steps, or use fixed steps (steps=256)")
     elif not np.all(np.isfinite(full)):
         why = "the flow map returned non-finite values"
     else:
         trail = ", ".join(f"{h:.1e}" for h in history[-4:])
-        why = f"Newton did not converge in {iters} iterations (residual history … {trail})"
+        why = (f"Newton did not converge in {iters} iterations (residual history … {trail}); "
+               "raise max_iter or start from a hover trim's u")
     finite = np.where(np.isfinite(full), np.abs(full), np.inf)
     worst = int(np.argmax(finite))
-    return (f"periodic orbit did not close: {why}; ‖x(T) − x(0)‖ = {np.linalg.norm(full):.3e} "
+    return (f"periodic orbit did not close (status {st.name(status)}): {why}; "
+            f"‖x(T) − x(0)‖ = {np.linalg.norm(full):.3e} "
             f"> tol {tol:.1e} (largest component {names[worst]} = {full[worst]:.3e}); "
             f"free inputs: {', '.join(free)}")
-
-
-# --- comparison with the averaged model ---------------------------------------------------------
-
-
-@dataclasses.dataclass(frozen=True)
-class AveragingComparison:
-    """Averaged-model eigenvalues beside Floquet exponents (1/s), matched one to one.
-
-    ``relative_*``: ``|λ_F − λ_avg| / |λ_avg|`` (absolute difference where
-    ``|λ_avg| < zero_tol``, the neutral modes).
-    """
-
-    eigenvalues: np.ndarray
-    exponents_rigid: np.ndarray
-    exponents_inertia: np.ndarray
-    relative_rigid: np.ndarray
-    relative_inertia: np.ndarray
-    orbit_rigid: PeriodicOrbit
-    orbit_inertia: PeriodicOrbit
-    zero_tol: float
-
-    def table(self) -> str:
-        from flapjax import report as rp
-
-        rows = []
-        for k in range(len(self.eigenvalues)):
-            rows.append((
-                _c(self.eigenvalues[k]), _c(self.exponents_rigid[k]),
-                f"{self.relative_rigid[k]:.2e}", _c(self.exponents_inertia[k]),
-                f"{self.relative_inertia[k]:.2e}",
-            ))
-        return rp.table(["averaged λ (1/s)", "Floquet, wings lumped", "rel. diff",
-                         "Floquet, wing inertia", "rel. diff"], rows)
-
-    def to_dict(self) -> dict:
-        def cl(z):
-            return [[float(x.real), float(x.imag)] for x in z]
-
-        return {
-            "eigenvalues_averaged": cl(self.eigenvalues),
-            "exponents_wings_lumped": cl(self.exponents_rigid),
-            "exponents_wing_inertia": cl(self.exponents_inertia),
-            "relative_difference_wings_lumped": self.relative_rigid.tolist(),
-            "relative_difference_wing_inertia": self.relative_inertia.tolist(),
-            "closure_residual": [self.orbit_rigid.residual_norm, self.orbit_inertia.residual_norm],
-            "units": "1/s, [real, imag]",
-        }
-
-
-def _c(z) -> str:
-    return f"{z.real:+.4g} {'+' if z.imag >= 0 else '-'} {abs(z.imag):.4g}j"
-
-
-def match(reference, values):
-    """Reorder ``values`` to pair one to one with ``reference`` (least total distance)."""
-    cost = np.abs(np.asarray(reference)[:, None] - np.asarray(values)[None, :])
-    rows, cols = scipy.optimize.linear_sum_assignment(cost)
-    out = np.empty_like(np.asarray(values))
-    out[rows] = np.asarray(values)[cols]
-    return out
-
-
-def _relative(ref, val, zero_tol):
-    d = np.abs(val - ref)
-    return np.where(np.abs(ref) > zero_tol, d / np.maximum(np.abs(ref), zero_tol), d)
-
-
-def compare_averaging(vehicle, trim=None, *, zero_tol: float = 1e-6, **orbit_options):
-    """Floquet exponents (wing inertia off and on) beside the averaged model's eigenvalues.
-
-    ``trim``: a hover trim of ``vehicle`` (default :func:`~flapjax.analysis.trim.hover_trim`);
-    its inputs start the shooting and its free inputs are adjusted.
-    """
-    from flapjax.analysis.linearize import linearize
-    from flapjax.analysis.trim import hover_trim
-
-    trim = hover_trim(vehicle) if trim is None else trim
-    eig = np.linalg.eigvals(linearize(vehicle, trim).A)
-    eig = eig[np.argsort(-eig.real, kind="stable")]
-    free = orbit_options.pop("free", None) or tuple(
-        n for n in trim.free if n not in ("pitch", "roll"))
-    orbits = [
-        periodic_orbit(vehicle, trim.u, free=free, attitude_wb=trim.attitude_wb,
-                       wing_inertia=wi, **orbit_options)
-        for wi in (False, True)
-    ]
-    lam = [match(eig, o.exponents) for o in orbits]
-    return AveragingComparison(eig, lam[0], lam[1], _relative(eig, lam[0], zero_tol),
-                               _relative(eig, lam[1], zero_tol), orbits[0], orbits[1],
-                               zero_tol)
-
-
-# --- wing states: tethered periodic steady state -------------------------------------------------
-
-
-class SteadyState(eqx.Module):
-    """Tethered periodic steady state of both wings' ODE states at ``t = 0``.
-
-    ``z0`` (2, n_z): first and second wing (each in its own first-wing formula);
-    ``residual`` (2, n_z): ``φ_T(z₀) − z₀``; ``period`` (s).
-    """
-
-    z0: jnp.ndarray
-    residual: jnp.ndarray
-    period: jnp.ndarray
-
-    @property
-    def flat(self):
-        """Both wings' states in the order of the free-flight state vector."""
-        return self.z0.reshape(-1)
-
-
-STEADY_TOL = 1e-9  # on the closure residual of each wing's states (SI)
-
-
-def periodic_steady_state(vehicle, u=None, *, tol: float = STEADY_TOL) -> SteadyState:
-    """Periodic steady state of the wings' ODE states with the body held still.
-
-    Newton shooting on one period per wing
-    (``vehicle.kinematics.steady_state``), differentiable in ``u`` and in the
-    vehicle's arrays by the implicit function theorem (optimistix's implicit
-    adjoint), so ``jax.jacfwd`` of anything built on it — cycle averages,
-    :func:`~flapjax.control_effectiveness`, :func:`~flapjax.hover_trim` — works
-    unchanged.  A residual above ``tol`` or a non-finite state raises
-    :class:`ShootingError` (an ``EquinoxRuntimeError`` with the same message
-    under ``jit``) naming the residual.
-    """
-    from flapjax.analysis.averaging import checked_controls
-
-    kin = vehicle.kinematics
-    if wing_state_size(kin) == 0:
-        raise ValueError(f"{vehicle.name}: kinematics {type(kin).__name__} has no wing states")
-    u = checked_controls(vehicle, u)
-    p1, p2 = vehicle.controls.wing_params(u)
-    z1, r1 = kin.steady_state(p1)
-    z2, r2 = kin.steady_state(p2)
-    from flapjax.frames import PAIR_PHASE
-
-    lag = PAIR_PHASE[vehicle.pairing]
-    if lag:
-        z2 = kin.states_at(jnp.asarray(lag), p2).reshape(-1)
-    z, res = jnp.stack([z1, z2]), jnp.stack([r1, r2])
-    bad = ~jnp.all(jnp.isfinite(z)) | (jnp.max(jnp.abs(res)) > tol)
-    if not isinstance(bad, jax.core.Tracer):
-        if bool(bad):
-            raise ShootingError(
-                f"{vehicle.name}: wing steady state did not close: max |z(T) − z(0)| = "
-                f"{float(jnp.max(jnp.abs(res))):.3e} > tol {tol:.1e} (states "
-                f"{getattr(kin, 'state_names', '')}, z0 = {np.asarray(z).tolist()})")
-    else:
-        z = eqx.error_if(z, bad, "wing steady state did not close (residual above tol or "
-                                 "non-finite): periodic_steady_state")
-    return SteadyState(z, res, kin.period(p1))

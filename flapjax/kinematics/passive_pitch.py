@@ -41,6 +41,17 @@ import optimistix as optx
 from flapjax.aero.blade_element import AeroModel, factorised_forces
 from flapjax.geometry.planform import Wing
 from flapjax.kinematics.base import AbstractKinematics, WingMotion, motion_from_angles
+from flapjax.status import error_if_residual
+
+STEADY_TOL = 1e-9  # on the closure residual max |z(T) − z(0)| of the steady state (rad, rad/s)
+STEADY_STATE = "wing-pitch steady state (passive-pitch shooting, PassivePitchKinematics.steady_state)"
+STEADY_ADVICE = ("every cycle average, effectiveness and trim of this vehicle uses it: check the "
+                 "hinge stiffness/damping and the kinematics, or raise newton_steps")
+
+
+def check_steady_state(z0, residual, tol):
+    """``z0`` unchanged, or an in-trace error naming the wing-pitch steady state and the residual."""
+    return error_if_residual(z0, residual, tol, STEADY_STATE, STEADY_ADVICE)
 
 
 class PassivePitchKinematics(AbstractKinematics):
@@ -52,6 +63,8 @@ class PassivePitchKinematics(AbstractKinematics):
     stiffness: jnp.ndarray  # N·m/rad
     damping: jnp.ndarray  # N·m·s/rad
     steps: int = eqx.field(static=True, default=128)  # RK steps per period (steady state)
+    newton_steps: int = eqx.field(static=True, default=40)  # shooting iterations (steady state)
+    tol: float = eqx.field(static=True, default=STEADY_TOL)  # on max |z(T) − z(0)| (SI)
 
     param_names: ClassVar[tuple[str, ...]] = (
         "phi_amp", "phi0", "alpha0", "theta_amp", "theta0", "frequency",
@@ -115,8 +128,17 @@ class PassivePitchKinematics(AbstractKinematics):
         )
         return sol.ys
 
-    def steady_state(self, params, z_guess=None):
-        """``(z₀, residual)``: the periodic state at phase 0 (Newton shooting, implicit adjoint)."""
+    def steady_state(self, params, z_guess=None, *, throw: bool = True):
+        """``(z₀, residual)``: the periodic state at phase 0 (Newton shooting, implicit adjoint).
+
+        ``throw=True`` raises (in the trace, :func:`check_steady_state`) when
+        ``max |residual|`` exceeds ``tol`` or is not finite.
+        """
+        z0, residual, _ = self.steady_state_solution(params, z_guess)
+        return (check_steady_state(z0, residual, self.tol) if throw else z0), residual
+
+    def steady_state_solution(self, params, z_guess=None):
+        """``(z₀, residual, result)``, ``result`` the optimistix outcome; never raises."""
         z_guess = jnp.stack([params[2], jnp.zeros_like(params[2])]) if z_guess is None else z_guess
         scale = jnp.stack([jnp.ones_like(params[5]), 2.0 * jnp.pi * params[5]])
 
@@ -124,13 +146,13 @@ class PassivePitchKinematics(AbstractKinematics):
             return (self._period_flow(x * scale, p)[-1] - x * scale) / scale
 
         sol = optx.root_find(fn, optx.Newton(rtol=1e-12, atol=1e-12), z_guess / scale,
-                             args=params, max_steps=40, throw=False)
+                             args=params, max_steps=self.newton_steps, throw=False)
         z0 = sol.value * scale
-        return z0, fn(sol.value, params) * scale
+        return z0, fn(sol.value, params) * scale, sol.result
 
-    def states_at(self, phase, params):
-        """Steady-state ``z`` (2, *phase.shape) at the given phases."""
-        z0, _ = self.steady_state(params)
+    def states_at(self, phase, params, *, throw: bool = True):
+        """Steady-state ``z`` (2, *phase.shape) at the given phases (``throw``: as :meth:`steady_state`)."""
+        z0, _ = self.steady_state(params, throw=throw)
         phase = jnp.asarray(phase)
         flat = jnp.mod(phase.reshape(-1), 1.0)
         order = jnp.argsort(flat)
