@@ -40,15 +40,22 @@ import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
-import scipy.linalg
 
 from flapjax.analysis.averaging import averaged_wrench_traced
+from flapjax.analysis.lqr import LQRSolution, lqr, to_statespace  # noqa: F401  (re-exported)
+from flapjax.analysis.modes import (  # noqa: F401  (re-exported)
+    LATERAL_STATES,
+    LONGITUDINAL_STATES,
+    Mode,
+    Modes,
+    _classify,
+    modes,
+)
+from flapjax.analysis.scales import input_scale, state_scale
 from flapjax.frames import euler_zyx_to_rotmat, rotmat_to_euler_zyx
 
 STATE_NAMES = ("x", "y", "z", "roll", "pitch", "yaw", "u", "v", "w", "p", "q", "r")
 STATE_UNITS = ("m", "m", "m", "rad", "rad", "rad", "m/s", "m/s", "m/s", "rad/s", "rad/s", "rad/s")
-LONGITUDINAL_STATES = ("x", "z", "pitch", "u", "w", "q")
-LATERAL_STATES = ("y", "roll", "yaw", "v", "p", "r")
 _LON = np.array([n in LONGITUDINAL_STATES for n in STATE_NAMES])
 
 
@@ -223,10 +230,7 @@ def _index(names, name, what):
 
 def characteristic_scales(vehicle, u):
     """State scales: wing length R, 1 rad, R f and f (f the flapping frequency)."""
-    p_left, _ = vehicle.controls.wing_params(jnp.asarray(u))
-    f = float(vehicle.kinematics.frequency(p_left))
-    length = float(vehicle.wing.tip_radius)
-    return np.array([length] * 3 + [1.0] * 3 + [length * f] * 3 + [f] * 3)
+    return state_scale(vehicle, u)
 
 
 def linearize(vehicle, trim=None, *, n_samples=None, method=None) -> LinearModel:
@@ -254,202 +258,6 @@ def linearize(vehicle, trim=None, *, n_samples=None, method=None) -> LinearModel
         A=np.asarray(a), B=np.asarray(b), state_names=STATE_NAMES, input_names=c.names,
         state_units=STATE_UNITS, input_units=c.units, x_trim=np.asarray(x0),
         u_trim=np.asarray(u0), attitude_wb=np.asarray(trim.attitude_wb),
-        state_scale=characteristic_scales(vehicle, u0), input_scale=c.scale(),
+        state_scale=state_scale(vehicle, u0), input_scale=input_scale(vehicle),
         equilibrium_residual=np.asarray(f0), vehicle_name=vehicle.name,
-    )
-
-
-# --- modes -------------------------------------------------------------------------------------
-
-
-@dataclasses.dataclass(frozen=True)
-class Mode:
-    """One eigenvalue of A with its characteristics (SI: 1/s, rad/s, s)."""
-
-    eigenvalue: complex
-    damping_ratio: float  # −Re λ / |λ| (1 for a stable real root, −1 unstable, nan at 0)
-    natural_frequency: float  # |λ|, rad/s
-    period: float  # 2π / |Im λ| (s); inf for a real root
-    time_to_double: float  # ln 2 / Re λ for Re λ > 0 (s); inf otherwise
-    time_to_half: float  # ln 2 / −Re λ for Re λ < 0 (s); inf otherwise
-    eigenvector: np.ndarray  # complex (n,), unit norm on the scaled state
-    longitudinal_fraction: float  # share of scaled eigenvector energy in longitudinal states
-    group: str  # "longitudinal" or "lateral"
-    kind: str  # "neutral", "stable/unstable real", "stable/unstable oscillatory"
-
-    def to_dict(self) -> dict:
-        inf = lambda t: None if not np.isfinite(t) else float(t)
-        return {
-            "eigenvalue": [float(self.eigenvalue.real), float(self.eigenvalue.imag)],
-            "damping_ratio": inf(self.damping_ratio),
-            "natural_frequency_rad_s": float(self.natural_frequency),
-            "period_s": inf(self.period),
-            "time_to_double_s": inf(self.time_to_double),
-            "time_to_half_s": inf(self.time_to_half),
-            "group": self.group, "kind": self.kind,
-            "longitudinal_fraction": float(self.longitudinal_fraction),
-        }
-
-
-@dataclasses.dataclass(frozen=True)
-class Modes:
-    """All modes of a model, sorted by group then real part."""
-
-    modes: tuple[Mode, ...]
-    state_names: tuple[str, ...]
-
-    def __iter__(self):
-        return iter(self.modes)
-
-    def __len__(self):
-        return len(self.modes)
-
-    def __getitem__(self, i):
-        return self.modes[i]
-
-    @property
-    def eigenvalues(self) -> np.ndarray:
-        return np.array([m.eigenvalue for m in self.modes])
-
-    @property
-    def longitudinal(self) -> tuple[Mode, ...]:
-        return tuple(m for m in self.modes if m.group == "longitudinal")
-
-    @property
-    def lateral(self) -> tuple[Mode, ...]:
-        return tuple(m for m in self.modes if m.group == "lateral")
-
-    @property
-    def stable(self) -> bool:
-        return bool(np.all(self.eigenvalues.real < 0))
-
-    def rows(self):
-        """Table rows, one per real root or conjugate pair (Im ≥ 0)."""
-        out = []
-        for m in self.modes:
-            if m.eigenvalue.imag < 0:
-                continue
-            lam = m.eigenvalue
-            t = m.time_to_double if np.isfinite(m.time_to_double) else m.time_to_half
-            out.append((m.group, f"{lam.real:.4g}{lam.imag:+.4g}j", m.damping_ratio,
-                        m.natural_frequency, m.period, t, m.kind))
-        return out
-
-    def table(self) -> str:
-        from flapjax.report import table
-
-        return table(["group", "eigenvalue [1/s]", "damping", "wn [rad/s]", "period [s]",
-                      "t_double/half [s]", "kind"], self.rows())
-
-    def to_dict(self) -> dict:
-        return {"state_names": list(self.state_names),
-                "modes": [m.to_dict() for m in self.modes]}
-
-
-def _classify(lam, tol):
-    re, im = lam.real, lam.imag
-    if abs(lam) <= tol:
-        return "neutral"
-    sign = "stable" if re < -tol else ("unstable" if re > tol else "neutral")
-    shape = "oscillatory" if abs(im) > tol else "real"
-    return f"{sign} {shape}" if sign != "neutral" else f"neutral {shape}"
-
-
-def modes(model: LinearModel, *, zero_tol: float | None = None) -> Modes:
-    """Eigen-analysis of ``model.A``; ``zero_tol`` (1/s) marks neutral roots."""
-    lam, vec = np.linalg.eig(model.A)
-    if zero_tol is None:
-        zero_tol = 1e-9 * max(1.0, float(np.max(np.abs(lam))))
-    lon = np.array([n in LONGITUDINAL_STATES for n in model.state_names])
-    out = []
-    for k in range(lam.size):
-        lk = complex(lam[k])
-        if abs(lk.imag) <= zero_tol:
-            lk = complex(lk.real, 0.0)
-        if abs(lk.real) <= zero_tol:
-            lk = complex(0.0, lk.imag)
-        v = vec[:, k] / model.state_scale
-        v = v / np.linalg.norm(v)
-        energy = np.abs(v) ** 2
-        frac = float(energy[lon].sum())
-        wn = abs(lk)
-        re, im = lk.real, abs(lk.imag)
-        out.append(Mode(
-            eigenvalue=lk,
-            damping_ratio=float(-re / wn) if wn > 0 else float("nan"),
-            natural_frequency=float(wn),
-            period=float(2 * np.pi / im) if im > 0 else float("inf"),
-            time_to_double=float(np.log(2) / re) if re > 0 else float("inf"),
-            time_to_half=float(np.log(2) / -re) if re < 0 else float("inf"),
-            eigenvector=vec[:, k] / np.linalg.norm(vec[:, k]),
-            longitudinal_fraction=frac,
-            group="longitudinal" if frac >= 0.5 else "lateral",
-            kind=_classify(lk, zero_tol),
-        ))
-    out.sort(key=lambda m: (m.group != "longitudinal", m.eigenvalue.real, m.eigenvalue.imag))
-    return Modes(tuple(out), tuple(model.state_names))
-
-
-# --- control design and export -----------------------------------------------------------------
-
-
-class LQRSolution(tuple):
-    """``(K, S, E)`` as from ``control.lqr``: gain (m, n), Riccati solution, closed-loop poles.
-
-    ``δu = −K δx`` with ``K`` over all of the model's inputs (rows of inputs
-    left out of the design are zero).
-    """
-
-    def __new__(cls, K, S, E):
-        return super().__new__(cls, (K, S, E))
-
-    K = property(lambda self: self[0])
-    S = property(lambda self: self[1])
-    E = property(lambda self: self[2])
-
-
-def lqr(model: LinearModel, Q=None, R=None, *, inputs=None) -> LQRSolution:
-    """Continuous LQR for ``model`` (cost ∫ δxᵀQδx + δuᵀRδu dt).
-
-    Defaults are Bryson's rule on the model's characteristic scales,
-    ``Q = diag(1/state_scale²)``, ``R = diag(1/input_scale²)``; ``inputs``
-    restricts the design to named inputs (``R`` then sized for those).
-    Raises ``ValueError`` if the Riccati equation has no stabilising
-    solution (an uncontrollable unstable mode) or a closed-loop pole is not
-    in the open left half-plane.
-    """
-    idx = list(range(model.n_inputs)) if inputs is None else [model.input_index(n) for n in inputs]
-    b = model.B[:, idx]
-    q = np.diag(1.0 / model.state_scale**2) if Q is None else np.asarray(Q, dtype=float)
-    r = np.diag(1.0 / model.input_scale[idx] ** 2) if R is None else np.asarray(R, dtype=float)
-    n, m = model.n_states, len(idx)
-    if q.shape != (n, n):
-        raise ValueError(f"Q must have shape ({n}, {n}), got {q.shape}")
-    if r.shape != (m, m):
-        raise ValueError(f"R must have shape ({m}, {m}), got {r.shape}")
-    try:
-        s = scipy.linalg.solve_continuous_are(model.A, b, q, r)
-    except (np.linalg.LinAlgError, ValueError) as err:
-        used = ", ".join(model.input_names[i] for i in idx)
-        raise ValueError(f"LQR: no stabilising Riccati solution ({err}); "
-                         f"is every unstable mode controllable by {used}?") from None
-    k_sub = np.linalg.solve(r, b.T @ s)
-    k = np.zeros((model.n_inputs, n))
-    k[idx] = k_sub
-    e = np.linalg.eigvals(model.A - model.B @ k)
-    if not np.all(e.real < 0):
-        worst = e[np.argmax(e.real)]
-        raise ValueError(f"LQR: closed-loop pole {worst:.4g} is not stable")
-    return LQRSolution(k, s, e)
-
-
-def to_statespace(model: LinearModel):
-    """``control.StateSpace`` with all states as outputs (C = I, D = 0), signals named."""
-    import control
-
-    n = model.n_states
-    return control.ss(
-        model.A, model.B, np.eye(n), np.zeros((n, model.n_inputs)),
-        states=list(model.state_names), inputs=list(model.input_names),
-        outputs=list(model.state_names), name=model.vehicle_name or "flapjax",
     )
