@@ -159,3 +159,39 @@ def test_floquet_multipliers_unchanged(comparison):
     import regression
 
     regression.assert_matches(regression.floquet_values(comparison))
+
+
+def test_orbit_failure_status(hawkmoth):
+    from flapjax import status as st
+
+    o = flapjax.periodic_orbit(hawkmoth, hawkmoth.controls.nominal, max_iter=1, steps=64,
+                               wing_inertia=False, throw=False)
+    assert st.name(o.status) == "nonlinear_max_steps_reached" and not o.converged
+    with pytest.raises(ShootingError, match=r"status nonlinear_max_steps_reached") as info:
+        flapjax.periodic_orbit(hawkmoth, hawkmoth.controls.nominal, max_iter=1, steps=64,
+                               wing_inertia=False)
+    assert st.name(info.value.status) == "nonlinear_max_steps_reached"
+
+
+def _failing_pitch(passive):
+    k = passive.kinematics
+    return eqx.tree_at(lambda v: v.kinematics, passive,
+                       type(k)(k.wing, k.aero, k.inertia_g, k.stiffness, k.damping, newton_steps=1))
+
+
+@pytest.mark.slow
+def test_failed_wing_steady_state_is_reported(passive):
+    """One shooting iteration cannot close the wing-pitch steady state: nothing passes silently."""
+    from flapjax import status as st
+
+    bad = _failing_pitch(passive)
+    ss = flapjax.periodic_steady_state(bad, throw=False)
+    assert st.name(ss.status) == "nonlinear_max_steps_reached" and float(ss.residual_max) > 1e-6
+    with pytest.raises(ShootingError, match=r"wing steady state did not close .*max \|z\(T\) − "
+                       r"z\(0\)\| = .* > tol"):
+        flapjax.periodic_steady_state(bad)
+    # every average on that vehicle raises, naming the wing-pitch steady state and the residual
+    with pytest.raises(Exception, match=r"wing-pitch steady state .* did not converge: "
+                       r"residual ~ 1e-0"):
+        flapjax.averaged_wrench(bad, n_samples=16)
+    assert st.name(flapjax.periodic_steady_state(passive).status) == "successful"

@@ -306,3 +306,29 @@ def test_ndi_step_metrics_unchanged(step_run):
     import regression
 
     regression.assert_matches(regression.ndi_values(step_run), rtol=regression.RTOL_ADAPTIVE)
+
+
+def test_inflow_failure_is_reported(samara8):
+    """One bracketed-Newton iteration leaves the annulus balance open: status and error."""
+    import equinox as eqx
+
+    from flapjax import status as st
+    from flapjax.aero.inflow import MomentumInflow
+    from flapjax.analysis.averaging import wing_motions
+
+    v = samara8
+    u = samara.hover_controls(v, 25.0)
+    m = jax.tree.map(lambda x: x[..., 0], wing_motions(v, v.controls.wing_params(u)[0],
+                                                     np.zeros(1)))
+    good = v.aero.inflow
+    _, res, status = good.solution(v.wing, v.aero, m.R_sg, m.omega_g, jnp.zeros(3))
+    assert np.max(np.asarray(res)) < good.tol and np.all(np.asarray(st.ok(status)))
+    bad = MomentumInflow(n_blades=good.n_blades, iterations=1)
+    _, res, status = bad.solution(v.wing, v.aero, m.R_sg, m.omega_g, jnp.zeros(3))
+    assert set(st.name(status).tolist()) == {"max_steps_reached"}
+    v_bad = v.replace(aero=eqx.tree_at(lambda a: a.inflow, v.aero, bad))
+    with pytest.raises(Exception, match=r"BEMT inflow .* did not converge: residual ~ 1e"):
+        flapjax.averaged_wrench(v_bad, u)
+    quiet = MomentumInflow(n_blades=good.n_blades, iterations=1, throw=False)
+    w = flapjax.averaged_wrench(v.replace(aero=eqx.tree_at(lambda a: a.inflow, v.aero, quiet)), u)
+    assert np.all(np.isfinite(np.asarray(w)))

@@ -101,3 +101,13 @@ def test_lqr_holds_position_on_periodic_model(hawkmoth, trim):
           f"final {np.linalg.norm(tr.final[:3]) * 1e3:.3f} mm")
     assert err < 0.01
     assert np.linalg.norm(tr.final[:3]) < 1e-3
+
+
+def test_too_few_steps_status_without_throw(hawkmoth):
+    from flapjax import status as st
+
+    tr = simulate(hawkmoth, None, 0.2, max_steps=3, throw=False)
+    assert st.name(tr.status) == "max_steps_reached" and not tr.converged
+    assert tr.t.shape == (1,) and np.all(np.isfinite(tr.y))
+    ok = simulate(hawkmoth, None, 2 / 26.0)
+    assert ok.converged and ok.to_dict()["status"] == "successful"

@@ -142,3 +142,20 @@ def test_trim_balances_any_mass_in_range(hawkmoth, mass_g):
     v = hawkmoth.replace(mass=jnp.asarray(mass_g * 1e-3))
     f_w, _ = world_force(v, r)
     np.testing.assert_allclose(f_w, [0.0, 0.0, mass_g * 1e-3 * hawkmoth.gravity], atol=1e-9)
+
+
+def test_trim_failure_status_and_message(hawkmoth):
+    """A trim that runs out of Newton steps: a message with throw=True, the status with throw=False."""
+    from flapjax import status as st
+
+    with pytest.raises(TrimError, match=r"status nonlinear_max_steps_reached.*largest residual"
+                       r".*or raise max_steps") as info:
+        hover_trim(hawkmoth, max_steps=1)
+    assert st.name(info.value.status) == "nonlinear_max_steps_reached"
+    r = hover_trim(hawkmoth, max_steps=1, throw=False)
+    assert st.name(r.status) == "nonlinear_max_steps_reached" and not bool(r.converged)
+    heavy = hover_trim(hawkmoth, free=("phi_amp",), mass=10 * float(hawkmoth.mass), throw=False)
+    assert st.name(heavy.status) == "residual_too_large"
+    b = trim_batch(hawkmoth, jnp.array([1.456330e-3, 15e-3]))
+    assert st.name(b.status).tolist() == ["successful", "outside_limits"]
+    assert bool(hover_trim(hawkmoth).to_dict()["status"] == "successful")

@@ -107,7 +107,7 @@ class MomentumInflow(eqx.Module):
         return self.annulus_solution(aero, z_g, axial, r, c, u_c0, u_n0)[0]
 
     def annulus_solution(self, aero, z_g, axial, r, c, u_c0, u_n0):
-        """``(v, relative residual |g(v)| / |g(0)|)`` of one annulus."""
+        """``(v, relative residual |g(v)| / |g(0)|, thrust positive)`` of one annulus."""
         g = lambda v: self.residual(v, aero, z_g, axial, r, c, u_c0, u_n0)
         g0 = g(jnp.zeros_like(r))
         # with the thrust held at g0 the momentum term alone bounds the root
@@ -123,7 +123,8 @@ class MomentumInflow(eqx.Module):
         v = jax.lax.custom_root(g, jnp.zeros_like(r), solve, tangent_solve)
         g0s = jax.lax.stop_gradient(g0)
         rel = _safe_div(jnp.abs(g(jax.lax.stop_gradient(v))), jnp.abs(g0s))
-        return v, jnp.where(g0s == 0, jnp.abs(g(jax.lax.stop_gradient(v))), rel)
+        res = jnp.where(g0s == 0, jnp.abs(g(jax.lax.stop_gradient(v))), rel)
+        return v, res, g0s > 0
 
     def rotor_state(self, R_sg, omega_g, hinge_v_s):
         """``(spin Ω_s (rad/s) about z_s, hub climb speed (m/s), z_s in G, e_z × span in G)``."""
@@ -132,13 +133,21 @@ class MomentumInflow(eqx.Module):
         tangential_s = jnp.stack([-span_s[1], span_s[0], 0.0 * span_s[0]])  # e_z × span
         return spin, hinge_v_s[2], R_sg[2, :], R_sg.T @ tangential_s
 
-    def solution(self, wing, aero, R_sg, omega_g, hinge_v_s):
-        """``(v (n,) m/s, relative residual (n,), status (n,))`` per strip; never raises."""
+    def _annuli(self, wing, aero, R_sg, omega_g, hinge_v_s):
         spin, axial, z_g, t_g = self.rotor_state(R_sg, omega_g, hinge_v_s)
         u_c0 = wing.r * spin * t_g[0] + axial * z_g[0]
         u_n0 = wing.r * spin * t_g[2] + axial * z_g[2]
         one = jax.vmap(self.annulus_solution, in_axes=(None, None, None, 0, 0, 0, 0))
-        v, residual = one(aero, z_g, axial, wing.r, wing.chord, u_c0, u_n0)
+        return one(aero, z_g, axial, wing.r, wing.chord, u_c0, u_n0)
+
+    def solution(self, wing, aero, R_sg, omega_g, hinge_v_s):
+        """``(v (n,) m/s, relative residual (n,), status (n,))`` per strip; never raises.
+
+        The balance is judged on every annulus; :meth:`induced_velocity` raises
+        only for annuli with positive thrust, the hover/climb regime where
+        momentum theory holds (a preset rejects non-positive rotor thrust itself).
+        """
+        v, residual, _ = self._annuli(wing, aero, R_sg, omega_g, hinge_v_s)
         status = st.first(Status.successful, (~jnp.isfinite(residual), Status.nonfinite),
                           (residual > self.tol, Status.max_steps_reached))
         return v, residual, status
@@ -150,7 +159,8 @@ class MomentumInflow(eqx.Module):
         hinge (hub) velocity in S.  With ``throw`` a strip whose momentum
         balance misses ``tol`` raises (module docstring).
         """
-        v, residual, _ = self.solution(wing, aero, R_sg, omega_g, hinge_v_s)
+        v, residual, lifting = self._annuli(wing, aero, R_sg, omega_g, hinge_v_s)
         if self.throw:
-            v = st.error_if_residual(v, residual, self.tol, INFLOW, INFLOW_ADVICE)
+            v = st.error_if_residual(v, jnp.where(lifting, residual, 0.0), self.tol, INFLOW,
+                                     INFLOW_ADVICE)
         return v
