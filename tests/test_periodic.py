@@ -108,7 +108,7 @@ def passive():
 def test_passive_pitch_steady_state(passive):
     import regression
 
-    from flapjax.analysis.steady import states_at
+    from flapjax.analysis.steady_state import states_at
 
     ss = flapjax.periodic_steady_state(passive)
     assert np.max(np.abs(np.asarray(ss.residual))) < 1e-10
@@ -166,3 +166,36 @@ def test_floquet_multipliers_unchanged(comparison):
     import regression
 
     regression.assert_matches(regression.floquet_values(comparison))
+
+
+def test_orbit_failure_status(hawkmoth):
+    from flapjax import status as st
+
+    o = flapjax.periodic_orbit(hawkmoth, hawkmoth.controls.nominal, max_iter=1, steps=64,
+                               wing_inertia=False, throw=False)
+    assert st.name(o.status) == "nonlinear_max_steps_reached" and not o.converged
+    with pytest.raises(ShootingError, match=r"status nonlinear_max_steps_reached") as info:
+        flapjax.periodic_orbit(hawkmoth, hawkmoth.controls.nominal, max_iter=1, steps=64,
+                               wing_inertia=False)
+    assert st.name(info.value.status) == "nonlinear_max_steps_reached"
+
+
+@pytest.mark.slow
+def test_failed_wing_steady_state_is_reported(passive):
+    """A shooting solve that cannot close is reported, never passed silently into an average."""
+    from flapjax import status as st
+
+    ss = flapjax.periodic_steady_state(passive, newton_steps=1, throw=False)
+    assert st.name(ss.status) == "nonlinear_max_steps_reached" and float(ss.residual_max) > 1e-6
+    with pytest.raises(ShootingError, match=r"actuator steady state did not close .*max "
+                       r"\|z\(T\) − z\(0\)\| = .* > tol"):
+        flapjax.periodic_steady_state(passive, newton_steps=1)
+    # a hinge with a negative spring has no periodic steady state: every average raises,
+    # naming the actuator steady state and the residual
+    hinge = passive.actuators[0]
+    bad = eqx.tree_at(lambda v: v.actuators, passive,
+                      (eqx.tree_at(lambda h: h.stiffness, hinge, -50.0 * hinge.stiffness),))
+    with pytest.raises(Exception, match=r"actuator periodic steady state did not converge: "
+                       r"residual"):
+        flapjax.averaged_wrench(bad, n_samples=16)
+    assert st.name(flapjax.periodic_steady_state(passive).status) == "successful"

@@ -26,7 +26,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from flapjax.aero.wrench import both_members, stroke_wrench, to_body
-from flapjax.analysis.steady import actuated_average
+from flapjax.analysis.steady_state import actuated_average
 from flapjax.controls import check_controls
 
 DEFAULT_SAMPLES = 128
