@@ -18,6 +18,7 @@ import numpy as np
 
 from flapjax.analysis.effectiveness import WRENCH_NAMES, WRENCH_UNITS
 from flapjax.controls import display_unit
+from flapjax.text import table  # re-exported: report.table is the text table
 
 HUMAN_WRENCH_UNITS = ("mN", "mN", "mN", "mN*mm", "mN*mm", "mN*mm")
 HUMAN_WRENCH_SCALE = np.array([1e3, 1e3, 1e3, 1e6, 1e6, 1e6])
@@ -56,18 +57,6 @@ def save_figure(fig, path) -> Path:
         fig.savefig(tmp, dpi=120, bbox_inches="tight")
     plt.close(fig)
     return Path(path)
-
-
-def table(headers, rows, *, floatfmt="{:.4g}") -> str:
-    """A plain aligned text table."""
-    cells = [[h for h in headers]] + [
-        [floatfmt.format(c) if isinstance(c, (float, np.floating)) else str(c) for c in r]
-        for r in rows
-    ]
-    widths = [max(len(r[i]) for r in cells) for i in range(len(headers))]
-    lines = ["  ".join(c.rjust(w) for c, w in zip(r, widths, strict=True)) for r in cells]
-    lines.insert(1, "  ".join("-" * w for w in widths))
-    return "\n".join(lines)
 
 
 def input_headers(controls):

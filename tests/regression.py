@@ -57,10 +57,9 @@ def floquet_values(comparison) -> dict:
 
 
 def samara_values() -> dict:
-    from flapjax.cli.samara import stability_doc
     from flapjax.vehicles import samara
 
-    _, base, doc = stability_doc()
+    _, base, doc = samara.stability_doc()
     out = {key: np.asarray(doc[key], dtype=float) for key in (
         "C_T", "C_Q", "C_T_no_inflow", "C_Q_no_inflow", "hover_spin_rate", "hover_thrust_each",
         "b_z", "eigenvalues_reduced", "eigenvalues_drag_dominated")}
@@ -75,9 +74,9 @@ def samara_values() -> dict:
 
 
 def ndi_values(run) -> dict:
-    from flapjax.control import samara_ndi as ndi
+    from flapjax.vehicles import samara
 
-    m = ndi.step_metrics(run)
+    m = samara.step_metrics(run)
     return {f"ndi_{k}": np.asarray(float(v)) for k, v in m.items()
             if not isinstance(v, (bool, np.bool_)) and np.isfinite(float(v))}
 
@@ -98,11 +97,10 @@ def assert_matches(values: dict, rtol: float = RTOL):
 
 
 def _ndi_run():
-    from flapjax.control import samara_ndi as ndi
     from flapjax.vehicles import samara
 
     # the fixture of test_samara.py
-    return ndi.lateral_step(samara.flight_parameters(), altitude=1.0, step=(0.2, 0.0),
+    return samara.lateral_step(samara.flight_parameters(), altitude=1.0, step=(0.2, 0.0),
                             t_step=1.0, t_final=18.0)
 
 

@@ -7,10 +7,9 @@ import pytest
 
 import flapjax
 from flapjax.aero.wrench import wrench
-from flapjax.control import samara_ndi as ndi
 from flapjax.kinematics.revolving import RevolvingKinematics
 from flapjax.vehicles import samara
-from flapjax.vehicles import samara_dynamics as dyn
+from flapjax.vehicles.samara import dynamics as dyn
 
 
 @pytest.fixture(scope="module")
@@ -32,7 +31,7 @@ def prm():
 @pytest.fixture(scope="module")
 def step_run(prm):
     """Full spinning model (component inertia): hover at 1 m, 0.2 m step in x at t = 1 s."""
-    return ndi.lateral_step(prm, altitude=1.0, step=(0.2, 0.0), t_step=1.0, t_final=18.0)
+    return samara.lateral_step(prm, altitude=1.0, step=(0.2, 0.0), t_step=1.0, t_final=18.0)
 
 
 def test_revolving_kinematics_rates():
@@ -188,9 +187,8 @@ def test_stability_map_and_figure(prm, tmp_path):
     assert mp["max_real"].shape == (5, 7)
     assert np.array_equal(mp["max_real_drag_dominated"] < 0, mp["closed_form"])
     from flapjax import report
-    from flapjax.vehicles.samara_dynamics import stability_figure
 
-    path = report.save_figure(stability_figure([mp]), tmp_path / "map.png")
+    path = report.save_figure(samara.stability_figure([mp]), tmp_path / "map.png")
     assert path.stat().st_size > 1000
 
 
@@ -219,21 +217,21 @@ def test_propeller_moment_matches_vehicle_thrusters(samara_v, prm):
 
 def test_position_law_has_unstable_internal_dynamics(prm):
     """Inverting f → p (the published law, h = 0) leaves right-half-plane zeros."""
-    z0 = ndi.transmission_zeros(prm)
-    z_pub = ndi.transmission_zeros(samara.flight_parameters(prop_lever=False))
-    z_h = ndi.transmission_zeros(prm, ndi.OUTPUT_HEIGHT, model="design")
+    z0 = samara.transmission_zeros(prm)
+    z_pub = samara.transmission_zeros(samara.flight_parameters(prop_lever=False))
+    z_h = samara.transmission_zeros(prm, samara.OUTPUT_HEIGHT, model="design")
     print("zeros f->p:", np.round(z0, 3), "\nwithout lever arm:", np.round(z_pub, 3),
-          f"\nf->p + h n (h = {ndi.OUTPUT_HEIGHT} m, design model):", np.round(z_h, 3))
+          f"\nf->p + h n (h = {samara.OUTPUT_HEIGHT} m, design model):", np.round(z_h, 3))
     assert 0.01 < z0[0].real < 0.1 and 0.05 < z_pub[0].real < 0.2
     assert np.max(z_h.real) < -0.5
-    g0 = ndi.NDIGains.from_poles(output_height=0.0)
-    assert ndi.averaged_closed_loop_eigenvalues(prm, g0)[0].real > 0.01
-    assert ndi.averaged_closed_loop_eigenvalues(prm)[0].real < -0.3
+    g0 = samara.NDIGains.from_poles(output_height=0.0)
+    assert samara.averaged_closed_loop_eigenvalues(prm, g0)[0].real > 0.01
+    assert samara.averaged_closed_loop_eigenvalues(prm)[0].real < -0.3
 
 
 def test_indi_settles_after_lateral_step_on_averaged_model(prm):
-    run = ndi.reduced_lateral_step(prm, step=(0.2, 0.0), t_final=15.0)
-    m = ndi.step_metrics(run)
+    run = samara.reduced_lateral_step(prm, step=(0.2, 0.0), t_final=15.0)
+    m = samara.step_metrics(run)
     print(m)
     assert m["settled"] and m["settling_time_s"] < 13.0
     assert m["final_lateral_error_m"] < 0.004 and m["final_force_N"] < 1e-3
@@ -245,7 +243,7 @@ def test_full_model_hovers_then_settles_after_lateral_step(prm, step_run):
     before = run["t"] < run["t_step"]
     y0, _ = dyn.hover_state(prm, (0.0, 0.0, 1.0))
     assert np.max(np.abs(run["y"][before][:, :6] - np.asarray(y0[:6]))) < 1e-9
-    m = ndi.step_metrics(run)
+    m = samara.step_metrics(run)
     print({k: round(v, 4) if isinstance(v, float) else v for k, v in m.items()})
     assert m["settled"] and m["settling_time_s"] < 13.0
     assert m["peak_lateral_error_m"] < 0.25 and m["overshoot_m"] < 0.01
@@ -273,8 +271,8 @@ def test_cli_simulate_samara(capsys):
 @pytest.mark.slow
 def test_floquet_exponents_of_the_loop_on_the_full_model(prm):
     """Exact linearisation of the sampled loop over one revolution (component inertia)."""
-    lam = ndi.floquet_exponents(prm)
-    lam0 = ndi.floquet_exponents(prm, ndi.NDIGains.from_poles(output_height=0.0))
+    lam = samara.floquet_exponents(prm)
+    lam0 = samara.floquet_exponents(prm, samara.NDIGains.from_poles(output_height=0.0))
     print("default:", np.round(lam[:4], 3), "\nh = 0:", np.round(lam0[:4], 3))
     assert lam[0].real < -0.3
     assert lam0[0].real > 0.01
@@ -296,9 +294,9 @@ def test_bad_inputs_raise_clear_errors(samara_v, prm):
     with pytest.raises(ValueError, match="b must be positive"):
         samara.reduced_linear_model(**{**base, "b": 0.0}, drag_dominated=True)
     with pytest.raises(ValueError, match="lateral_pole"):
-        ndi.NDIGains.from_poles(lateral_pole=0.0)
+        samara.NDIGains.from_poles(lateral_pole=0.0)
     with pytest.raises(ValueError, match="step"):
-        ndi.lateral_step(prm, step=(0.2, np.nan))
+        samara.lateral_step(prm, step=(0.2, np.nan))
 
 
 @pytest.mark.slow

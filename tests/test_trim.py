@@ -11,6 +11,7 @@ from hypothesis import strategies as st
 
 import flapjax
 from flapjax.analysis.trim import TrimError, hover_trim, trim_batch, trim_residual
+from flapjax.metadata import VehicleInfo
 
 
 def world_force(v, r):
@@ -112,14 +113,21 @@ def test_bad_options_name_the_problem(hawkmoth):
         hover_trim(hawkmoth, free=("phi_amp", "phi_amp"))
     with pytest.raises(ValueError, match="unknown trim equation"):
         hover_trim(hawkmoth, equations=("Lift",))
-    with pytest.raises(ValueError, match="TRIM_FREE"):
-        hover_trim(eqx_rename(hawkmoth, "custom"))
+    with pytest.raises(ValueError, match="vehicle 'custom' declares no default trim inputs"):
+        hover_trim(eqx_rename(hawkmoth, "custom", info=VehicleInfo()))
 
 
-def eqx_rename(v, name):
+def eqx_rename(v, name, **fields):
     import dataclasses
 
-    return dataclasses.replace(v, name=name)
+    return dataclasses.replace(v, name=name, **fields)
+
+
+def test_defaults_come_from_the_vehicle_not_its_name(hawkmoth, trim):
+    """A renamed vehicle keeps the trim inputs its preset attached to it."""
+    r = hover_trim(eqx_rename(hawkmoth, "renamed"))
+    assert r.free == trim.free
+    np.testing.assert_allclose(np.asarray(r.x), np.asarray(trim.x), rtol=1e-12)
 
 
 def test_residual_is_weight_plus_aero(hawkmoth, trim):

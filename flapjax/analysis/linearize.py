@@ -336,7 +336,7 @@ class Modes:
         return out
 
     def table(self) -> str:
-        from flapjax.report import table
+        from flapjax.text import table
 
         return table(["group", "eigenvalue [1/s]", "damping", "wn [rad/s]", "period [s]",
                       "t_double/half [s]", "kind"], self.rows())

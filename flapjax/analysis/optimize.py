@@ -20,7 +20,7 @@ augmented Lagrangian (Nocedal & Wright, ch. 17),
 on scaled variables ``z`` (inputs over their typical magnitude), the inner
 minimisations by optax's Adam (step size on a cosine decay) and the multiplier update ``λ ← λ + μ c``
 after each.  The result is then polished by a Newton hover trim of the
-preset's trim inputs with the others held at the optimum, so the reported
+vehicle's trim inputs with the others held at the optimum, so the reported
 optimum satisfies the trim to round-off.
 """
 
@@ -42,13 +42,13 @@ from flapjax.analysis.averaging import (
     wing_motions,
 )
 from flapjax.analysis.trim import (
+    DEFAULT_TOL,
     TRIM_SAMPLES,
     _initial,
     _scaled_fn,
     default_free,
     hover_trim,
     make_problem,
-    preset_module,
 )
 
 
@@ -83,8 +83,8 @@ def aerodynamic_power(vehicle, u=None, n_samples: int = TRIM_SAMPLES, *, method:
 
 
 def default_design_inputs(vehicle) -> tuple[str, ...]:
-    """The preset's ``OPTIMIZE_FREE``, else every symmetric input (same effect on both wings)."""
-    names = getattr(preset_module(vehicle), "OPTIMIZE_FREE", None)
+    """``vehicle.info.design_inputs``, else every symmetric input (same effect on both wings)."""
+    names = vehicle.info.design_inputs
     if names is not None:
         return tuple(names)
     c = vehicle.controls
@@ -182,15 +182,13 @@ def optimize_kinematics(
     """Minimise ``objective(vehicle, u)`` (default mean aerodynamic power) over ``free`` inputs in hover trim.
 
     ``free`` defaults to :func:`default_design_inputs`; ``trim_free`` (default
-    the preset's ``TRIM_FREE``) are re-solved by Newton at the start (to get a
+    the vehicle's ``info.trim_inputs``) are re-solved by Newton at the start (to get a
     trimmed starting point) and at the end (polish).  The free inputs are kept
     inside their published ranges by a penalty.  ``outer`` × ``inner`` Adam
     steps with step ``learning_rate`` on the scaled variables; ``penalty`` is
     the augmented-Lagrangian weight ``μ``.  Raises ``TrimError`` if either trim
     fails.
     """
-    from flapjax.analysis.trim import DEFAULT_TOL
-
     tol = DEFAULT_TOL if tol is None else tol
     objective = PowerObjective(int(n_samples), method) if objective is None else objective
     objective_name = getattr(objective, "__name__", type(objective).__name__)

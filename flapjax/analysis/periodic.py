@@ -331,7 +331,7 @@ class AveragingComparison:
     zero_tol: float
 
     def table(self) -> str:
-        from flapjax import report as rp
+        from flapjax import text as rp
 
         rows = []
         for k in range(len(self.eigenvalues)):

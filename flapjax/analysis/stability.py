@@ -25,7 +25,14 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from flapjax.analysis.averaging import averaged_wrench_traced, rule_for
+from flapjax.analysis.averaging import (
+    DEFAULT_SAMPLES,
+    averaged_wrench_traced,
+    checked_controls,
+    rule_for,
+)
+from flapjax.analysis.trim import TrimError, TrimResult, failure_message, hover_trim
+from flapjax.text import table
 
 FORCE_SYMBOLS = ("X", "Y", "Z", "L", "M", "N")
 MOTION_SYMBOLS = ("u", "v", "w", "p", "q", "r")
@@ -115,8 +122,6 @@ class StabilityDerivatives:
         }
 
     def table(self, nondimensional: bool = False) -> str:
-        from flapjax.report import table
-
         m = self.nondimensional if nondimensional else self.matrix
         rows = [[FORCE_SYMBOLS[i] + ("" if nondimensional else f" [{OUTPUT_UNITS[i]}]")]
                 + [float(x) for x in m[i]] for i in range(6)]
@@ -138,9 +143,6 @@ def stability_derivatives(vehicle, trim=None, *, n_samples=None, method=None) ->
 
     ``trim`` may be a converged ``TrimResult`` or a control vector (SI).
     """
-    from flapjax.analysis.averaging import DEFAULT_SAMPLES, checked_controls
-    from flapjax.analysis.trim import TrimError, TrimResult, failure_message, hover_trim
-
     if trim is None:
         trim = hover_trim(vehicle)
     if isinstance(trim, TrimResult):

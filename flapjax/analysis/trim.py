@@ -20,8 +20,8 @@ method; any other by Levenberg–Marquardt (optimistix, Jacobians by forward
 mode), which for an under-determined system stays near the starting point.
 For a mirror-paired vehicle with symmetric free inputs at a symmetric
 operating point, the lateral equations (Fy, Mx, Mz) hold identically by
-symmetry and only Fx, Fz, My are solved; a preset may name its own
-``TRIM_EQUATIONS``.  Whatever was solved, convergence is judged on all six
+symmetry and only Fx, Fz, My are solved; a vehicle may name its own
+(``vehicle.info.trim_equations``).  Whatever was solved, convergence is judged on all six
 components of the residual and on the free inputs staying inside their
 physical limits — a least-squares solver also "succeeds" at a non-zero
 minimum of an unsolvable system.
@@ -37,7 +37,6 @@ from the implicit function theorem, not from differentiating the iterations.
 from __future__ import annotations
 
 import dataclasses
-import importlib
 
 import equinox as eqx
 import jax
@@ -148,22 +147,13 @@ class TrimResult(eqx.Module):
 # --- problem set-up (trace time, concrete) -----------------------------------------------------
 
 
-def preset_module(vehicle):
-    """The preset module a vehicle came from, or ``None``."""
-    from flapjax import vehicles
-
-    if vehicle.name not in vehicles.names():
-        return None
-    return importlib.import_module(f"flapjax.vehicles.{vehicle.name}")
-
-
 def default_free(vehicle) -> tuple[str, ...]:
-    """The preset's ``TRIM_FREE`` inputs."""
-    free = getattr(preset_module(vehicle), "TRIM_FREE", None)
+    """The vehicle's default trim inputs, ``vehicle.info.trim_inputs``."""
+    free = vehicle.info.trim_inputs
     if free is None:
         raise ValueError(
-            f"vehicle {vehicle.name!r} defines no default trim inputs (TRIM_FREE); pass free=(...) "
-            f"from: {', '.join(vehicle.controls.names + ATTITUDE_NAMES)}"
+            f"vehicle {vehicle.name!r} declares no default trim inputs (info.trim_inputs); "
+            f"pass free=(...) from: {', '.join(vehicle.controls.names + ATTITUDE_NAMES)}"
         )
     return tuple(free)
 
@@ -204,7 +194,7 @@ def _lateral_symmetric(vehicle, index, attitude, u_base) -> bool:
 
 def _parse_equations(vehicle, equations, free, index, attitude, u_base):
     if equations is None:
-        equations = getattr(preset_module(vehicle), "TRIM_EQUATIONS", None)
+        equations = vehicle.info.trim_equations
     if equations is None:
         if len(free) <= 3 and _lateral_symmetric(vehicle, index, attitude, u_base):
             equations = LONGITUDINAL
@@ -358,7 +348,7 @@ def hover_trim(
     """Hover trim: free inputs (and attitude angles) balancing weight with zero moments.
 
     ``free``: names of control inputs and/or ``"pitch"``, ``"roll"`` (default:
-    the preset's ``TRIM_FREE``); other inputs stay at ``u0`` (default nominal),
+    the vehicle's ``info.trim_inputs``); other inputs stay at ``u0`` (default nominal),
     which is also the starting point.  ``mass`` (kg) replaces the vehicle's
     mass (may be traced, e.g. under ``vmap`` or ``jacfwd``).  ``equations``:
     wrench components to solve (default: see module docstring); convergence is

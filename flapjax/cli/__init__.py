@@ -13,7 +13,8 @@ import importlib
 import os
 import sys
 
-COMMAND_MODULES = ("flapjax.cli.core", "flapjax.cli.analysis", "flapjax.cli.samara", "flapjax.cli.flight")
+# flapjax.cli.presets adds the commands of the presets' own sections (Preset.cli)
+COMMAND_MODULES = ("flapjax.cli.core", "flapjax.cli.analysis", "flapjax.cli.presets", "flapjax.cli.flight")
 
 
 def _enable_compilation_cache() -> None:

@@ -14,7 +14,10 @@ from pathlib import Path
 import numpy as np
 
 from flapjax import report as rp
-from flapjax.cli.core import add_vehicle_arg, load_vehicle
+from flapjax.analysis.linearize import linearize
+from flapjax.analysis.stability import stability_derivatives
+from flapjax.analysis.trim import failure_message, hover_trim
+from flapjax.cli.common import add_vehicle_arg, load_vehicle
 from flapjax.controls import display_unit
 
 
@@ -41,20 +44,16 @@ def register(sub):
 
 
 def _trim(args, v):
-    import flapjax
-
     if args.mass_g is not None:
         if not (np.isfinite(args.mass_g) and args.mass_g > 0):
             raise ValueError(f"--mass-g must be positive, got {args.mass_g}")
         v = v.replace(mass=np.asarray(args.mass_g * 1e-3))
-    r = flapjax.hover_trim(v, free=args.free, n_samples=args.samples, throw=False,
+    r = hover_trim(v, free=args.free, n_samples=args.samples, throw=False,
                            bounds="ranges" if args.ranges else "limits")
     return v, r
 
 
 def _fail(args, v, r, command):
-    from flapjax.analysis.trim import failure_message
-
     msg = failure_message(r, v)
     if args.json:
         print(json.dumps({**r.to_dict(), "error": msg}, indent=2))
@@ -99,11 +98,9 @@ def cmd_trim(args):
 
 
 def _linear_docs(v, r):
-    import flapjax
-
-    model = flapjax.linearize(v, r)
+    model = linearize(v, r)
     md = model.modes()
-    sd = flapjax.stability_derivatives(v, r)
+    sd = stability_derivatives(v, r)
     return model, md, sd
 
 
@@ -135,9 +132,7 @@ def cmd_linearize(args):
 
 def eigenvalue_figure(md, title=""):
     """Eigenvalues in the complex plane, longitudinal and lateral marked apart."""
-    from flapjax.report import _plt
-
-    plt = _plt()
+    plt = rp._plt()
     fig, ax = plt.subplots(figsize=(6.0, 4.5))
     for group, marker in (("longitudinal", "o"), ("lateral", "s")):
         lam = np.array([m.eigenvalue for m in md if m.group == group])
@@ -159,10 +154,8 @@ def report_trim_section(vehicle, out_dir, n_samples):
 
     Returns ``(summary, files, text)``; raises ``TrimError`` if the trim fails.
     """
-    import flapjax
-
     out_dir = Path(out_dir)
-    r = flapjax.hover_trim(vehicle, n_samples=n_samples)
+    r = hover_trim(vehicle, n_samples=n_samples)
     model, md, sd = _linear_docs(vehicle, r)
     files = [
         rp.write_json(out_dir / "trim.json", r.to_dict()),

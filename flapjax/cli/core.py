@@ -8,28 +8,13 @@ from pathlib import Path
 import numpy as np
 
 from flapjax import report as rp
+from flapjax.analysis.effectiveness import control_effectiveness
+from flapjax.analysis.sweep import default_values, one_at_a_time, sweep, sweep_batch
+from flapjax.analysis.trim import TrimError
+from flapjax.cli.analysis import report_trim_section
+from flapjax.cli.common import add_vehicle_arg, load_vehicle, progress_bar
 from flapjax.controls import display_unit
-
-
-def add_vehicle_arg(p, default="hawkmoth"):
-    p.add_argument("vehicle", nargs="?", default=default, help=f"preset name (default {default})")
-    p.add_argument("--strips", type=int, default=None, help="strips per wing (preset default)")
-    p.add_argument("--samples", type=int, default=128, help="quadrature samples per wingbeat")
-    p.add_argument("--json", action="store_true", help="print a JSON document in SI units")
-
-
-def load_vehicle(args):
-    import flapjax
-
-    kwargs = {} if args.strips is None else {"n_strips": args.strips}
-    return flapjax.vehicle(args.vehicle, **kwargs)
-
-
-def progress_bar(total, desc):
-    from tqdm import tqdm
-
-    return tqdm(total=total, desc=desc, unit="pt", leave=False, dynamic_ncols=True,
-                disable=None)
+from flapjax.vehicles import registry
 
 
 def register(sub):
@@ -56,14 +41,7 @@ def register(sub):
 
 
 def cmd_vehicles(args):
-    import importlib
-
-    from flapjax import vehicles
-
-    rows = []
-    for name in vehicles.names():
-        doc = (importlib.import_module(f"flapjax.vehicles.{name}").__doc__ or "").strip()
-        rows.append((name, doc.splitlines()[0] if doc else ""))
+    rows = [(p.name, p.title) for p in registry.presets()]
     if args.json:
         print(json.dumps({"vehicles": [{"name": n, "title": t} for n, t in rows]}, indent=2))
     else:
@@ -72,10 +50,8 @@ def cmd_vehicles(args):
 
 
 def cmd_effectiveness(args):
-    import flapjax
-
     v = load_vehicle(args)
-    eff = flapjax.control_effectiveness(v, n_samples=args.samples)
+    eff = control_effectiveness(v, n_samples=args.samples)
     if args.json:
         print(json.dumps({"vehicle": v.name, "frame": v.body_axes, **eff.to_dict()}, indent=2))
         return 0
@@ -88,8 +64,6 @@ def cmd_effectiveness(args):
 
 
 def _sweep_values(v, name, values_display):
-    from flapjax.analysis.sweep import default_values
-
     j = v.controls.index(name)
     if values_display is None:
         return default_values(v, name)
@@ -98,13 +72,11 @@ def _sweep_values(v, name, values_display):
 
 
 def cmd_sweep(args):
-    import flapjax
-
     v = load_vehicle(args)
     name = args.input
     j = v.controls.index(name)
     values = _sweep_values(v, name, args.values)
-    w = flapjax.sweep(v, name, values, n_samples=args.samples)
+    w = sweep(v, name, values, n_samples=args.samples)
     unit = v.controls.units[j]
     if args.plot is not None:
         rp.save_figure(rp.sweep_figure(name, unit, values, w, title=f"{v.name}: sweep of {name}"),
@@ -132,18 +104,15 @@ def lift_and_weight(v, wrench_b) -> dict:
 
 
 def cmd_report(args):
-    import flapjax
-    from flapjax.analysis.sweep import default_values, one_at_a_time
-
     v = load_vehicle(args)
     out = args.out
-    eff = flapjax.control_effectiveness(v, n_samples=args.samples)
+    eff = control_effectiveness(v, n_samples=args.samples)
     grids = [(n, default_values(v, n)) for n in v.controls.names]
     total = sum(len(g) for _, g in grids)
     sweeps = []
     with progress_bar(total, f"{v.name} sweeps") as bar:
         for name, values in grids:
-            w = flapjax.sweep_batch(v, one_at_a_time(v, name, values), args.samples)
+            w = sweep_batch(v, one_at_a_time(v, name, values), args.samples)
             sweeps.append((name, v.controls.units[v.controls.index(name)], values, w))
             bar.update(len(values))
     lw = lift_and_weight(v, eff.wrench0)
@@ -161,9 +130,6 @@ def cmd_report(args):
             {"vehicle": v.name, "sweeps": [rp.sweep_doc(*s) for s in sweeps]},
         ),
     }
-    from flapjax.analysis.trim import TrimError
-    from flapjax.cli.analysis import report_trim_section
-
     try:
         trim_doc, trim_files, trim_text = report_trim_section(v, out, args.samples)
     except TrimError as err:

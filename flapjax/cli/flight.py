@@ -15,7 +15,11 @@ import json
 import numpy as np
 
 from flapjax import report as rp
-from flapjax.cli.core import add_vehicle_arg, load_vehicle
+from flapjax.analysis.periodic import ShootingError, compare_averaging, periodic_orbit
+from flapjax.analysis.trim import TrimError, hover_trim
+from flapjax.cli import presets
+from flapjax.cli.common import add_vehicle_arg, load_vehicle, progress_bar
+from flapjax.simulate import IntegrationError, as_model, lqr_controller, simulate, trim_state_vector
 
 
 def register(sub):
@@ -37,10 +41,6 @@ def register(sub):
 
 
 def _errors_as_value_errors(fn):
-    from flapjax.analysis.periodic import ShootingError
-    from flapjax.analysis.trim import TrimError
-    from flapjax.simulate import IntegrationError
-
     try:
         return fn()
     except (IntegrationError, ShootingError, TrimError) as err:
@@ -48,14 +48,9 @@ def _errors_as_value_errors(fn):
 
 
 def cmd_simulate(args):
-    import flapjax
-    from flapjax.cli.core import progress_bar
-    from flapjax.simulate import as_model, lqr_controller, simulate, trim_state_vector
-
-    if args.vehicle == "samara":
-        from flapjax.cli.samara import cmd_simulate as simulate_samara
-
-        return simulate_samara(args)
+    own = presets.handler(args.vehicle, "simulate")
+    if own is not None:  # a preset that simulates in its own way (the samara's NDI loop)
+        return own(args)
     args.duration = 1.0 if args.duration is None else args.duration
     args.controller = "none" if args.controller is None else args.controller
     if args.controller == "ndi":
@@ -66,15 +61,15 @@ def cmd_simulate(args):
     wi = not args.no_wing_inertia
 
     def run():
-        trim = flapjax.hover_trim(v, n_samples=args.samples)
+        trim = hover_trim(v, n_samples=args.samples)
         with progress_bar(round(args.duration * 1000), f"{v.name} simulate") as bar:
             def progress(done, total):
                 bar.n = round(min(done, total) * 1000)
                 bar.refresh()
 
             if args.controller == "lqr":
-                orbit = flapjax.periodic_orbit(v, trim.u, free=trim.free,
-                                               attitude_wb=trim.attitude_wb, wing_inertia=wi)
+                orbit = periodic_orbit(v, trim.u, free=trim.free,
+                                       attitude_wb=trim.attitude_wb, wing_inertia=wi)
                 ctrl, _, _ = lqr_controller(v, trim, reference=orbit)
                 return simulate(v, orbit.y0, args.duration, controller=ctrl, wing_inertia=wi,
                                 progress=progress)
@@ -119,11 +114,9 @@ def _figure(tr, name):
 
 
 def cmd_floquet(args):
-    import flapjax
-
     v = load_vehicle(args)
-    cmp = _errors_as_value_errors(lambda: flapjax.compare_averaging(
-        v, flapjax.hover_trim(v, n_samples=args.samples)))
+    cmp = _errors_as_value_errors(lambda: compare_averaging(
+        v, hover_trim(v, n_samples=args.samples)))
     if args.json:
         print(json.dumps({"vehicle": v.name, **cmp.to_dict()}, indent=2))
         return 0

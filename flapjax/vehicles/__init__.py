@@ -1,20 +1,13 @@
-"""Vehicle presets: one module each, ``flapjax.vehicles.<name>.vehicle(**overrides)``."""
+"""Vehicle presets, one package each, found by name through :mod:`flapjax.vehicles.registry`.
+
+``flapjax.vehicles.get(name, **overrides)`` (also ``flapjax.vehicle``) builds a
+registered preset; importing this package registers the built-in ones
+(:mod:`~flapjax.vehicles.hawkmoth`, :mod:`~flapjax.vehicles.samara`).
+"""
 
 from __future__ import annotations
 
-import importlib
+from flapjax.vehicles import hawkmoth, samara
+from flapjax.vehicles.registry import Preset, get, names, preset, presets, register
 
-_PRESETS = ("hawkmoth", "samara")
-
-
-def names() -> tuple[str, ...]:
-    """Names of the available presets."""
-    return _PRESETS
-
-
-def get(name: str, **overrides):
-    """Build preset ``name`` with keyword overrides of its physical parameters."""
-    if name not in _PRESETS:
-        raise ValueError(f"unknown vehicle {name!r}; valid vehicles: {', '.join(_PRESETS)}")
-    module = importlib.import_module(f"flapjax.vehicles.{name}")
-    return module.vehicle(**overrides)
+__all__ = ["Preset", "get", "hawkmoth", "names", "preset", "presets", "register", "samara"]

@@ -41,15 +41,19 @@ ones (``rot_y(body_axis_angle)``).
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 
-from flapjax.aero.blade_element import AeroModel
+from flapjax.aero.blade_element import AeroModel, LinearCentreOfPressure
 from flapjax.aero.coefficients import UsherwoodHawkmoth
 from flapjax.controls import symmetric_antisymmetric
+from flapjax.dynamics.wings import wing_mass_properties
 from flapjax.frames import euler_zyx_to_rotmat, rot_y
 from flapjax.geometry import mass as massprops
 from flapjax.geometry.planform import beta_planform
 from flapjax.kinematics.harmonic import HarmonicKinematics
+from flapjax.kinematics.passive_pitch import PassivePitchKinematics
 from flapjax.metadata import VehicleInfo
 from flapjax.vehicle import Vehicle, as_array
 
@@ -81,6 +85,9 @@ _RANGE_DEG = dict(phi_amp=(30.0, 80.0), alpha_amp=(20.0, 70.0))
 _LIMITS_DEG = dict(phi_amp=(-180.0, 180.0), alpha_amp=(-90.0, 90.0))
 BODY_AXES = "body axes parallel to the stroke plane (x forward, y left, z along its normal)"
 TRIM_FREE = ("phi_amp", "phi0", "alpha0")  # hover-trim inputs (flapjax.analysis.trim)
+TITLE = __doc__.splitlines()[0]
+SECTIONS = ("effectiveness", "sweep", "trim", "linearize", "simulate", "floquet")
+INFO = VehicleInfo(title=TITLE, body_axes=BODY_AXES, trim_inputs=TRIM_FREE, sections=SECTIONS)
 
 
 def _inputs():
@@ -168,7 +175,7 @@ def vehicle(n_strips: int = 5, **overrides) -> Vehicle:
             HarmonicKinematics.param_names, _inputs(), {"frequency": p["frequency"]}
         ),
         wing_mass=as_array(p["wing_mass"]),
-        info=VehicleInfo(title=__doc__.splitlines()[0], body_axes=BODY_AXES, trim_inputs=TRIM_FREE),
+        info=INFO,
     ).check()
 
 
@@ -184,10 +191,6 @@ def passive_pitch_vehicle(n_strips: int = 5, *, stiffness=2.0e-4, damping_ratio=
     wing.  Inputs: the rigid preset's minus ``alpha_amp`` (``alpha0`` is the
     hinge's rest angle).
     """
-    from flapjax.aero.blade_element import LinearCentreOfPressure
-    from flapjax.dynamics.wings import wing_mass_properties
-    from flapjax.kinematics.passive_pitch import PassivePitchKinematics
-
     base = vehicle(n_strips, **overrides)
     aero = AeroModel(UsherwoodHawkmoth(), rho=base.aero.rho,
                      centre_of_pressure=LinearCentreOfPressure())
@@ -199,11 +202,5 @@ def passive_pitch_vehicle(n_strips: int = 5, *, stiffness=2.0e-4, damping_ratio=
         kin.param_names, inputs, {"frequency": DEFAULTS["frequency"]
                                   if "frequency" not in overrides else overrides["frequency"]})
     out = base.replace(kinematics=kin, aero=aero, controls=controls)
-    return _renamed(out, "hawkmoth-passive-pitch")
-
-
-def _renamed(v: Vehicle, name: str) -> Vehicle:
-    """A copy of ``v`` under another (static) name."""
-    import dataclasses
-
-    return dataclasses.replace(v, name=name)
+    info = base.info.replace(title="Hawkmoth with passively pitching wings on a torsional hinge")
+    return dataclasses.replace(out, name="hawkmoth-passive-pitch", info=info)

@@ -1,0 +1,79 @@
+"""The preset registry: what the library and the command line know about each named vehicle.
+
+A preset package registers one :class:`Preset` when it is imported
+(:mod:`flapjax.vehicles` imports the built-in ones).  Analyses never look a
+preset up: they read what they need from the vehicle itself
+(:class:`~flapjax.metadata.VehicleInfo` on ``vehicle.info``).  The command
+line reads the registry for the list of vehicles and for the commands a
+preset adds (:attr:`Preset.cli`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Callable, Mapping
+
+
+@dataclasses.dataclass(frozen=True)
+class Preset:
+    """A named vehicle preset.
+
+    ``builder(**overrides)`` returns the :class:`~flapjax.vehicle.Vehicle`;
+    ``title`` is the one-line description ``flapjax vehicles`` lists;
+    ``sections`` the report/CLI sections that apply (as the built vehicle's
+    ``info.sections``); ``reference``: a published operating point, input name
+    → SI value, where the source gives one; ``cli``: the module (dotted path)
+    of the preset's command-line section, or ``None``.  That module defines
+    ``register(subparsers)`` for commands of its own and may define
+    ``HANDLERS``, a mapping from a generic command's name (``"simulate"``) to the
+    function that serves it for this vehicle.  It is imported by the command
+    line only, so a preset's package never depends on the CLI.
+    """
+
+    name: str
+    builder: Callable[..., object]
+    title: str
+    sections: tuple[str, ...] = ()
+    reference: Mapping[str, float] | None = None
+    cli: str | None = None
+
+    def build(self, **overrides):
+        return self.builder(**overrides)
+
+
+_PRESETS: dict[str, Preset] = {}
+
+
+def register(preset: Preset) -> Preset:
+    """Add ``preset`` under its name (a second registration of a name replaces the first)."""
+    if not isinstance(preset, Preset):
+        raise TypeError(f"register takes a Preset, got {type(preset).__name__}")
+    if not preset.name or not isinstance(preset.name, str):
+        raise ValueError(f"a preset needs a non-empty name, got {preset.name!r}")
+    _PRESETS[preset.name] = preset
+    return preset
+
+
+def names() -> tuple[str, ...]:
+    """Names of the registered presets, in registration order."""
+    return tuple(_PRESETS)
+
+
+def presets() -> tuple[Preset, ...]:
+    """The registered presets, in registration order."""
+    return tuple(_PRESETS.values())
+
+
+def preset(name: str) -> Preset:
+    """The registry entry of ``name``; ``ValueError`` listing the valid names otherwise."""
+    try:
+        return _PRESETS[name]
+    except (KeyError, TypeError):
+        raise ValueError(
+            f"unknown vehicle {name!r}; valid vehicles: {', '.join(_PRESETS)}"
+        ) from None
+
+
+def get(name: str, **overrides):
+    """Build preset ``name`` with keyword overrides of its physical parameters."""
+    return preset(name).build(**overrides)

@@ -1,0 +1,111 @@
+"""The samara's command-line section: ``stability``, and ``simulate samara`` (NDI/INDI).
+
+Registered through the samara's registry entry (``Preset.cli``): :func:`register`
+adds the ``stability`` command; :data:`HANDLERS` serves ``flapjax simulate
+samara --controller ndi [--duration S] [--step M] [--plot FILE] [--json]``
+for the generic ``simulate`` command of :mod:`flapjax.cli.flight`: the full
+spinning model hovers at 1 m under the NDI/INDI controller and the lateral
+reference steps by ``--step`` metres in x at t = 1 s.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from flapjax import report as rp
+from flapjax.cli.common import progress_bar
+from flapjax.vehicles.samara.closed_loop import (
+    SIM_ALTITUDE,
+    SIM_DEFAULT_DURATION,
+    SIM_T_STEP,
+    simulate_doc,
+    step_figure,
+)
+from flapjax.vehicles.samara.stability import default_maps, stability_doc, stability_figure
+
+NAME = "samara"
+
+def register(sub):
+    p = sub.add_parser("stability", help="samara rotor coefficients, derivatives and stability")
+    p.add_argument("vehicle", nargs="?", default="samara", help="preset name (only samara)")
+    p.add_argument("--json", action="store_true", help="print a JSON document in SI units")
+    p.add_argument("--plot", type=Path, default=None, help="write the stability maps here")
+    p.set_defaults(func=cmd_stability)
+
+
+def cmd_stability(args):
+    if args.vehicle != NAME:
+        raise ValueError(f"stability is defined for the samara only, got vehicle {args.vehicle!r}")
+    v, base, doc = stability_doc()
+    if args.plot is not None:
+        rp.save_figure(stability_figure(default_maps(base)), args.plot)
+        doc["figure"] = str(args.plot)
+    if args.json:
+        print(json.dumps(doc, indent=2))
+        return 0
+    rows = [("C_T (BEMT, inflow)", doc["C_T"], doc["C_T"] / doc["C_T_published"]),
+            ("C_Q (BEMT, inflow)", doc["C_Q"], doc["C_Q"] / doc["C_Q_published"]),
+            ("C_T (no inflow)", doc["C_T_no_inflow"], doc["C_T_no_inflow"] / doc["C_T_published"]),
+            ("C_Q (no inflow)", doc["C_Q_no_inflow"], doc["C_Q_no_inflow"] / doc["C_Q_published"])]
+    print(rp.table(["coefficient", "value (SI)", "/ published"], rows))
+    print(rp.table(["parameter", "value (SI)"], [(k, x) for k, x in base.items()]
+                   + [("b_z", doc["b_z"]), ("hover |Omega| rad/s", doc["hover_spin_rate"]),
+                      ("hover thrust each N", doc["hover_thrust_each"])]))
+    for name in ("reduced", "drag_dominated", "full"):
+        print(f"stable ({name}): {doc['stable_' + name]}")
+    print(f"closed-form criterion (drag-dominated): {doc['passive_stability_closed_form']}")
+    if args.plot is not None:
+        print(f"figure: {args.plot}")
+    return 0
+
+
+def cmd_simulate(args):
+    """``simulate samara``: arguments of :mod:`flapjax.cli.flight` plus ``--step``."""
+    controller = "ndi" if args.controller is None else args.controller
+    if controller != "ndi":
+        raise ValueError(f"samara: --controller must be ndi, got {controller!r}")
+    duration = SIM_DEFAULT_DURATION if args.duration is None else float(args.duration)
+    with progress_bar(round(duration * 1000), "samara simulate") as bar:
+        def progress(done, total):
+            bar.n = round(min(done, total) * 1000)
+            bar.refresh()
+
+        run, m, doc = simulate_doc(duration, float(args.step), n_strips=args.strips,
+                                   progress=progress)
+    if args.plot:
+        rp._plt()
+        rp.save_figure(step_figure(run), args.plot)
+        doc["figure"] = str(args.plot)
+    if args.json:
+        print(json.dumps(doc))
+        return 0
+    g = doc["gains"]
+    print(f"samara: NDI/INDI on the full spinning model, hover at {SIM_ALTITUDE:g} m, "
+          f"{args.step * 1e3:g} mm step in x at t = {SIM_T_STEP:g} s, {duration:g} s")
+    print(f"gains: altitude (s + 3)^3 {np.round(g['altitude'], 4).tolist()}, lateral "
+          f"{np.round(g['lateral'], 4).tolist()}, output {g['output_height_m']:g} m up the "
+          f"spin axis, period {g['dt_s'] * 1e3:g} ms")
+    settle = m["settling_time_s"]
+    rows = [
+        ("settled (2 % band)", "yes" if m["settled"] else "no", "-"),
+        ("settling time", f"{settle:.2f}" if np.isfinite(settle) else "-", "s"),
+        ("peak lateral error", f"{m['peak_lateral_error_m'] * 1e3:.1f}", "mm"),
+        ("overshoot", f"{m['overshoot_m'] * 1e3:.2f}", "mm"),
+        ("final lateral error", f"{m['final_lateral_error_m'] * 1e3:.2f}", "mm"),
+        ("peak altitude error", f"{m['peak_altitude_error_m'] * 1e3:.1f}", "mm"),
+        ("max tilt", f"{m['max_tilt_deg']:.2f}", "deg"),
+        ("max |f| (averaged force)", f"{m['max_force_N'] * 1e3:.1f}", "mN"),
+        ("propeller thrust range", f"{m['min_thrust_N'] * 1e3:.1f} .. "
+                                   f"{m['max_thrust_N'] * 1e3:.1f}", "mN"),
+        ("steps at the thrust limit", f"{m['saturated_fraction'] * 100:.1f}", "%"),
+    ]
+    print(rp.table(["quantity", "value", "unit"], rows))
+    if args.plot:
+        print(f"figure: {args.plot}")
+    return 0
+
+
+HANDLERS = {"simulate": cmd_simulate}

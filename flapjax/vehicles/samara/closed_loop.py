@@ -1,0 +1,348 @@
+"""The samara's NDI/INDI loop closed on the full and the averaged models; step metrics.
+
+:func:`lateral_step` runs the controller of :mod:`flapjax.vehicles.samara.controller`
+on the full spinning model (:mod:`flapjax.vehicles.samara.dynamics`), held
+thrusts over each control period and RK4 between samples;
+:func:`floquet_exponents` linearises that sampled loop over one revolution;
+:func:`reduced_lateral_step` and :func:`averaged_closed_loop_eigenvalues` close
+the lateral loop on the averaged model.  :func:`simulate_doc` is the run that
+``flapjax simulate samara`` prints.
+"""
+
+from __future__ import annotations
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import numpy as np
+import scipy.linalg
+
+from flapjax.vehicles.samara.controller import (
+    ControllerMemory,
+    NDIGains,
+    _averaged_matrices,
+    averaged_plant,
+    control,
+    lateral_force,
+)
+from flapjax.vehicles.samara.dynamics import (
+    FlightParameters,
+    flight_parameters,
+    hover_state,
+    vector_field,
+)
+from flapjax.vehicles.samara.preset import spinning_inertia
+from flapjax.vehicles.samara.preset import vehicle as samara_vehicle
+
+
+def _step(prm, y, thrusts, dt, substeps=2):
+    """Classical RK4 over one control period (``substeps`` steps), thrusts held."""
+    h = dt / substeps
+
+    def rk4(y, _):
+        f = lambda z: vector_field(0.0, z, (prm, thrusts))
+        k1 = f(y)
+        k2 = f(y + 0.5 * h * k1)
+        k3 = f(y + 0.5 * h * k2)
+        k4 = f(y + h * k3)
+        return y + h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4), None
+
+    y1, _ = jax.lax.scan(rk4, y, None, length=substeps)
+    return y1.at[6:10].set(y1[6:10] / jnp.linalg.norm(y1[6:10]))
+
+
+def _loop_step(prm, gains, carry, ref):
+    y, mem = carry
+    thrusts, mem, f, sat = control(prm, gains, y, ref, mem)
+    return (_step(prm, y, thrusts, gains.dt), mem), (y, thrusts, f, sat)
+
+
+@eqx.filter_jit
+def _closed_loop(prm, gains, y0, mem0, refs):
+    carry, out = jax.lax.scan(lambda c, r: _loop_step(prm, gains, c, r), (y0, mem0), refs)
+    return carry[0], carry[1], out
+
+
+def _check_run(altitude, t_step, t_final, step):
+    for name, value in (("altitude", altitude), ("t_step", t_step), ("t_final", t_final)):
+        if not np.isfinite(value) or value < 0:
+            raise ValueError(f"lateral_step: {name} must be ≥ 0 and finite, got {value!r}")
+    step = np.asarray(step, dtype=float)
+    if step.shape != (2,) or not np.all(np.isfinite(step)):
+        raise ValueError(f"lateral_step: step must be two finite numbers (m), got {step!r}")
+    return step
+
+
+def lateral_step(prm: FlightParameters, gains: NDIGains | None = None, *, altitude=1.0,
+                 step=(0.2, 0.0), t_step=1.0, t_final=10.0, chunk_s=None, progress=None):
+    """Full spinning model from hover at ``altitude`` (m), lateral reference step at ``t_step``.
+
+    Integrates in jitted chunks of ``chunk_s`` seconds (default: one chunk),
+    calling ``progress(t_done, t_final)`` after each.  Returns a dict of NumPy
+    arrays: ``t`` (s), ``y`` (n, 13) states, ``thrusts`` (n, 2) N, ``force``
+    (n, 2) the virtual input, ``saturated`` (n,) bool, ``reference`` (n, 3) m.
+    """
+    gains = NDIGains() if gains is None else gains
+    step = _check_run(altitude, t_step, t_final, step)
+    n = int(round(t_final / gains.dt))
+    if n < 1:
+        raise ValueError(f"lateral_step: t_final = {t_final!r} s is shorter than one period")
+    t = np.arange(n) * gains.dt
+    refs = np.zeros((n, 3))
+    refs[:, 2] = altitude
+    refs[t >= t_step, 0:2] = step
+    y, _ = hover_state(prm, (0.0, 0.0, altitude))
+    mem = ControllerMemory.zeros()
+    per = n if chunk_s is None else max(1, int(round(chunk_s / gains.dt)))
+    parts = []
+    for k in range(0, n, per):
+        block = refs[k:k + per]
+        if block.shape[0] < per:  # pad the last chunk: one compiled shape
+            block = np.concatenate([block, np.repeat(block[-1:], per - block.shape[0], 0)])
+        y, mem, out = _closed_loop(prm, gains, y, mem, jnp.asarray(block))
+        parts.append([np.asarray(o) for o in out])
+        if progress is not None:
+            progress(min((k + per) * gains.dt, t_final), t_final)
+    ys, thrusts, force, sat = (np.concatenate(p)[:n] for p in zip(*parts, strict=True))
+    return {"t": t, "y": ys, "thrusts": thrusts, "force": force, "saturated": sat,
+            "reference": refs, "t_step": float(t_step), "gains": gains.to_dict()}
+
+
+@eqx.filter_jit
+def _monodromy(prm, gains, n):
+    y0, _ = hover_state(prm, (0.0, 0.0, 1.0))
+    ref = jnp.array([0.0, 0.0, 1.0])
+
+    def revolution(z):
+        def body(z, _):
+            mem = ControllerMemory(z[13:15], z[15:17], z[17:19])
+            (y, mem), _ = _loop_step(prm, gains, (z[:13], mem), ref)
+            return jnp.concatenate([y, mem.f1, mem.f2, mem.f3]), None
+
+        return jax.lax.scan(body, z, None, length=n)[0]
+
+    z0 = jnp.concatenate([y0, jnp.zeros(6)])
+    return z0, revolution(z0), jax.jacfwd(revolution)(z0)
+
+
+def floquet_exponents(prm: FlightParameters, gains: NDIGains | None = None, *,
+                      steps_per_revolution: int = 50):
+    """Floquet exponents (1/s) of the sampled closed loop on the full spinning model.
+
+    The hover at 1 m is a periodic orbit of the loop; with the control period
+    set to one revolution ``2π/|Ω*|`` over ``steps_per_revolution`` (the gains'
+    ``dt`` is replaced), the Jacobian of one revolution of the discrete loop
+    (``jax.jacfwd`` through controller and integrator) is its monodromy
+    matrix, and ``log(μ)/T`` its exponents.  Returned sorted by real part,
+    without the neutral spin-phase exponent (``|λ| < 1e-7``) and the
+    quaternion-norm direction the normalisation removes (``μ = 0``).  The loop
+    is asymptotically stable iff all real parts are negative.
+    """
+    gains = NDIGains() if gains is None else gains
+    n = int(steps_per_revolution)
+    if n < 8:
+        raise ValueError(f"floquet_exponents: steps_per_revolution must be ≥ 8, got {n}")
+    period = 2.0 * np.pi / abs(float(prm.hover_spin))
+    gains = NDIGains(gains.altitude, gains.lateral, gains.output_height, period / n)
+    z0, z1, jac = _monodromy(prm, gains, n)
+    sign = np.ones(z0.shape[0])
+    sign[6:10] = np.sign(float(z1[6]) / float(z0[6]))  # a full turn maps q to ±q
+    mu = np.linalg.eigvals(sign[:, None] * np.asarray(jac))
+    mu = mu[np.abs(mu) > 1e-12].astype(complex)
+    lam = np.log(mu) / period
+    lam = lam[np.abs(lam) > 1e-7]
+    return lam[np.argsort(-lam.real)]
+
+
+def _design_state(x8):
+    return jnp.concatenate([x8[0:2], x8[4:8]])
+
+
+@eqx.filter_jit
+def _reduced_loop(prm, gains, refs):
+    dt = gains.dt
+
+    def body(carry, p_d):
+        x, mem = carry
+        f = lateral_force(prm, gains, _design_state(x), prm.hover_spin, mem, p_d)
+        g = lambda z: averaged_plant(prm, z, f)
+        k1 = g(x)
+        k2 = g(x + 0.5 * dt * k1)
+        k3 = g(x + 0.5 * dt * k2)
+        k4 = g(x + dt * k3)
+        return (x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4), mem.push(f)), (x, f)
+
+    _, out = jax.lax.scan(body, (jnp.zeros(8), ControllerMemory.zeros()), refs)
+    return out
+
+
+def reduced_lateral_step(prm: FlightParameters, gains: NDIGains | None = None, *,
+                         step=(0.2, 0.0), t_step=1.0, t_final=10.0):
+    """The lateral loop on the averaged model (:func:`averaged_plant`; RK4, force held).
+
+    Same result layout as :func:`lateral_step` (``y`` columns 0–1: position,
+    3–4: velocity; thrusts are the peaks of the modulated pair) plus ``xi``.
+    """
+    gains = NDIGains() if gains is None else gains
+    step = _check_run(0.0, t_step, t_final, step)
+    n = int(round(t_final / gains.dt))
+    t = np.arange(n) * gains.dt
+    refs = np.zeros((n, 3))
+    refs[t >= t_step, 0:2] = step
+    xs, f = _reduced_loop(prm, gains, jnp.asarray(refs[:, :2]))
+    xs, f = np.asarray(xs), np.asarray(f)
+    y = np.zeros((n, 13))
+    y[:, 0:2], y[:, 3:5] = xs[:, 6:8], xs[:, 4:6]
+    y[:, 6] = 1.0
+    t_hover = float(prm.hover_thrust)
+    diff = 2.0 * np.linalg.norm(f, axis=1)  # peak of the modulated difference
+    return {"t": t, "y": y, "thrusts": np.stack([t_hover + 0.5 * diff, t_hover - 0.5 * diff], 1),
+            "force": f, "saturated": diff > 2.0 * t_hover, "reference": refs,
+            "t_step": float(t_step), "xi": xs[:, 0:2], "gains": gains.to_dict()}
+
+
+def averaged_closed_loop_eigenvalues(prm: FlightParameters, gains: NDIGains | None = None):
+    """Continuous-equivalent eigenvalues ``log(z)/Δt`` of the sampled loop on the averaged model.
+
+    :func:`averaged_plant` under the lateral law with the force held over each
+    period (exact discretisation); state ``(x, f_{k−1}, f_{k−2}, f_{k−3})``;
+    sorted by real part, without ``z = 0`` (memory the law ignores).
+    """
+    gains = NDIGains() if gains is None else gains
+    a, b = (np.asarray(m) for m in _averaged_matrices(prm))
+    dt = gains.dt
+    big = np.zeros((10, 10))
+    big[:8, :8], big[:8, 8:] = a, b
+    e = scipy.linalg.expm(big * dt)
+    phi, gam = e[:8, :8], e[:8, 8:]
+
+    k = np.asarray(_law_gain(prm, gains))  # f_k = k @ (x, f1, f2, f3)
+    m = np.zeros((14, 14))
+    m[:8] = np.concatenate([phi, np.zeros((8, 6))], axis=1) + gam @ k
+    m[8:10] = k
+    m[10:12, 8:10] = np.eye(2)
+    m[12:14, 10:12] = np.eye(2)
+    z = np.linalg.eigvals(m).astype(complex)
+    lam = np.log(z[np.abs(z) > 1e-12]) / dt  # z = 0: memory slots the law does not use
+    return lam[np.argsort(-lam.real)]
+
+
+@eqx.filter_jit
+def _law_gain(prm, gains):
+    def law(z):
+        mem = ControllerMemory(z[8:10], z[10:12], z[12:14])
+        return lateral_force(prm, gains, _design_state(z[:8]), prm.hover_spin, mem, jnp.zeros(2))
+
+    return jax.jacfwd(law)(jnp.zeros(14))
+
+
+def tilt(run):
+    """Inclination of the spin axis from vertical (rad) along a run."""
+    if "xi" in run:
+        return np.linalg.norm(run["xi"], axis=1)
+    q = run["y"][:, 6:10]
+    return np.arccos(np.clip(1.0 - 2.0 * (q[:, 1] ** 2 + q[:, 2] ** 2), -1.0, 1.0))
+
+
+def step_metrics(run, band=0.02):
+    """Settling time (s after the step, into ``band`` × step size, staying), peaks, limits.
+
+    ``settled`` needs finite states and the last sample inside the band.
+    """
+    t, y, ref = run["t"], run["y"], run["reference"]
+    after = t >= run["t_step"]
+    size = np.linalg.norm(ref[-1, :2] - ref[0, :2])
+    if not size > 0:
+        raise ValueError("step_metrics: the run has no lateral step")
+    err = np.linalg.norm(y[:, :2] - ref[:, :2], axis=1)
+    finite = bool(np.all(np.isfinite(y)))
+    outside = np.flatnonzero(after & ~(err <= band * size))
+    settled = finite and (outside.size == 0 or outside[-1] < len(t) - 1)
+    if not settled:
+        t_settle = float("nan")
+    else:
+        t_settle = (t[outside[-1] + 1] - run["t_step"]) if outside.size else 0.0
+    direction = (ref[-1, :2] - ref[0, :2]) / size
+    overshoot = np.max((y[after, :2] - ref[0, :2]) @ direction) - size
+    force = np.linalg.norm(run["force"], axis=1)
+    return {
+        "settled": settled,
+        "settling_time_s": float(t_settle),
+        "overshoot_m": float(max(overshoot, 0.0)),
+        "peak_lateral_error_m": float(np.max(err[after])),
+        "peak_altitude_error_m": float(np.max(np.abs(y[:, 2] - ref[:, 2]))),
+        "final_lateral_error_m": float(err[-1]),
+        "max_force_N": float(np.max(force)),
+        "final_force_N": float(force[-1]),
+        "min_thrust_N": float(np.min(run["thrusts"])),
+        "max_thrust_N": float(np.max(run["thrusts"])),
+        "saturated_fraction": float(np.mean(run["saturated"])),
+        "max_tilt_deg": float(np.degrees(np.max(tilt(run)))),
+        "final_tilt_deg": float(np.degrees(tilt(run)[-1])),
+    }
+
+
+SIM_DEFAULT_DURATION = 15.0  # s
+SIM_ALTITUDE = 1.0  # m
+SIM_T_STEP = 1.0  # s
+SIM_SAVE_EVERY = 10  # control periods between saved samples in --json
+
+
+def simulate_doc(duration=SIM_DEFAULT_DURATION, step=0.2, *, n_strips=None, progress=None):
+    """Closed-loop step on the full spinning model: ``(run, metrics, document)`` in SI."""
+    for name, value in (("duration", duration), ("step", step)):
+        if not np.isfinite(value):
+            raise ValueError(f"--{name} must be finite, got {value}")
+    if not duration > SIM_T_STEP:
+        raise ValueError(f"--duration must exceed the step time {SIM_T_STEP:g} s, got {duration}")
+    if step == 0.0:
+        raise ValueError("--step must be non-zero (m)")
+    v = samara_vehicle() if n_strips is None else samara_vehicle(n_strips=n_strips)
+    prm = flight_parameters(v, J=spinning_inertia().diagonal())
+    gains = NDIGains()
+    run = lateral_step(prm, gains, altitude=SIM_ALTITUDE, step=(step, 0.0),
+                       t_step=SIM_T_STEP, t_final=duration, chunk_s=1.0, progress=progress)
+    metrics = step_metrics(run)
+    k = slice(None, None, SIM_SAVE_EVERY)
+    doc = {
+        "vehicle": "samara", "controller": "ndi", "model": "full spinning model, component inertia",
+        "duration_s": float(duration), "step_m": float(step), "t_step_s": SIM_T_STEP,
+        "altitude_m": SIM_ALTITUDE, "gains": gains.to_dict(),
+        "inertia_kg_m2": np.asarray(prm.J).tolist(),
+        "hover_spin_rate_rad_s": float(-prm.hover_spin),
+        "hover_thrust_each_N": float(prm.hover_thrust),
+        "metrics": {key: (bool(x) if isinstance(x, (bool, np.bool_)) else float(x))
+                    for key, x in metrics.items()},
+        "units": {"t": "s", "position_w": "m", "thrusts": "N", "force": "N",
+                  "tilt": "rad", "settling_time_s": "s, 2 % band"},
+        "sample_dt_s": gains.dt * SIM_SAVE_EVERY,
+        "t": run["t"][k].tolist(), "position_w": run["y"][k, 0:3].tolist(),
+        "reference_w": run["reference"][k].tolist(), "thrusts": run["thrusts"][k].tolist(),
+        "force": run["force"][k].tolist(), "tilt": tilt(run)[k].tolist(),
+    }
+    return run, metrics, doc
+
+
+def step_figure(run, title="samara: lateral step, NDI/INDI on the full spinning model"):
+    """Position, altitude, tilt and propeller thrusts against time."""
+    import matplotlib.pyplot as plt
+
+    t, y, ref = run["t"], run["y"], run["reference"]
+    fig, axes = plt.subplots(4, 1, figsize=(7.0, 8.0), sharex=True)
+    for k, lab in enumerate("xy"):
+        axes[0].plot(t, y[:, k] * 1e3, label=lab)
+        axes[0].plot(t, ref[:, k] * 1e3, "k--", lw=0.8)
+    axes[0].set_ylabel("position (mm)")
+    axes[0].legend()
+    axes[1].plot(t, (y[:, 2] - ref[:, 2]) * 1e3)
+    axes[1].set_ylabel("altitude error (mm)")
+    axes[2].plot(t, np.degrees(tilt(run)))
+    axes[2].set_ylabel("tilt (deg)")
+    for k in range(2):
+        axes[3].plot(t, run["thrusts"][:, k] * 1e3, lw=0.5, label=f"t_p,{k + 1}")
+    axes[3].set_ylabel("thrust (mN)")
+    axes[3].set_xlabel("t (s)")
+    axes[3].legend()
+    fig.suptitle(title)
+    fig.tight_layout()
+    return fig
