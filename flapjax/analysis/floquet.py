@@ -17,6 +17,8 @@ import dataclasses
 import numpy as np
 import scipy.optimize
 
+from flapjax import text as rp
+
 
 def floquet(monodromy, period):
     """Multipliers ``eig M`` and exponents ``log μ / T`` (1/s), sorted by decreasing real exponent."""
@@ -45,8 +47,6 @@ class AveragingComparison:
     zero_tol: float
 
     def table(self) -> str:
-        from flapjax import report as rp
-
         rows = []
         for k in range(len(self.eigenvalues)):
             rows.append((

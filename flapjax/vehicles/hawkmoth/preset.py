@@ -86,6 +86,9 @@ _RANGE_DEG = dict(phi_amp=(30.0, 80.0), alpha_amp=(20.0, 70.0))
 _LIMITS_DEG = dict(phi_amp=(-180.0, 180.0), alpha_amp=(-90.0, 90.0))
 BODY_AXES = "body axes parallel to the stroke plane (x forward, y left, z along its normal)"
 TRIM_FREE = ("phi_amp", "phi0", "alpha0")  # hover-trim inputs (flapjax.analysis.trim)
+TITLE = __doc__.splitlines()[0]
+SECTIONS = ("effectiveness", "sweep", "trim", "linearize", "simulate", "floquet")
+INFO = VehicleInfo(title=TITLE, body_axes=BODY_AXES, trim_inputs=TRIM_FREE, sections=SECTIONS)
 
 
 def _inputs():
@@ -155,10 +158,6 @@ def vehicle(n_strips: int = 5, **overrides) -> Vehicle:
     R_b_long = np.asarray(rot_y(-p["body_axis_angle_deg"] * DEG))
     inertia = R_b_long @ inertia_long @ R_b_long.T
     hinge_b = R_b_long @ hinge_long
-    wing = beta_planform(
-        p["wing_length"], p["wing_area"], p["r2_hat"], n_strips=n_strips,
-        pitch_axis=p["pitch_axis"],
-    )
     wing = Surface(
         planform=beta_planform(p["wing_length"], p["wing_area"], p["r2_hat"], n_strips=n_strips,
                                pitch_axis=p["pitch_axis"]),
@@ -178,7 +177,7 @@ def vehicle(n_strips: int = 5, **overrides) -> Vehicle:
         controls=symmetric_antisymmetric(
             HarmonicKinematics.param_names, _inputs(), {"frequency": p["frequency"]}
         ),
-        info=VehicleInfo(title=__doc__.splitlines()[0], body_axes=BODY_AXES, trim_inputs=TRIM_FREE),
+        info=INFO,
     ).check()
 
 
@@ -206,8 +205,8 @@ def passive_pitch_vehicle(n_strips: int = 5, *, stiffness=2.0e-4, damping_ratio=
     inputs = {k: s for k, s in _inputs().items() if s["param"] != "alpha_amp"}
     controls = symmetric_antisymmetric(names, inputs, {"frequency": base.controls.b_left[-1]})
     surface = eqx.tree_at(lambda s: s.aero, wing, aero)
+    info = base.info.replace(title="Hawkmoth with passively pitching wings on a torsional hinge")
     return dataclasses.replace(
         eqx.tree_at(lambda v: (v.surfaces, v.controls), base, ((surface,), controls)),
-        name="hawkmoth-passive-pitch", actuators=(hinge,),
-        info=base.info.replace(title="Hawkmoth with passively pitching wings (torsional hinge)"),
+        name="hawkmoth-passive-pitch", actuators=(hinge,), info=info,
     )
