@@ -5,7 +5,7 @@ The monodromy matrix ``M = ∂(Φ_T(y₀ ⊞ δ) ⊖ y₀)/∂δ`` at ``δ = 0``
 (:func:`flapjax.analysis.periodic.periodic_orbit`); multipliers ``μ = eig M``,
 exponents ``λ = log μ / T`` (1/s; principal branch).  Translations and yaw
 about the vertical leave the dynamics unchanged, so four multipliers are
-exactly 1.  :func:`compare_averaging` puts the exponents beside the
+exactly 1.  :func:`~flapjax.analysis.periodic.compare_averaging` puts the exponents beside the
 eigenvalues of the cycle-averaged model's ``A``
 (:func:`flapjax.analysis.linearize.linearize`), with the wings' inertia on and off.
 """
@@ -88,29 +88,3 @@ def match(reference, values):
 def _relative(ref, val, zero_tol):
     d = np.abs(val - ref)
     return np.where(np.abs(ref) > zero_tol, d / np.maximum(np.abs(ref), zero_tol), d)
-
-
-def compare_averaging(vehicle, trim=None, *, zero_tol: float = 1e-6, **orbit_options):
-    """Floquet exponents (wing inertia off and on) beside the averaged model's eigenvalues.
-
-    ``trim``: a hover trim of ``vehicle`` (default :func:`~flapjax.analysis.trim.hover_trim`);
-    its inputs start the shooting and its free inputs are adjusted.
-    """
-    from flapjax.analysis.linearize import linearize
-    from flapjax.analysis.periodic import periodic_orbit
-    from flapjax.analysis.trim import hover_trim
-
-    trim = hover_trim(vehicle) if trim is None else trim
-    eig = np.linalg.eigvals(linearize(vehicle, trim).A)
-    eig = eig[np.argsort(-eig.real, kind="stable")]
-    free = orbit_options.pop("free", None) or tuple(
-        n for n in trim.free if n not in ("pitch", "roll"))
-    orbits = [
-        periodic_orbit(vehicle, trim.u, free=free, attitude_wb=trim.attitude_wb,
-                       wing_inertia=wi, **orbit_options)
-        for wi in (False, True)
-    ]
-    lam = [match(eig, o.exponents) for o in orbits]
-    return AveragingComparison(eig, lam[0], lam[1], _relative(eig, lam[0], zero_tol),
-                               _relative(eig, lam[1], zero_tol), orbits[0], orbits[1],
-                               zero_tol)

@@ -11,6 +11,8 @@ import dataclasses
 
 import numpy as np
 
+from flapjax.text import table
+
 LONGITUDINAL_STATES = ("x", "z", "pitch", "u", "w", "q")
 LATERAL_STATES = ("y", "roll", "yaw", "v", "p", "r")
 
@@ -89,8 +91,6 @@ class Modes:
         return out
 
     def table(self) -> str:
-        from flapjax.report import table
-
         return table(["group", "eigenvalue [1/s]", "damping", "wn [rad/s]", "period [s]",
                       "t_double/half [s]", "kind"], self.rows())
 

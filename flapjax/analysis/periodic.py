@@ -43,16 +43,17 @@ from flapjax.analysis.floquet import (  # noqa: F401  (re-exported)
     AveragingComparison,
     _c,
     _relative,
-    compare_averaging,
     floquet,
     match,
 )
+from flapjax.analysis.linearize import linearize
 from flapjax.analysis.scales import input_scale, state_scale
 from flapjax.analysis.steady_state import (  # noqa: F401  (re-exported)
     STEADY_TOL,
     SteadyState,
     periodic_steady_state,
 )
+from flapjax.analysis.trim import hover_trim
 from flapjax.dynamics import rigid_body as rb
 from flapjax.dynamics.vehicle import FlightDynamics
 from flapjax.frames import rotmat_to_quat
@@ -345,3 +346,25 @@ def _orbit_failure(full, status, iters, tol, free, max_steps, history):
             f"‖x(T) − x(0)‖ = {np.linalg.norm(full):.3e} "
             f"> tol {tol:.1e} (largest component {names[worst]} = {full[worst]:.3e}); "
             f"free inputs: {', '.join(free)}")
+
+
+def compare_averaging(vehicle, trim=None, *, zero_tol: float = 1e-6, **orbit_options):
+    """Floquet exponents (wing inertia off and on) beside the averaged model's eigenvalues.
+
+    ``trim``: a hover trim of ``vehicle`` (default :func:`~flapjax.analysis.trim.hover_trim`);
+    its inputs start the shooting and its free inputs are adjusted.
+    """
+    trim = hover_trim(vehicle) if trim is None else trim
+    eig = np.linalg.eigvals(linearize(vehicle, trim).A)
+    eig = eig[np.argsort(-eig.real, kind="stable")]
+    free = orbit_options.pop("free", None) or tuple(
+        n for n in trim.free if n not in ("pitch", "roll"))
+    orbits = [
+        periodic_orbit(vehicle, trim.u, free=free, attitude_wb=trim.attitude_wb,
+                       wing_inertia=wi, **orbit_options)
+        for wi in (False, True)
+    ]
+    lam = [match(eig, o.exponents) for o in orbits]
+    return AveragingComparison(eig, lam[0], lam[1], _relative(eig, lam[0], zero_tol),
+                               _relative(eig, lam[1], zero_tol), orbits[0], orbits[1],
+                               zero_tol)
