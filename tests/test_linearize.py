@@ -138,7 +138,7 @@ def test_stability_derivatives(hawkmoth, trim, model):
                                model.A[9:12, 6:12], rtol=1e-9, atol=1e-9)
     # against central differences of the public averaged wrench
     w = lambda s: flapjax.averaged_wrench(hawkmoth, trim.u, velocity_b=s[:3], omega_b=s[3:])
-    fd = central_jacobian(w, np.zeros(6), np.array([1e-4] * 3 + [1e-2] * 3))
+    fd = central_jacobian(w, np.zeros(6), np.array([1e-5] * 3 + [1e-4] * 3))
     col = np.max(np.abs(sd.matrix), axis=0, keepdims=True)
     assert np.max(np.abs(sd.matrix - fd) / col) < 1e-6
     # mirror symmetry: longitudinal forces do not depend on lateral motion
