@@ -185,9 +185,8 @@ def test_rotational_force_coefficient():
 
 def test_gradients_finite_at_zero_airspeed(hawkmoth):
     """The trapezoid grid samples stroke reversal exactly (U = 0): gradients stay finite."""
-    from flapjax.analysis.averaging import averaged_wrench_traced
 
-    f = lambda u: averaged_wrench_traced(hawkmoth, u, n_samples=8, method="trapezoid")
+    f = lambda u: flapjax.averaged_wrench(hawkmoth, u, n_samples=8, method="trapezoid")
     j = jax.jacfwd(f)(hawkmoth.controls.nominal)
     assert np.all(np.isfinite(j))
     g = jax.grad(lambda u: f(u)[2])(hawkmoth.controls.nominal)

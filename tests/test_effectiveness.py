@@ -5,7 +5,6 @@ import pytest
 from conftest import central_jacobian
 
 import flapjax
-from flapjax.analysis.averaging import averaged_wrench_traced
 
 SYM = ["phi_amp", "phi0", "alpha_amp", "alpha0", "theta_amp", "theta0"]
 ANTI = ["d_" + n for n in SYM]
@@ -35,7 +34,7 @@ def test_jacfwd_matches_float64_central_differences(hawkmoth, kw):
 def test_parameter_space_jacobian_equals_plain_jacfwd(hawkmoth20):
     u0 = hawkmoth20.controls.nominal
     eff = flapjax.control_effectiveness(hawkmoth20, n_samples=256, method="trapezoid")
-    ref = jax.jacfwd(lambda u: averaged_wrench_traced(hawkmoth20, u, n_samples=256,
+    ref = jax.jacfwd(lambda u: flapjax.averaged_wrench(hawkmoth20, u, n_samples=256,
                                                       method="trapezoid"))(u0)
     np.testing.assert_allclose(eff.matrix, ref, rtol=1e-12, atol=1e-16)
     np.testing.assert_allclose(eff.wrench0, flapjax.averaged_wrench(hawkmoth20, n_samples=256,

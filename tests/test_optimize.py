@@ -18,7 +18,7 @@ def power_by_strip_path(v, u, n=128):
 
     def one(s):
         m = v.kinematics.motion(s, p_left)
-        w = stroke_wrench(v, m, jnp.zeros(3), jnp.zeros(3))
+        w = stroke_wrench(v.surface, m, jnp.zeros(3), jnp.zeros(3))
         return -jnp.dot(w[3:], m.R_sg @ m.omega_g)
 
     return 2.0 * float(jnp.asarray(weight) @ jax.vmap(one)(jnp.asarray(phase)))

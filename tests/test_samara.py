@@ -67,7 +67,7 @@ def test_inflow_solves_momentum_balance(samara8):
     from flapjax.analysis.averaging import wing_motions
 
     u = samara.hover_controls(v, 25.0)
-    m = jax.tree.map(lambda x: x[..., 0], wing_motions(v, v.controls.wing_params(u)[0],
+    m = jax.tree.map(lambda x: x[..., 0], wing_motions(v.surface, v.controls.wing_params(u)[0],
                                                      np.zeros(1)))
     inflow = v.aero.inflow
     spin, axial, z_g, t_g = inflow.rotor_state(m.R_sg, m.omega_g, jnp.zeros(3))
@@ -316,7 +316,7 @@ def test_inflow_failure_is_reported(samara8):
 
     v = samara8
     u = samara.hover_controls(v, 25.0)
-    m = jax.tree.map(lambda x: x[..., 0], wing_motions(v, v.controls.wing_params(u)[0],
+    m = jax.tree.map(lambda x: x[..., 0], wing_motions(v.surface, v.controls.wing_params(u)[0],
                                                      np.zeros(1)))
     good = v.aero.inflow
     _, res, status = good.solution(v.wing, v.aero, m.R_sg, m.omega_g, jnp.zeros(3))

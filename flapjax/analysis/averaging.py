@@ -26,6 +26,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from flapjax.aero.wrench import both_members, stroke_wrench, to_body
+from flapjax.analysis import dispatch
 from flapjax.analysis.steady_state import actuated_average
 from flapjax.controls import check_controls
 
@@ -102,8 +103,8 @@ def wing_motions(surface, params, phase):
     return jax.lax.optimization_barrier(motion)
 
 
-def averaged_wrench_traced(vehicle, u, v_b=None, w_b=None, *, n_samples, method="auto"):
-    """Traceable cycle-averaged wrench (6,) of wings and thrusters — the analyses' building block."""
+def _average(vehicle, u, v_b, w_b, n_samples, method):
+    """Cycle-averaged wrench (6,) of surfaces and thrusters (the body of :func:`averaged_wrench`)."""
     phase, weight = rule_for(vehicle, n_samples, method)
     if vehicle.actuators:
         total = actuated_average(vehicle, u, phase, weight, v_b, w_b)
@@ -136,10 +137,6 @@ def averaged_wing_wrench(vehicle, p_left, p_right, phase, weight, v_b=None, w_b=
                                        v_b, w_b) for s in vehicle.surfaces)
 
 
-def _averaged_wrench(vehicle, u, v_b, w_b, n_samples, method):
-    return averaged_wrench_traced(vehicle, u, v_b, w_b, n_samples=n_samples, method=method)
-
-
 def concrete_controls(vehicle, u):
     """Nominal controls for ``None``; otherwise validated (a NumPy array) or as is (traced)."""
     if u is None:
@@ -162,13 +159,14 @@ def averaged_wrench(
 
     Body frame (x forward, y left, z up), about the CoM.  ``u`` defaults to the
     nominal controls; ``velocity_b`` (m/s) and ``omega_b`` (rad/s) give a steady
-    body motion (default: at rest, tethered).
+    body motion (default: at rest, tethered).  Traceable: called inside ``jit``,
+    ``jacfwd`` or ``vmap`` (traced ``u``, body motion or vehicle) it is part of
+    the caller's computation; called with concrete inputs it validates them and
+    runs the cached compiled function (:func:`flapjax.analysis.dispatch.call`).
     """
     u = concrete_controls(vehicle, u)
-    from flapjax.analysis import dispatch
-
     return dispatch.call(
-        _averaged_wrench, vehicle, u, _opt(velocity_b), _opt(omega_b),
+        _average, vehicle, u, _opt(velocity_b), _opt(omega_b),
         static=(int(n_samples), method),
     )
 

@@ -26,7 +26,7 @@ from flapjax.analysis.averaging import (
     DEFAULT_SAMPLES,
     _opt,
     averaged_wing_wrench,
-    averaged_wrench_traced,
+    averaged_wrench,
     concrete_controls,
     rule_for,
     side_average,
@@ -99,11 +99,11 @@ def surface_effectiveness(surface, controls, params, phase, weight, v_b=None, w_
     return both_members(surface, side, v_b, w_b).T
 
 
-def effectiveness_traced(vehicle, u, v_b=None, w_b=None, *, n_samples, method="auto"):
-    """Traceable ``(wrench, B)`` at ``u``."""
+def _effectiveness(vehicle, u, v_b, w_b, n_samples, method):
+    """``(wrench, B)`` at ``u`` (the body of :func:`control_effectiveness`)."""
     if vehicle.actuators:  # through the actuators' periodic steady state
-        avg = lambda x: averaged_wrench_traced(vehicle, x, v_b, w_b, n_samples=n_samples,
-                                               method=method)
+        avg = lambda x: averaged_wrench(vehicle, x, n_samples, velocity_b=v_b, omega_b=w_b,
+                                        method=method)
         return avg(u), jax.jacfwd(avg)(u)
     phase, weight = rule_for(vehicle, n_samples, method)
     c = vehicle.controls
@@ -120,27 +120,29 @@ def effectiveness_traced(vehicle, u, v_b=None, w_b=None, *, n_samples, method="a
     return wrench0, matrix
 
 
-def _effectiveness(vehicle, u, v_b, w_b, n_samples, method):
-    return effectiveness_traced(vehicle, u, v_b, w_b, n_samples=n_samples, method=method)
-
 
 def control_effectiveness(
     vehicle, u0=None, n_samples: int = DEFAULT_SAMPLES, *, velocity_b=None, omega_b=None,
     method: str = "auto",
 ) -> Effectiveness:
-    """Control-effectiveness matrix ``∂⟨F, M⟩/∂u`` (6 × n_inputs) at ``u0`` (default nominal)."""
+    """Control-effectiveness matrix ``∂⟨F, M⟩/∂u`` (6 × n_inputs) at ``u0`` (default nominal).
+
+    Traceable like :func:`~flapjax.averaged_wrench`: under a trace the fields
+    of the result are traced arrays.
+    """
     u = concrete_controls(vehicle, u0)
     wrench0, matrix = dispatch.call(
         _effectiveness, vehicle, u, _opt(velocity_b), _opt(omega_b),
         static=(int(n_samples), method),
     )
     c = vehicle.controls
+    out = (lambda x: x) if isinstance(matrix, jax.core.Tracer) else np.asarray
     return Effectiveness(
-        matrix=np.asarray(matrix),
+        matrix=out(matrix),
         inputs=c.names,
         outputs=WRENCH_NAMES,
         input_units=c.units,
         output_units=WRENCH_UNITS,
-        u0=np.asarray(u),
-        wrench0=np.asarray(wrench0),
+        u0=out(u),
+        wrench0=out(wrench0),
     )

@@ -41,7 +41,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from flapjax.analysis.averaging import averaged_wrench_traced
+from flapjax.analysis.averaging import averaged_wrench
 from flapjax.analysis.lqr import LQRSolution, lqr, to_statespace  # noqa: F401  (re-exported)
 from flapjax.analysis.modes import (  # noqa: F401  (re-exported)
     LATERAL_STATES,
@@ -89,8 +89,8 @@ def rigid_body_rates(vehicle, x, wrench_b):
 
 def averaged_vector_field(vehicle, x, u, *, n_samples, method="auto"):
     """Cycle-averaged ``ẋ = f̄(x, u)`` (12,) for the state of :data:`STATE_NAMES`."""
-    wrench = averaged_wrench_traced(vehicle, u, x[6:9], x[9:12], n_samples=n_samples,
-                                    method=method)
+    wrench = averaged_wrench(vehicle, u, n_samples, velocity_b=x[6:9], omega_b=x[9:12],
+                             method=method)
     return rigid_body_rates(vehicle, x, wrench)
 
 

@@ -35,7 +35,8 @@ import numpy as np
 import optax
 
 from flapjax.aero.blade_element import factorised_forces
-from flapjax.analysis.averaging import checked_controls, rule_for, wing_motions
+from flapjax.analysis import dispatch
+from flapjax.analysis.averaging import concrete_controls, rule_for, wing_motions
 from flapjax.analysis.trim import (
     DEFAULT_TOL,
     TRIM_SAMPLES,
@@ -59,8 +60,8 @@ def _wing_power(surface, params, phase, weight):
     return jnp.asarray(weight) @ jax.vmap(one, in_axes=-1)(motion)
 
 
-def aerodynamic_power_traced(vehicle, u, *, n_samples, method="auto"):
-    """Traceable mean aerodynamic power (W) of every surface at controls ``u``, body at rest."""
+def _power(vehicle, u, n_samples, method):
+    """Mean aerodynamic power (W) of every surface at controls ``u``, body at rest."""
     phase, weight = rule_for(vehicle, n_samples, method)
     p_left, p_right = vehicle.controls.wing_params(u)
     total = 0.0
@@ -72,14 +73,13 @@ def aerodynamic_power_traced(vehicle, u, *, n_samples, method="auto"):
     return total
 
 
-@eqx.filter_jit
-def _power_jit(vehicle, u, n_samples, method):
-    return aerodynamic_power_traced(vehicle, u, n_samples=n_samples, method=method)
-
-
 def aerodynamic_power(vehicle, u=None, n_samples: int = TRIM_SAMPLES, *, method: str = "auto"):
-    """Mean aerodynamic power (W) of both wings at ``u`` (default nominal), body at rest."""
-    return float(_power_jit(vehicle, checked_controls(vehicle, u), int(n_samples), method))
+    """Mean aerodynamic power (W) of every surface at ``u`` (default nominal), body at rest.
+
+    Traceable like :func:`~flapjax.averaged_wrench`.
+    """
+    return dispatch.call(_power, vehicle, concrete_controls(vehicle, u),
+                         static=(int(n_samples), method))
 
 
 def default_design_inputs(vehicle) -> tuple[str, ...]:
@@ -171,7 +171,7 @@ class PowerObjective(eqx.Module):
     __name__ = "mean aerodynamic power [W]"
 
     def __call__(self, vehicle, u):
-        return aerodynamic_power_traced(vehicle, u, n_samples=self.n_samples, method=self.method)
+        return aerodynamic_power(vehicle, u, self.n_samples, method=self.method)
 
 
 def optimize_kinematics(

@@ -27,7 +27,7 @@ import numpy as np
 
 from flapjax.analysis.averaging import (
     DEFAULT_SAMPLES,
-    averaged_wrench_traced,
+    averaged_wrench,
     checked_controls,
     rule_for,
 )
@@ -45,16 +45,16 @@ def derivative_names() -> tuple[str, ...]:
     return tuple(f"{a}_{b}" for a in FORCE_SYMBOLS for b in MOTION_SYMBOLS)
 
 
-def derivatives_traced(vehicle, u, *, n_samples, method="auto"):
-    """Traceable ``(6, 6)`` ``∂⟨W⟩/∂(v_b, ω_b)`` at rest, controls ``u``."""
+def _derivatives(vehicle, u, n_samples, method):
+    """``(6, 6)`` ``∂⟨W⟩/∂(v_b, ω_b)`` at rest, controls ``u``."""
     def wrench(s):
-        return averaged_wrench_traced(vehicle, u, s[:3], s[3:], n_samples=n_samples,
-                                      method=method)
+        return averaged_wrench(vehicle, u, n_samples, velocity_b=s[:3], omega_b=s[3:],
+                               method=method)
 
     return jax.jacfwd(wrench)(jnp.zeros(6))
 
 
-def mean_tip_speed_traced(vehicle, u, *, n_samples, method="auto"):
+def _mean_tip_speed(vehicle, u, n_samples, method):
     """Mean wingtip speed ``R ⟨|φ̇|⟩`` (m/s) of the first wing."""
     phase, weight = rule_for(vehicle, n_samples, method)
     p_left, _ = vehicle.controls.wing_params(u)
@@ -64,8 +64,8 @@ def mean_tip_speed_traced(vehicle, u, *, n_samples, method="auto"):
 
 @eqx.filter_jit
 def _derivatives_jit(vehicle, u, n_samples, method):
-    d = derivatives_traced(vehicle, u, n_samples=n_samples, method=method)
-    return d, mean_tip_speed_traced(vehicle, u, n_samples=n_samples, method=method)
+    return _derivatives(vehicle, u, n_samples, method), _mean_tip_speed(vehicle, u, n_samples,
+                                                                         method)
 
 
 @dataclasses.dataclass(frozen=True)

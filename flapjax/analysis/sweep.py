@@ -18,17 +18,17 @@ import numpy as np
 from jax.sharding import PartitionSpec
 
 from flapjax.analysis import dispatch
-from flapjax.analysis.averaging import DEFAULT_SAMPLES, averaged_wrench_traced
-from flapjax.analysis.effectiveness import effectiveness_traced
+from flapjax.analysis.averaging import DEFAULT_SAMPLES, averaged_wrench
+from flapjax.analysis.effectiveness import control_effectiveness
 from flapjax.controls import check_controls
 
 
 def _wrench_fn(vehicle, n_samples, method):
-    return lambda u: averaged_wrench_traced(vehicle, u, n_samples=n_samples, method=method)
+    return lambda u: averaged_wrench(vehicle, u, n_samples, method=method)
 
 
 def _effectiveness_fn(vehicle, n_samples, method):
-    return lambda u: effectiveness_traced(vehicle, u, n_samples=n_samples, method=method)[1]
+    return lambda u: control_effectiveness(vehicle, u, n_samples, method=method).matrix
 
 
 _MAKERS = {"wrench": _wrench_fn, "effectiveness": _effectiveness_fn}

@@ -18,7 +18,7 @@ import numpy as np
 import optimistix as optx
 
 from flapjax import status as st
-from flapjax.analysis.averaging import averaged_wrench_traced
+from flapjax.analysis.averaging import averaged_wrench
 from flapjax.analysis.effectiveness import WRENCH_NAMES
 from flapjax.analysis.scales import wrench_scale
 from flapjax.analysis.trim_result import TrimResult
@@ -75,7 +75,7 @@ def trim_residual(problem: TrimProblem, vehicle, u_base, x):
     """Full (6,) residual (N, N·m) at free variables ``x``."""
     u, att = unpack(problem, vehicle, u_base, x)
     r_wb = trimmed_attitude(vehicle, att[0], att[1])
-    aero = averaged_wrench_traced(vehicle, u, n_samples=problem.n_samples, method=problem.method)
+    aero = averaged_wrench(vehicle, u, problem.n_samples, method=problem.method)
     return aero + gravity_wrench(vehicle, r_wb)
 
 

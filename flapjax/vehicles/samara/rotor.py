@@ -14,7 +14,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from flapjax.aero.inflow import MomentumInflow
-from flapjax.analysis.averaging import averaged_wrench_traced, wing_motions
+from flapjax.analysis.averaging import averaged_wrench, wing_motions
 from flapjax.vehicle import GRAVITY
 from flapjax.vehicles.samara.preset import DEFAULTS, DEG, PUBLISHED, check_positive
 from flapjax.vehicles.samara.preset import vehicle as samara_vehicle
@@ -31,8 +31,8 @@ def hover_controls(vehicle, spin_rate, thrust=0.0):
 def rotor_wrench(vehicle, spin_rate, v_b=None, w_b=None, *, n_samples=N_SAMPLES):
     """Revolution-averaged wing wrench (6,) at ``spin_rate`` (rad/s), B about the CoM."""
     u = hover_controls(vehicle, spin_rate)
-    return averaged_wrench_traced(vehicle.replace(thrusters=None), u, v_b, w_b,
-                                  n_samples=n_samples, method="trapezoid")
+    return averaged_wrench(vehicle.replace(thrusters=None), u, n_samples, velocity_b=v_b,
+                           omega_b=w_b, method="trapezoid")
 
 
 @eqx.filter_jit
