@@ -20,11 +20,11 @@ from __future__ import annotations
 
 import dataclasses
 
-import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
 
+from flapjax.analysis import dispatch
 from flapjax.analysis.averaging import (
     DEFAULT_SAMPLES,
     averaged_wrench,
@@ -62,8 +62,7 @@ def _mean_tip_speed(vehicle, u, n_samples, method):
     return vehicle.wing.tip_radius * (jnp.asarray(weight) @ jnp.abs(rates[0]))
 
 
-@eqx.filter_jit
-def _derivatives_jit(vehicle, u, n_samples, method):
+def _derivatives_and_speed(vehicle, u, n_samples, method):
     return _derivatives(vehicle, u, n_samples, method), _mean_tip_speed(vehicle, u, n_samples,
                                                                          method)
 
@@ -157,7 +156,8 @@ def stability_derivatives(vehicle, trim=None, *, n_samples=None, method=None) ->
         u = checked_controls(vehicle, trim)
         n = DEFAULT_SAMPLES if n_samples is None else n_samples
         method = "auto" if method is None else method
-    d, u_ref = _derivatives_jit(vehicle, u, int(n), method)
+    d, u_ref = dispatch.call(_derivatives_and_speed, vehicle, jnp.asarray(u),
+                             static=(int(n), method))
     area = float(vehicle.wing.area)
     radius = float(vehicle.wing.tip_radius)
     c_bar = area / radius

@@ -37,7 +37,6 @@ from the implicit function theorem, not from differentiating the iterations.
 
 from __future__ import annotations
 
-import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -58,7 +57,6 @@ from flapjax.analysis.trim_solve import (  # noqa: F401  (re-exported)
     _bounds_flags,
     _initial,
     _scaled_fn,
-    _solve_jit,
     gravity_wrench,
     solve,
     trim_residual,
@@ -195,7 +193,8 @@ def hover_trim(
         vehicle, free, u_base, equations=equations, n_samples=n_samples, method=method,
         tol=tol, max_steps=max_steps,
     )
-    result = _solve_jit(problem, vehicle, u_base, _initial(problem, u_base))
+    result = dispatch.call(_solve, vehicle, jnp.asarray(u_base), _initial(problem, u_base),
+                           static=(problem,))
     if bounds == "ranges":
         result = within_ranges(result)
     return check(result, vehicle) if throw else result
@@ -225,12 +224,16 @@ def trim_batch(vehicle, masses=None, *, free=None, u0=None, chunk: int | None = 
         raise ValueError(f"chunk must be ≥ 1, got {chunk!r}")
     u_base = checked_controls(vehicle, u0)
     problem = make_problem(vehicle, free, u_base, **options)
-    result = _batch_jit(problem, vehicle, u_base, masses, int(chunk))
+    result = dispatch.call(_batch, vehicle, jnp.asarray(u_base), masses,
+                           static=(problem, int(chunk)))
     return within_ranges(result) if bounds == "ranges" else result
 
 
-@eqx.filter_jit
-def _batch_jit(problem, vehicle, u_base, masses, chunk):
+def _solve(vehicle, u_base, x0, problem):
+    return solve(problem, vehicle, u_base, x0)
+
+
+def _batch(vehicle, u_base, masses, problem, chunk):
     x0 = _initial(problem, u_base)
     one = lambda m: solve(problem, vehicle.replace(mass=m), u_base, x0)
     return jax.lax.map(one, masses, batch_size=min(chunk, masses.shape[0]))

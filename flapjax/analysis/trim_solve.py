@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import dataclasses
 
-import equinox as eqx
 import jax.numpy as jnp
 import numpy as np
 import optimistix as optx
@@ -157,5 +156,3 @@ def solve(problem: TrimProblem, vehicle, u_base, x0) -> TrimResult:
         n_samples=problem.n_samples, method=problem.method,
     )
 
-
-_solve_jit = eqx.filter_jit(solve)
