@@ -19,6 +19,8 @@ import equinox as eqx
 import jax.numpy as jnp
 import numpy as np
 
+from flapjax.text import index_of
+
 _DISPLAY = {"rad": ("deg", 180.0 / np.pi), "rad/s": ("deg/s", 180.0 / np.pi)}
 
 
@@ -50,12 +52,7 @@ class ControlSpace(eqx.Module):
         return len(self.names)
 
     def index(self, name: str) -> int:
-        try:
-            return self.names.index(name)
-        except ValueError:
-            raise ValueError(
-                f"unknown input {name!r}; valid inputs: {', '.join(self.names)}"
-            ) from None
+        return index_of(self.names, name, "input", "valid inputs")
 
     def wing_params(self, u):
         """Per-wing kinematic parameters ``(p_left, p_right)`` for controls ``u``."""

@@ -1,4 +1,4 @@
-"""Plain-text formatting that any layer may use: aligned tables.
+"""Plain-text helpers that any layer may use: aligned tables, name lookups that say what is valid.
 
 :mod:`flapjax.report` re-exports :func:`table`; analysis results format
 themselves with it without depending on the report layer.
@@ -19,3 +19,11 @@ def table(headers, rows, *, floatfmt="{:.4g}") -> str:
     lines = ["  ".join(c.rjust(w) for c, w in zip(r, widths, strict=True)) for r in cells]
     lines.insert(1, "  ".join("-" * w for w in widths))
     return "\n".join(lines)
+
+
+def index_of(names, name: str, what: str, valid: str = "valid") -> int:
+    """Position of ``name`` in ``names``; ``ValueError`` listing the valid names otherwise."""
+    try:
+        return tuple(names).index(name)
+    except ValueError:
+        raise ValueError(f"unknown {what} {name!r}; {valid}: {', '.join(names)}") from None

@@ -31,13 +31,14 @@ from flapjax.analysis.averaging import (
     checked_controls,
     rule_for,
 )
+from flapjax.analysis.effectiveness import WRENCH_UNITS
 from flapjax.analysis.trim import TrimError, TrimResult, failure_message, hover_trim
 from flapjax.text import table
 
 FORCE_SYMBOLS = ("X", "Y", "Z", "L", "M", "N")
 MOTION_SYMBOLS = ("u", "v", "w", "p", "q", "r")
 MOTION_UNITS = ("m/s", "m/s", "m/s", "rad/s", "rad/s", "rad/s")
-OUTPUT_UNITS = ("N", "N", "N", "N*m", "N*m", "N*m")
+OUTPUT_UNITS = WRENCH_UNITS
 
 
 def derivative_names() -> tuple[str, ...]:

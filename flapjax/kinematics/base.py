@@ -30,6 +30,7 @@ import jax
 import jax.numpy as jnp
 
 from flapjax.frames import wing_rotation_sg_trig
+from flapjax.text import index_of
 
 
 class WingMotion(eqx.Module):
@@ -99,12 +100,7 @@ class AbstractKinematics(eqx.Module):
         return 1.0 / self.frequency(params)
 
     def index(self, name: str) -> int:
-        try:
-            return self.param_names.index(name)
-        except ValueError:
-            raise ValueError(
-                f"unknown kinematic parameter {name!r}; valid: {', '.join(self.param_names)}"
-            ) from None
+        return index_of(self.param_names, name, "kinematic parameter")
 
     def angle_rates(self, phase, params):
         """``(angles, d/dt angles, d²/dt² angles)`` at ``phase``, by nested ``jax.jvp``."""
