@@ -74,10 +74,10 @@ def samara_values() -> dict:
 
 
 def passive_values(passive) -> dict:
-    """The passive-pitch hawkmoth: averaged wrench (32 samples) and the hinge steady state."""
+    """The passive-pitch hawkmoth: averaged wrench (16 samples) and the hinge steady state."""
     import flapjax
 
-    return {"passive_pitch_wrench_32": flapjax.averaged_wrench(passive, n_samples=32),
+    return {"passive_pitch_wrench_16": flapjax.averaged_wrench(passive, n_samples=16),
             "passive_pitch_z0": np.asarray(flapjax.periodic_steady_state(passive).flat)}
 
 

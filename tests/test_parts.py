@@ -172,7 +172,7 @@ def test_actuated_stroke_average_matches_the_prescribed_steady_response(actuated
     c = passive.controls
     up[c.index("phi_amp")], up[c.index("phi0")] = gain * u[0], u[1]
     up[c.index("alpha0")] = u[2]
-    kw = dict(n_samples=32, method="trapezoid")
+    kw = dict(n_samples=16, method="trapezoid")  # as the effectiveness check: one compile
     got = np.asarray(flapjax.averaged_wrench(actuated, u, **kw))
     want = np.asarray(flapjax.averaged_wrench(passive, up, **kw))
     np.testing.assert_allclose(got, want, rtol=0, atol=1e-7 * np.abs(want).max())

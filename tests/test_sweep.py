@@ -115,7 +115,7 @@ def test_sweep_batch_memory_does_not_grow_with_the_grid(hawkmoth, monkeypatch):
     monkeypatch.setattr(dispatch, "call", spy)
     us = np.repeat(np.asarray(hawkmoth.controls.nominal)[None], 256, axis=0)
     flapjax.sweep_batch(hawkmoth, us, 64, chunk=256)
-    (fn, static), = used
+    fn, static = used[0]  # the outer call (the averages it maps trace through dispatch.call too)
     arrays, structure, _ = dispatch._flatten(hawkmoth)
     jitted = dispatch._jitted(fn, structure, static)
     temp = []
