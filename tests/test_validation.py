@@ -139,3 +139,10 @@ def test_bad_periodic_orbit_start_is_named(hawkmoth):
         flapjax.periodic_orbit(hawkmoth, u, attitude_wb=np.full((3, 3), np.nan))
     with pytest.raises(ValueError, match=r"attitude_wb must be a proper rotation matrix"):
         flapjax.periodic_orbit(hawkmoth, u, attitude_wb=np.diag([1.0, 1.0, -1.0]))
+
+
+@pytest.mark.parametrize("key, value", [("body_axis_angle_deg", float("nan")),
+                                        ("stroke_plane_angle_deg", 1e9)])
+def test_body_axis_angles_are_checked(key, value):
+    with pytest.raises(ValueError, match=rf"hawkmoth: {key} must lie in \(-90, 90\) deg, got"):
+        flapjax.vehicle("hawkmoth", **{key: value})

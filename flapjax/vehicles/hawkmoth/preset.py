@@ -138,6 +138,9 @@ def vehicle(n_strips: int = 5, **overrides) -> Vehicle:
     for key in ("mass", "wing_mass", "wing_length", "wing_area", "frequency", "rho"):
         if not (np.isfinite(p[key]) and p[key] > 0):
             raise ValueError(f"hawkmoth: {key} must be positive and finite, got {p[key]!r}")
+    for key in ("body_axis_angle_deg", "stroke_plane_angle_deg"):
+        if not (np.isfinite(p[key]) and -90.0 < p[key] < 90.0):
+            raise ValueError(f"hawkmoth: {key} must lie in (-90, 90) deg, got {p[key]!r}")
     if p["mass"] <= 2 * p["wing_mass"]:
         raise ValueError(
             f"hawkmoth: mass {p['mass']!r} kg must exceed the two wings' {2 * p['wing_mass']:.6g} kg"
