@@ -44,6 +44,7 @@ from flapjax.control.feedback import (  # noqa: F401  (re-exported)
 )
 from flapjax.dynamics import rigid_body as rb
 from flapjax.dynamics.vehicle import FlightDynamics
+from flapjax.frames import rotmat_to_quat
 from flapjax.status import IntegrationError, Status  # noqa: F401  (re-exported)
 from flapjax.vehicle import Vehicle
 
@@ -334,13 +335,8 @@ def simulate(
     return Trajectory(np.concatenate([[t0], times])[keep], y_all, u_all, names, steps, status)
 
 
-# --- feedback controllers ----------------------------------------------------------------------
-
-
 def trim_state_vector(model, attitude_wb):
     """Rest at the origin with attitude ``attitude_wb`` as a full state vector of ``model``."""
-    from flapjax.frames import rotmat_to_quat
-
     y = rb.rigid_state(quat_wb=rotmat_to_quat(np.asarray(attitude_wb)))
     n_z = getattr(model, "n_z", 0)
     return jnp.concatenate([y, jnp.zeros(n_z)])

@@ -52,6 +52,7 @@ from flapjax.analysis.modes import (  # noqa: F401  (re-exported)
     modes,
 )
 from flapjax.analysis.scales import input_scale, state_scale
+from flapjax.analysis.trim import TrimError, failure_message, hover_trim
 from flapjax.frames import euler_zyx_to_rotmat, rotmat_to_euler_zyx
 
 STATE_NAMES = ("x", "y", "z", "roll", "pitch", "yaw", "u", "v", "w", "p", "q", "r")
@@ -240,7 +241,6 @@ def linearize(vehicle, trim=None, *, n_samples=None, method=None) -> LinearModel
     this same vehicle (same mass); its quadrature is reused unless
     ``n_samples`` / ``method`` are given.
     """
-    from flapjax.analysis.trim import TrimError, failure_message, hover_trim
 
     if trim is None:
         trim = hover_trim(vehicle)

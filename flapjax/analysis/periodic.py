@@ -39,6 +39,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from flapjax import status as st
+from flapjax.analysis.averaging import checked_controls
 from flapjax.analysis.floquet import (  # noqa: F401  (re-exported)
     AveragingComparison,
     _c,
@@ -53,7 +54,7 @@ from flapjax.analysis.steady_state import (  # noqa: F401  (re-exported)
     SteadyState,
     periodic_steady_state,
 )
-from flapjax.analysis.trim import hover_trim
+from flapjax.analysis.trim import default_free, hover_trim
 from flapjax.dynamics import rigid_body as rb
 from flapjax.dynamics.vehicle import FlightDynamics
 from flapjax.frames import rotmat_to_quat
@@ -247,7 +248,6 @@ def _orbit_problem(vehicle, free, u_base, n_z):
 
 
 def _default_free(vehicle):
-    from flapjax.analysis.trim import default_free
 
     return default_free(vehicle)
 
@@ -305,7 +305,6 @@ def periodic_orbit(
     ``monodromy`` at the last iterate) and its ``status`` instead of raising
     :class:`ShootingError`.
     """
-    from flapjax.analysis.averaging import checked_controls
 
     dyn = FlightDynamics(vehicle, bool(wing_inertia), bool(aerodynamics), bool(gravity))
     u_base = jnp.asarray(checked_controls(vehicle, u0))
