@@ -76,10 +76,10 @@ def _power(vehicle, u, n_samples, method):
 def aerodynamic_power(vehicle, u=None, n_samples: int = TRIM_SAMPLES, *, method: str = "auto"):
     """Mean aerodynamic power (W) of every surface at ``u`` (default nominal), body at rest.
 
-    Traceable like :func:`~flapjax.averaged_wrench`.
+    Traceable like :func:`~flapjax.averaged_wrench`; a float for concrete inputs.
     """
-    return dispatch.call(_power, vehicle, concrete_controls(vehicle, u),
-                         static=(int(n_samples), method))
+    p = dispatch.call(_power, vehicle, concrete_controls(vehicle, u), static=(int(n_samples), method))
+    return p if isinstance(p, jax.core.Tracer) else float(p)
 
 
 def default_design_inputs(vehicle) -> tuple[str, ...]:
