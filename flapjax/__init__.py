@@ -15,7 +15,7 @@ import jax
 
 jax.config.update("jax_enable_x64", True)
 
-from flapjax import vehicles  # noqa: E402
+from flapjax import actuators, vehicles  # noqa: E402
 from flapjax.aero.wrench import wrench  # noqa: E402
 from flapjax.analysis.averaging import averaged_wrench, cycle_average, quadrature  # noqa: E402
 from flapjax.analysis.effectiveness import Effectiveness, control_effectiveness  # noqa: E402
@@ -31,10 +31,11 @@ from flapjax.analysis.sweep import sweep, sweep_batch  # noqa: E402
 from flapjax.analysis.trim import TrimError, TrimResult, hover_trim  # noqa: E402
 from flapjax.simulate import Trajectory, simulate  # noqa: E402
 from flapjax.status import ConvergenceError, IntegrationError, ShootingError, Status  # noqa: E402
-from flapjax.vehicle import Vehicle  # noqa: E402
+from flapjax.vehicle import AbstractThruster, Surface, Vehicle  # noqa: E402
 from flapjax.vehicles import get as vehicle  # noqa: E402
 
 __all__ = [
+    "AbstractThruster",
     "ConvergenceError",
     "Effectiveness",
     "IntegrationError",
@@ -44,6 +45,7 @@ __all__ = [
     "TrimError",
     "TrimResult",
     "Trajectory",
+    "Surface",
     "Vehicle",
     "averaged_wrench",
     "compare_averaging",
@@ -63,6 +65,7 @@ __all__ = [
     "sweep_batch",
     "vehicle",
     "vehicles",
+    "actuators",
     "wrench",
 ]
 __version__ = "0.1.0"
