@@ -85,11 +85,6 @@ def cycle_average(g, period, n: int = DEFAULT_SAMPLES, method: str = "trapezoid"
     return jax.tree.map(lambda v: jnp.tensordot(w, v, axes=1), values)
 
 
-def period_of(vehicle, u):
-    """Wingbeat period (s) at controls ``u`` (every surface shares the frequency)."""
-    return vehicle.period(u)
-
-
 def wing_motions(surface, params, phase):
     """:class:`WingMotion` of one member on a concrete phase grid (trailing sample axis).
 

@@ -160,7 +160,8 @@ def inertial_slots(slots):
     return [j for j, (act, _, _, _) in enumerate(slots) if act.inertial]
 
 
-def _with(qdd, idx, x):
+def with_slots(qdd, idx, x):
+    """``qdd`` with the entries at ``idx`` replaced by those of ``x``."""
     out = list(qdd)
     for k, j in enumerate(idx):
         out[j] = x[k]
@@ -209,8 +210,8 @@ def tethered_accelerations(vehicle, t, z, u, v_b=None, w_b=None):
 
     if _one_per_member(slots):
         # each row is q̈_j − q̈_j(load at q̈ = 0): the row at q̈ = 0 is −q̈_j
-        return slots, _with(qdd, idx, -rows(qdd))
-    return slots, _with(qdd, idx, solve_affine(lambda x: rows(_with(qdd, idx, x)), len(idx)))
+        return slots, with_slots(qdd, idx, -rows(qdd))
+    return slots, with_slots(qdd, idx, solve_affine(lambda x: rows(with_slots(qdd, idx, x)), len(idx)))
 
 
 def tethered_rates(vehicle, t, z, u, v_b=None, w_b=None):

@@ -117,10 +117,10 @@ class FlightDynamics(eqx.Module):
         idx = coupled.inertial_slots(slots)
 
         def residual(x):
-            return self._residual(t, y, u, slots, coupled._with(qdd, idx, x[6:]), x[:3], x[3:6])
+            return self._residual(t, y, u, slots, coupled.with_slots(qdd, idx, x[6:]), x[:3], x[3:6])
 
         x = coupled.solve_affine(residual, 6 + len(idx))
-        return slots, coupled._with(qdd, idx, x[6:]), (x[:3], x[3:6])
+        return slots, coupled.with_slots(qdd, idx, x[6:]), (x[:3], x[3:6])
 
     def __call__(self, t, y, u):
         dp, dq = rb.kinematics(y)
