@@ -9,6 +9,7 @@ from flapjax.aero import coefficients as co
 from flapjax.aero.blade_element import AeroModel, factorised_forces, strip_forces
 from flapjax.aero.wrench import stroke_wrench, to_body
 from flapjax.geometry.planform import rectangular
+from flapjax.kinematics.base import motion_from_angles
 from flapjax.kinematics.harmonic import HarmonicKinematics
 
 DEG = np.pi / 180
@@ -131,11 +132,11 @@ def _random_motion(seed=0):
     return kin.motion(jnp.asarray(0.137 + 0.2 * seed), p)
 
 
-@pytest.mark.parametrize("added_mass", [False, True])
+@pytest.mark.parametrize("added_mass,damping", [(False, 0.0), (True, 0.0), (True, 3.0)])
 @pytest.mark.parametrize("seed", [0, 1, 2])
-def test_factorised_path_equals_strip_path_at_rest(added_mass, seed):
+def test_factorised_path_equals_strip_path_at_rest(added_mass, damping, seed):
     wing = flapjax.vehicle("hawkmoth", n_strips=7).wing
-    aero = AeroModel(co.UsherwoodHawkmoth(), added_mass=added_mass)
+    aero = AeroModel(co.UsherwoodHawkmoth(), added_mass=added_mass, rotational_damping=damping)
     m = _random_motion(seed)
     f1, m1 = factorised_forces(wing, aero, m)
     f2, m2 = strip_forces(wing, aero, m, jnp.zeros(3), jnp.zeros(3))
@@ -191,3 +192,28 @@ def test_gradients_finite_at_zero_airspeed(hawkmoth):
     assert np.all(np.isfinite(j))
     g = jax.grad(lambda u: f(u)[2])(hawkmoth.controls.nominal)
     assert np.all(np.isfinite(g))
+
+
+@pytest.mark.parametrize("pitch_axis", [0.0, 0.25, 0.6])
+def test_rotational_damping_integrates_the_pressure_over_the_chord(pitch_axis):
+    """A wing only pitching about its span axis: the damping pressure −½ρC_rd|v|v, v = −Ω_y x,
+    integrated over the chord by a fine midpoint rule, gives the closed-form force and moment;
+    the moment opposes the pitch rate."""
+    wing = rectangular(0.02, 0.02 * 0.005, n_strips=3, pitch_axis=pitch_axis)
+    off = AeroModel(co.ThinPlate(), rotational=False)
+    on = AeroModel(co.ThinPlate(), rotational=False, rotational_damping=4.0)
+    m = motion_from_angles(jnp.zeros(3), jnp.array([0.0, 0.0, 30.0]),
+                                                   jnp.zeros(3))
+    w_y = float(m.omega_g[1])
+    f = np.asarray(factorised_forces(wing, on, m)[0] - factorised_forces(wing, off, m)[0])
+    mo = np.asarray(factorised_forces(wing, on, m)[1] - factorised_forces(wing, off, m)[1])
+    n = 20000
+    xi = (pitch_axis - (np.arange(n) + 0.5) / n)  # chord points from the axis, towards the LE
+    fn, my = 0.0, 0.0
+    for c, dr, r in zip(np.asarray(wing.chord), np.asarray(wing.width), np.asarray(wing.r)):
+        v = -w_y * xi * c
+        p = -0.5 * 1.225 * 4.0 * np.abs(v) * v * c * dr / n
+        fn, my = fn + p.sum(), my - (xi * c * p).sum()
+    np.testing.assert_allclose(f[2], fn, rtol=1e-7)
+    np.testing.assert_allclose(mo[1], my, rtol=1e-7)
+    assert my * w_y < 0

@@ -15,7 +15,15 @@ edge) and ``U_n = U·z_g`` are kept.  Per strip (``q = ½ ρ c Δr |U|``):
   ``α̇ = −Ω_y`` the pitch rate that raises α;
 * added mass (switch): ``f_n = −(π/4) ρ c² Δr · d/dt(U_n)`` at the half chord,
   the time derivative of the normal velocity seen in the wing frame
-  (Sane & Dickinson's form).
+  (Sane & Dickinson's form);
+* rotational damping (``AeroModel.rotational_damping = C_rd``, default 0;
+  Whitney & Wood 2010): a chord point at ``x`` from the pitch axis (``x_g``,
+  towards the leading edge) moves normal to the chord at ``v = −Ω_y x``
+  and feels the pressure ``−½ ρ C_rd |v| v``; per strip this gives
+  ``f_n = ½ ρ C_rd Ω_y|Ω_y| c³ Δr k₂`` and, about the pitch axis,
+  ``M_y = −½ ρ C_rd Ω_y|Ω_y| c⁴ Δr k₃`` with ``k₂ = (x̂₀³ − (1 − x̂₀)³)/3``,
+  ``k₃ = (x̂₀⁴ + (1 − x̂₀)⁴)/4`` (``x̂₀`` the pitch axis from the leading edge,
+  ``Ω_y`` the wing's total angular velocity about its span).
 
 An optional induced-velocity model ``AeroModel.inflow`` (e.g.
 :class:`flapjax.aero.inflow.MomentumInflow`) gives each strip an induced air
@@ -75,9 +83,16 @@ class AeroModel(eqx.Module):
     centre_of_pressure: eqx.Module = QuarterChord()
     rotational: bool = eqx.field(static=True, default=True)
     added_mass: bool = eqx.field(static=True, default=False)
+    rotational_damping: float = 0.0  # C_rd of the pitch-rate damping pressure (module docstring)
     # induced-velocity model: ``induced_velocity(wing, aero, R_sg, omega_g, hinge_v_s)``
     # -> (n,) m/s along -z_s per strip; None = no inflow
     inflow: eqx.Module | None = None
+
+
+def _damped(aero) -> bool:
+    """Whether the model has a rotational-damping term (a concrete zero skips it)."""
+    c = aero.rotational_damping
+    return not (isinstance(c, int | float) and c == 0.0)
 
 
 def safe_norm2(x, y):
@@ -106,6 +121,20 @@ def _strip_translational(aero, u_c, u_n, speed):
     f_c = speed * (-c_l * u_n - c_d * u_c)
     f_n = speed * (c_l * u_c - c_d * u_n)
     return f_c, f_n, alpha
+
+
+def damping_factors(pitch_axis):
+    """``(k₂, k₃)``: chord integrals ``∫ ξ|ξ| dξ`` and ``∫ |ξ|³ dξ`` over the chord, ``ξ`` from the axis."""
+    lead, trail = pitch_axis, 1.0 - pitch_axis
+    return (lead**3 - trail**3) / 3.0, (lead**4 + trail**4) / 4.0
+
+
+def rotational_damping(wing: Wing, aero: AeroModel, omega_y):
+    """Per strip ``(f_n, M_y)`` of the pitch-rate damping pressure (module docstring)."""
+    k2, k3 = damping_factors(wing.pitch_axis)
+    q = 0.5 * aero.rho * aero.rotational_damping * omega_y * jnp.abs(omega_y)
+    c, dr = wing.chord, wing.width
+    return q * k2 * c**3 * dr, -q * k3 * c**4 * dr
 
 
 def strip_forces(wing: Wing, aero: AeroModel, m: WingMotion, hinge_v_s, w_s):
@@ -138,6 +167,10 @@ def strip_forces(wing: Wing, aero: AeroModel, m: WingMotion, hinge_v_s, w_s):
     fn_cp = f_n + f_rot
     force = jnp.stack([jnp.sum(f_c), jnp.zeros_like(jnp.sum(f_c)), jnp.sum(fn_cp)])
     moment = jnp.stack([jnp.sum(r * fn_cp), -jnp.sum(x_cp * fn_cp), -jnp.sum(r * f_c)])
+    if _damped(aero):
+        f_rd, m_rd = rotational_damping(wing, aero, omega[1])
+        force = force + jnp.stack([0.0, 0.0, jnp.sum(f_rd)])
+        moment = moment + jnp.stack([jnp.sum(r * f_rd), jnp.sum(m_rd), 0.0])
     if aero.added_mass:
         x_h = (wing.pitch_axis - 0.5) * c
         p = jnp.stack([x_h, r, jnp.zeros_like(r)])  # (3, n) half-chord points, G
@@ -179,6 +212,12 @@ def factorised_forces(wing: Wing, aero: AeroModel, m: WingMotion):
         fz = fz + s(1, 2) * psi
         mx = mx + s(2, 2) * psi
         my = my - d_cp * s(1, 3) * psi
+    if _damped(aero):
+        k2, k3 = damping_factors(wing.pitch_axis)
+        q = 0.5 * aero.rho * aero.rotational_damping * omega[1] * jnp.abs(omega[1])
+        fz = fz + q * k2 * s(0, 3)
+        mx = mx + q * k2 * s(1, 3)
+        my = my - q * k3 * s(0, 4)
     if aero.added_mass:
         # d/dt U_g = Ω̇ × p: normal component Ω̇_x r − Ω̇_y x_h
         k_c, k_r = -m.domega_g[1] * (wing.pitch_axis - 0.5), m.domega_g[0]

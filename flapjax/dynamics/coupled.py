@@ -182,18 +182,20 @@ def slot_rates(t, slots, qdd):
     return jnp.concatenate(parts) if parts else jnp.zeros(0)
 
 
-def _one_per_member(slots) -> bool:
+def _one_per_member(vehicle, slots) -> bool:
+    """One inertial coordinate per member and no added mass: each row decouples (see below)."""
     seen = [(a.surface, m) for a, m, _, _ in slots if a.inertial]
-    return len(seen) == len(set(seen))
+    return len(seen) == len(set(seen)) and not any(
+        vehicle.surfaces[a.surface].aero.added_mass for a, _, _, _ in slots if a.inertial)
 
 
 def tethered_accelerations(vehicle, t, z, u, v_b=None, w_b=None):
     """``(slots, q̈ per slot)`` with the body in steady motion (default at rest), no gravity.
 
     With the body held, members do not interact; with one inertial coordinate
-    per member each ``q̈`` follows from one evaluation of its load at ``q̈ = 0``
-    (added mass, if on, then enters explicitly); otherwise the affine system
-    is solved.
+    per member and no added mass each ``q̈`` follows from one evaluation of its
+    load at ``q̈ = 0``; otherwise (added mass makes the air load depend on the
+    coordinate's own acceleration) the affine system is solved.
     """
     v = jnp.zeros(3) if v_b is None else v_b
     w = jnp.zeros(3) if w_b is None else w_b
@@ -208,7 +210,7 @@ def tethered_accelerations(vehicle, t, z, u, v_b=None, w_b=None):
         motions = member_motions(vehicle, t, u, slots, q)
         return slot_rows(vehicle, t, u, slots, q, motions, v, w, zero, zero, zero)
 
-    if _one_per_member(slots):
+    if _one_per_member(vehicle, slots):
         # each row is q̈_j − q̈_j(load at q̈ = 0): the row at q̈ = 0 is −q̈_j
         return slots, with_slots(qdd, idx, -rows(qdd))
     return slots, with_slots(qdd, idx, solve_affine(lambda x: rows(with_slots(qdd, idx, x)), len(idx)))

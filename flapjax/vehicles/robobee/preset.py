@@ -1,0 +1,179 @@
+"""RoboBee (Harvard): piezo-driven stroke, passive wing pitch, centre of pressure moving with α.
+
+Parameters: ``shared/params/robobee.md`` (one consistent set; the vehicle changed
+between papers).  Published, with provenance:
+
+* body mass 80 mg (Ma et al. 2013); body inertia diag(1.42, 1.34, 0.45)e-9 kg·m²
+  (public RoboBee simulators; Fuller et al. use diag(1.5, 1.5, 0.5)e-9);
+* flapping (drive) frequency 120 Hz (Ma et al. 2013);
+* wing length 15 mm, root 3 mm from the body axis (Fuller et al.); area 54.4 mm²,
+  r̂₂ = 0.551 (Jafferis et al. 2016; Whitney & Wood planform);
+* coefficients ``C_L = 1.8 sin 2α``, ``C_D = 1.9 − 1.5 cos 2α``; chordwise centre
+  of pressure ``d̂_cp = 0.82 |α|/π + 0.05`` (Dickson et al., as used by Whitney &
+  Wood 2010);
+* rotational damping about the span, ``C_rd`` in the 2–5 range of Whitney & Wood;
+* hinge stiffness 1e-5 N·m/rad (polyimide flexure estimate, 1.1e-5; public models
+  0.75–1.1e-5) and damping 4.5e-9 N·m·s/rad (public models);
+* stroke actuator as a second-order system, natural frequency 180 Hz, damping
+  ratio 0.2 (Steinmeyer et al. 2019, lumped piezo + transmission + wing);
+* the stroke plane 7 mm above the CoM (Fuller et al.'s wing aerodynamic centre height).
+
+Chosen here (not in the sources; each overridable):
+
+* ``wing_mass = 0.75 mg`` per wing, so that the thin-plate wing's stroke inertia
+  about the hinge is 51 mg·mm², the published value (the "about 1 mg" of public
+  models gives 68 mg·mm²);
+* ``rotational_damping = 5`` (the upper end of the quoted range);
+* the pitch axis (flexure) at the leading edge, ``pitch_axis = 0``;
+* the wing's pitch at rest with its chord along the stroke-plane normal
+  (``α = 0``: the hinge's rest angle, so air and inertia alone feather the wing);
+* added mass on (it enters the hinge equation);
+* the stroke's travel ``max_stroke_deg = 75``: a steady stroke whose peak
+  ``|H| (φ₀ ± φ_r/2) + |φ_p|`` exceeds it saturates the transmission
+  (:func:`stroke_peak`; the control limits follow from it).
+
+Frames: body axes x forward, y left, z up (dorsal, along the stroke-plane
+normal; the body hangs below the wings).  The wings' stroke plane is the body
+x–y plane; each wing's hinge (stroke axis) is at ``(0, ±3 mm, +7 mm)``.
+
+Controls (SPEC §2.3; rad): ``phi0`` the nominal stroke command amplitude,
+``phi_p`` the pitch input, ``phi_r`` the roll input.  Left wing (first member):
+``A = φ₀ + φ_r/2``; right wing ``A = φ₀ − φ_r/2``; both ``φ̄ = −φ_p``; the
+command is ``A sin(2π f t) + φ̄``, filtered by the actuator.
+"""
+
+from __future__ import annotations
+
+import jax.numpy as jnp
+import numpy as np
+
+from flapjax.actuators import PassiveHinge, SecondOrderActuator
+from flapjax.aero.blade_element import AeroModel, LinearCentreOfPressure
+from flapjax.aero.coefficients import ThinPlate
+from flapjax.controls import ControlSpace
+from flapjax.geometry.planform import beta_planform
+from flapjax.kinematics.held import HeldAngles
+from flapjax.metadata import VehicleInfo
+from flapjax.vehicle import Surface, Vehicle, as_array
+
+DEG = np.pi / 180.0
+
+DEFAULTS = dict(
+    mass=80e-6,  # kg, total
+    inertia_xx=1.42e-9, inertia_yy=1.34e-9, inertia_zz=0.45e-9,  # kg·m²
+    frequency=120.0,  # Hz, drive
+    wing_length=15e-3, wing_area=54.4e-6, r2_hat=0.551,  # m, m²
+    root_offset=3e-3,  # m, hinge from the body axis
+    stroke_plane_height=7e-3,  # m, above the CoM
+    wing_mass=0.75e-6,  # kg, each
+    pitch_axis=0.0,  # flexure at the leading edge
+    hinge_stiffness=1e-5,  # N·m/rad
+    hinge_damping=4.5e-9,  # N·m·s/rad
+    actuator_frequency=180.0,  # Hz
+    actuator_damping_ratio=0.2,
+    rotational_damping=5.0,  # C_rd
+    lift_coefficient=1.8, drag_coefficient_0=1.9, drag_coefficient_2=1.5,
+    max_stroke_deg=75.0,
+    rho=1.225,
+)
+
+PARAM_NAMES = HeldAngles.param_names + ("amplitude", "bias", "drive_frequency", "phase")
+INPUTS = ("phi0", "phi_p", "phi_r")
+BODY_AXES = "body axes (x forward, y left, z up along the stroke-plane normal)"
+TITLE = "RoboBee (Harvard): piezo stroke actuators, passive wing pitch"
+SECTIONS = ("effectiveness", "sweep", "trim", "linearize", "simulate")
+INFO = VehicleInfo(title=TITLE, body_axes=BODY_AXES, trim_inputs=INPUTS,
+                   trim_equations=("Fz", "Mx", "My"), sections=SECTIONS)
+_POSITIVE = ("mass", "inertia_xx", "inertia_yy", "inertia_zz", "frequency", "wing_length",
+             "wing_area", "wing_mass", "hinge_stiffness", "actuator_frequency",
+             "actuator_damping_ratio", "max_stroke_deg", "rho", "lift_coefficient")
+_NONNEGATIVE = ("root_offset", "hinge_damping", "rotational_damping", "drag_coefficient_0",
+                "drag_coefficient_2")
+
+
+def _check(p):
+    unknown = set(p) - set(DEFAULTS)
+    if unknown:
+        raise ValueError(f"unknown robobee parameter(s) {sorted(unknown)}; valid: "
+                         f"{', '.join(DEFAULTS)}")
+    p = {**DEFAULTS, **p}
+    for key in _POSITIVE:
+        if not (np.isfinite(p[key]) and p[key] > 0):
+            raise ValueError(f"robobee: {key} must be positive and finite, got {p[key]!r}")
+    for key in _NONNEGATIVE + ("stroke_plane_height",):
+        if not np.isfinite(p[key]) or (key in _NONNEGATIVE and p[key] < 0):
+            raise ValueError(f"robobee: {key} must be finite{' and ≥ 0' * (key != 'stroke_plane_height')}, "
+                             f"got {p[key]!r}")
+    if not 0.0 <= p["pitch_axis"] <= 1.0:
+        raise ValueError(f"robobee: pitch_axis must lie on the chord (0..1), got {p['pitch_axis']!r}")
+    if p["max_stroke_deg"] >= 90.0:
+        raise ValueError(f"robobee: max_stroke_deg must be below 90 deg (the wing would enter "
+                         f"the body), got {p['max_stroke_deg']!r}")
+    if p["mass"] <= 2 * p["wing_mass"]:
+        raise ValueError(f"robobee: mass {p['mass']!r} kg must exceed the wings' {2 * p['wing_mass']:.3g} kg")
+    return p
+
+
+def actuator(p=None) -> SecondOrderActuator:
+    """The stroke actuator of the left wing's surface (each member carries its own states)."""
+    p = {**DEFAULTS, **(p or {})}
+    i = PARAM_NAMES.index("amplitude")
+    return SecondOrderActuator(omega_n=as_array(2 * np.pi * p["actuator_frequency"]),
+                               zeta=as_array(p["actuator_damping_ratio"]), gain=as_array(1.0),
+                               surface=0, coordinate="stroke", params=(i, i + 4))
+
+
+def _controls(p, gain):
+    """The (φ₀, φ_p, φ_r) map and limits that keep the steady stroke inside its travel."""
+    n = len(PARAM_NAMES)
+    amp, bias = PARAM_NAMES.index("amplitude"), PARAM_NAMES.index("bias")
+    a_l, a_r = np.zeros((n, 3)), np.zeros((n, 3))
+    for a, roll in ((a_l, 0.5), (a_r, -0.5)):
+        a[amp, 0], a[bias, 1], a[amp, 2] = 1.0, -1.0, roll
+    b = np.zeros(n)
+    b[PARAM_NAMES.index("frequency")] = b[PARAM_NAMES.index("drive_frequency")] = p["frequency"]
+    travel = p["max_stroke_deg"] * DEG
+    limits = [(0.0, travel / gain), (-travel, travel), (-2 * travel / gain, 2 * travel / gain)]
+    ranges = [(0.25 * travel / gain, 0.9 * travel / gain), (-0.1 * travel, 0.1 * travel),
+              (-0.2 * travel / gain, 0.2 * travel / gain)]
+    return ControlSpace(names=INPUTS, units=("rad",) * 3,
+                        nominal=jnp.asarray([0.6 * travel / gain, 0.0, 0.0]),
+                        ranges=jnp.asarray(ranges), limits=jnp.asarray(limits),
+                        A_left=jnp.asarray(a_l), b_left=jnp.asarray(b),
+                        A_right=jnp.asarray(a_r), b_right=jnp.asarray(b))
+
+
+def vehicle(n_strips: int = 6, **overrides) -> Vehicle:
+    """The RoboBee preset; ``overrides`` replace any key of ``DEFAULTS`` (SI, degrees where named)."""
+    p = _check(overrides)
+    aero = AeroModel(ThinPlate(p["lift_coefficient"], p["drag_coefficient_0"],
+                               p["drag_coefficient_2"]), rho=p["rho"],
+                     centre_of_pressure=LinearCentreOfPressure(), added_mass=True,
+                     rotational_damping=p["rotational_damping"])
+    wing = Surface(
+        planform=beta_planform(p["wing_length"], p["wing_area"], p["r2_hat"], n_strips=n_strips,
+                               pitch_axis=p["pitch_axis"]),
+        hinge_b=as_array([0.0, p["root_offset"], p["stroke_plane_height"]]),
+        R_bs=as_array(np.eye(3)), kinematics=HeldAngles(), aero=aero,
+        mass=as_array(p["wing_mass"]), pairing="mirror", params=(0, 4),
+    )
+    act = actuator(p)
+    hinge = PassiveHinge(stiffness=as_array(p["hinge_stiffness"]),
+                         damping=as_array(p["hinge_damping"]), surface=0, coordinate="pitch",
+                         params=None)
+    gain, _ = act.response(p["frequency"])
+    return Vehicle(
+        name="robobee", mass=as_array(p["mass"]),
+        inertia_b=as_array(np.diag([p["inertia_xx"], p["inertia_yy"], p["inertia_zz"]])),
+        attitude_wb=as_array(np.eye(3)), surfaces=(wing,), actuators=(act, hinge),
+        controls=_controls(p, float(gain)), info=INFO,
+    ).check()
+
+
+def stroke_peak(vehicle, u):
+    """Peak steady stroke angle (rad) of either wing, ``|H| (φ₀ ± φ_r/2) + |φ_p|``."""
+    act = vehicle.actuators[0]
+    p_left, p_right = vehicle.controls.wing_params(jnp.asarray(u, dtype=float))
+    gain, _ = act.response(p_left[act.params[0] + 2])
+    peak = [gain * jnp.abs(act.take(p)[0]) + jnp.abs(act.take(p)[1]) for p in (p_left, p_right)]
+    return jnp.maximum(*peak)
