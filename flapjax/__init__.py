@@ -29,7 +29,7 @@ from flapjax.analysis.periodic import (  # noqa: E402
 from flapjax.analysis.stability import stability_derivatives  # noqa: E402
 from flapjax.analysis.sweep import sweep, sweep_batch  # noqa: E402
 from flapjax.analysis.trim import TrimError, TrimResult, hover_trim  # noqa: E402
-from flapjax.simulate import Trajectory, simulate  # noqa: E402
+from flapjax.simulate import Trajectory, lqr_controller, simulate  # noqa: E402
 from flapjax.status import ConvergenceError, IntegrationError, ShootingError, Status  # noqa: E402
 from flapjax.vehicle import AbstractThruster, Surface, Vehicle  # noqa: E402
 from flapjax.vehicles import get as vehicle  # noqa: E402
@@ -53,6 +53,7 @@ __all__ = [
     "cycle_average",
     "hover_trim",
     "linearize",
+    "lqr_controller",
     "lqr",
     "modes",
     "periodic_orbit",

@@ -36,10 +36,12 @@ import jax.numpy as jnp
 import numpy as np
 
 from flapjax import status as st
+from flapjax.analysis import steady_state
 from flapjax.control.feedback import (  # noqa: F401  (re-exported)
     StateFeedback,
     discrete_lqr,
     lqr_controller,
+    lqr_design,
     twelve_state,
 )
 from flapjax.dynamics import rigid_body as rb
@@ -242,6 +244,25 @@ def _controls_function(model, u):
     return _Constant(jnp.asarray(u, dtype=float))
 
 
+def _default_start(model, u_fun, controller, t0):
+    """Rest in hover; actuator states on their tethered steady state (``simulate`` docstring)."""
+    if not hasattr(model, "hover_state"):
+        raise ValueError("x0 is required for a model without hover_state()")
+    veh = getattr(model, "vehicle", None)
+    if veh is None or not veh.actuators:
+        return model.hover_state()
+    if u_fun is not None:
+        u0 = u_fun(jnp.asarray(t0))
+    else:
+        u0 = getattr(controller, "u_trim", veh.controls.nominal)
+    ss = steady_state.periodic_steady_state(veh, jnp.asarray(u0, dtype=float))
+    if t0 != 0.0:
+        ss_z = steady_state.states_at(veh, ss.z0, u0, [t0 / float(veh.period(u0))])[0]
+    else:
+        ss_z = ss.z0
+    return model.hover_state(ss_z)
+
+
 def _default_dt(model, u_fun, t0):
     period = getattr(model, "period", None)
     if period is None:
@@ -274,7 +295,11 @@ def simulate(
 ) -> Trajectory:
     """Integrate ``model`` from state ``x0`` at ``t0`` to ``t1`` (s); see the module docstring.
 
-    ``x0`` defaults to rest in the hover attitude.  ``max_steps`` bounds each
+    ``x0`` defaults to rest in the hover attitude, a vehicle's actuator states on
+    their tethered periodic steady state at the first controls (the controller's
+    ``u_trim`` where it has one), so the wings beat from the start.  A
+    controller with an ``initial_memory(y0)`` method starts from that memory
+    when ``memory`` is not given.  ``max_steps`` bounds each
     control interval; ``chunk_time`` (s, default two intervals' worth of at least
     two wingbeats) sets how often the status is checked and ``progress`` called.
     ``throw=False``: a failed interval ends the trajectory there (``status`` says why)
@@ -284,12 +309,12 @@ def simulate(
                      gravity=gravity)
     if not (np.isfinite(t1) and t1 > t0):
         raise ValueError(f"t1 must be finite and greater than t0={t0}, got {t1!r}")
-    if x0 is None:
-        if not hasattr(model, "hover_state"):
-            raise ValueError("x0 is required for a model without hover_state()")
-        x0 = model.hover_state()
-    x0 = jnp.asarray(check_state(model, x0))
     u_fun = _controls_function(model, u) if controller is None else None
+    if x0 is None:
+        x0 = _default_start(model, u_fun, controller, t0)
+    x0 = jnp.asarray(check_state(model, x0))
+    if memory is None and hasattr(controller, "initial_memory"):
+        memory = controller.initial_memory(x0)
     if controller is not None and control_dt is None:
         veh = getattr(model, "vehicle", None)
         control_dt = float(model.period(veh.controls.nominal)) if veh is not None else None

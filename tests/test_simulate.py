@@ -6,11 +6,11 @@ import numpy as np
 import pytest
 
 from flapjax.analysis.periodic import periodic_orbit
+from flapjax.control.feedback import lqr_design
 from flapjax.simulate import (
     IntegrationError,
     Trajectory,
     as_model,
-    lqr_controller,
     simulate,
     trim_state_vector,
 )
@@ -116,7 +116,7 @@ def test_open_loop_hover_from_trim_departs(hawkmoth, trim):
 def test_lqr_holds_position_on_periodic_model(hawkmoth, trim):
     """Sampled LQR on the averaged model, flying the full periodic model with wing inertia."""
     orbit = periodic_orbit(hawkmoth, trim.u, wing_inertia=True)
-    ctrl, _, mult = lqr_controller(hawkmoth, trim, reference=orbit)
+    ctrl, _, mult = lqr_design(hawkmoth, trim, reference=orbit)
     assert np.all(np.abs(mult) < 1)
     y0 = jnp.asarray(orbit.y0).at[0].add(3e-3).at[2].add(-2e-3).at[7].add(0.02)
     tr = simulate(hawkmoth, y0, 2.0, controller=ctrl)

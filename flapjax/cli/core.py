@@ -11,6 +11,7 @@ from flapjax import report as rp
 from flapjax.analysis.effectiveness import control_effectiveness
 from flapjax.analysis.sweep import default_values, one_at_a_time, sweep, sweep_batch
 from flapjax.analysis.trim import TrimError
+from flapjax.cli import presets
 from flapjax.cli.analysis import report_trim_section
 from flapjax.cli.common import add_vehicle_arg, load_vehicle, progress_bar
 from flapjax.controls import display_unit
@@ -136,8 +137,13 @@ def cmd_report(args):
         trim_doc, trim_files, trim_text = ({"trim_converged": False, "trim_error": str(err)}, [],
                                            f"hover trim failed: {err}")
     files.update({pth.stem: pth for pth in trim_files})
+    own = presets.handler(v.name, "report")  # a preset's own section (the RoboBee's flights)
+    extra_doc, extra_text = {}, ""
+    if own is not None:
+        extra_doc, extra_files, extra_text = own(v, out, args)
+        files.update({pth.stem: pth for pth in extra_files})
     summary = {"vehicle": v.name, "samples_per_beat": args.samples, **lw,
-               "wrench_nominal": eff.wrench0.tolist(), "trim": trim_doc,
+               "wrench_nominal": eff.wrench0.tolist(), "trim": trim_doc, **extra_doc,
                "files": {k: str(p) for k, p in files.items()}}
     files["summary"] = rp.write_json(out / "summary.json", summary)
     if args.json:
@@ -157,6 +163,8 @@ def cmd_report(args):
     ))
     print()
     print(trim_text)
+    if extra_text:
+        print(extra_text)
     for k, pth in files.items():
         print(f"  {k}: {pth}")
     return 0

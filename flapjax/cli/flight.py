@@ -27,8 +27,9 @@ def register(sub):
     add_vehicle_arg(p)
     p.add_argument("--duration", type=float, default=None,
                    help="simulated time, s (default 1; samara 15)")
-    p.add_argument("--controller", choices=("none", "lqr", "ndi"), default=None,
-                   help="flappers: none (default) or lqr; samara: ndi (default)")
+    p.add_argument("--controller", choices=("none", "lqr", "pid", "ndi"), default=None,
+                   help="flappers: none (default) or lqr; robobee: pid (default), lqr or none; "
+                        "samara: ndi (default)")
     p.add_argument("--step", type=float, default=0.2,
                    help="samara: lateral reference step in x at t = 1 s, m (default 0.2)")
     p.add_argument("--no-wing-inertia", action="store_true", help="lump the wings at the hinges")
@@ -53,8 +54,9 @@ def cmd_simulate(args):
         return own(args)
     args.duration = 1.0 if args.duration is None else args.duration
     args.controller = "none" if args.controller is None else args.controller
-    if args.controller == "ndi":
-        raise ValueError("--controller ndi is the samara's; flappers take none or lqr")
+    if args.controller in ("ndi", "pid"):
+        raise ValueError(f"--controller {args.controller} is not available for {args.vehicle}; "
+                         "flappers take none or lqr (pid: robobee, ndi: samara)")
     if not (np.isfinite(args.duration) and args.duration > 0):
         raise ValueError(f"--duration must be positive, got {args.duration}")
     v = load_vehicle(args)
@@ -70,7 +72,7 @@ def cmd_simulate(args):
             if args.controller == "lqr":
                 orbit = periodic_orbit(v, trim.u, free=trim.free,
                                        attitude_wb=trim.attitude_wb, wing_inertia=wi)
-                ctrl, _, _ = lqr_controller(v, trim, reference=orbit)
+                ctrl = lqr_controller(v, trim, reference=orbit)
                 return simulate(v, orbit.y0, args.duration, controller=ctrl, wing_inertia=wi,
                                 progress=progress)
             y0 = trim_state_vector(as_model(v), trim.attitude_wb)

@@ -77,8 +77,18 @@ def discrete_lqr(model, dt, Q=None, R=None, *, inputs=None):
     return k, mult
 
 
-def lqr_controller(vehicle, trim=None, *, Q=None, R=None, inputs=None, control_dt=None,
-                   reference=None):
+def lqr_controller(vehicle, trim=None, **options) -> StateFeedback:
+    """The sampled LQR :class:`StateFeedback` about ``trim``, for :func:`flapjax.simulate`.
+
+    ``flapjax.simulate(vehicle, None, t1, controller=lqr_controller(vehicle, trim))``;
+    options and design as :func:`lqr_design`, which also returns the linear
+    model and the closed-loop multipliers.
+    """
+    return lqr_design(vehicle, trim, **options)[0]
+
+
+def lqr_design(vehicle, trim=None, *, Q=None, R=None, inputs=None, control_dt=None,
+               reference=None):
     """:class:`StateFeedback` for :func:`simulate` from the averaged model linearised at ``trim``.
 
     The gain is the sampled-data LQR (:func:`discrete_lqr`) for controls held

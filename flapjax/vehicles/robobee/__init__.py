@@ -7,6 +7,7 @@
 from __future__ import annotations
 
 from flapjax.vehicles.registry import Preset, register
+from flapjax.vehicles.robobee.controller import cascaded_controller
 from flapjax.vehicles.robobee.preset import (
     BODY_AXES,
     DEFAULTS,
@@ -17,7 +18,8 @@ from flapjax.vehicles.robobee.preset import (
     vehicle,
 )
 
-PRESET = register(Preset(name="robobee", builder=vehicle, title=TITLE, sections=SECTIONS))
+PRESET = register(Preset(name="robobee", builder=vehicle, title=TITLE, sections=SECTIONS,
+                         cli="flapjax.vehicles.robobee.cli"))
 
-__all__ = ["BODY_AXES", "DEFAULTS", "INPUTS", "PRESET", "SECTIONS", "TITLE", "stroke_peak",
-           "vehicle"]
+__all__ = ["BODY_AXES", "DEFAULTS", "INPUTS", "PRESET", "SECTIONS", "TITLE", "cascaded_controller",
+           "stroke_peak", "vehicle"]

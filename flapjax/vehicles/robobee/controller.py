@@ -1,0 +1,54 @@
+"""The RoboBee's flight controllers: the published cascade, and the LQR alternative.
+
+:func:`cascaded_controller` is Ma et al.'s structure
+(:class:`flapjax.control.cascaded.CascadedHover`: altitude PID → lift, lateral
+PD → tilt, attitude PD with the high-pass-filtered Euler-angle rate →
+torques, mapped onto ``(φ₀, φ_p, φ_r)`` through the inverse of the
+effectiveness rows ``(Fz, Mx, My)`` at the trim).  The source gives no gains;
+the defaults (:class:`~flapjax.control.cascaded.CascadedGains`: attitude
+bandwidth 50 rad/s, lateral and altitude 12.5 rad/s, damping ratios 0.7 / 0.8,
+filter rate 150 rad/s) were tuned on the preset's cycle-averaged model
+linearised at its trim: :func:`~flapjax.control.cascaded.tune_attitude_bandwidth`
+picks, over 10 … 150 rad/s, the attitude bandwidth minimising the spectral
+radius of the loop sampled once per wingbeat, with the commands reaching the
+averaged wrench after the stroke actuator's settling time ``1/(ζ ω_n)``
+(4.4 ms; :func:`settling_time`), which the averaged model lacks.  Spectral
+radius 0.972 at 50 rad/s; unstable below 25 and above 50 rad/s.  Without
+that delay the optimum would be 70 rad/s, and the full model, whose actuators
+do take that time to settle, breaks up at 70 rad/s (it holds at 60).  Pass
+``linear_model`` to retune for another vehicle.
+
+The LQR alternative is the generic :func:`flapjax.lqr_controller`.
+"""
+
+from __future__ import annotations
+
+from flapjax.analysis.effectiveness import control_effectiveness
+from flapjax.analysis.trim import hover_trim
+from flapjax.control.cascaded import CascadedHover, cascaded_hover, tune_attitude_bandwidth
+
+
+def cascaded_controller(vehicle, trim=None, *, effectiveness=None, gains=None,
+                        linear_model=None, position_ref=(0.0, 0.0, 0.0)) -> CascadedHover:
+    """The cascaded hover controller about ``trim`` (default: :func:`flapjax.hover_trim`).
+
+    ``effectiveness`` (at the trim; computed if not given) sets the allocation;
+    ``linear_model`` (:func:`flapjax.linearize` at the trim), if given, retunes
+    the gains (module docstring), otherwise ``gains`` or the defaults are used.
+    A controller for ``flapjax.simulate(vehicle, None, t1, controller=...)``.
+    """
+    trim = hover_trim(vehicle) if trim is None else trim
+    if effectiveness is None:
+        effectiveness = control_effectiveness(vehicle, trim.u, n_samples=trim.n_samples,
+                                              method=trim.method)
+    ctrl = cascaded_hover(vehicle, trim, effectiveness, gains=gains, position_ref=position_ref)
+    if linear_model is not None:
+        ctrl, _ = tune_attitude_bandwidth(ctrl, linear_model, delay=settling_time(vehicle))
+    return ctrl
+
+
+def settling_time(vehicle) -> float:
+    """Slowest stroke-actuator settling time constant ``1/(ζ ω_n)`` (s)."""
+    taus = [1.0 / (float(a.zeta) * float(a.omega_n)) for a in vehicle.actuators
+            if hasattr(a, "omega_n")]
+    return max(taus) if taus else 0.0

@@ -1,0 +1,183 @@
+"""RoboBee: preset, passive hinge, steady state, effectiveness, trim, open and closed loop."""
+
+import diffrax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+import flapjax
+from flapjax.analysis import steady_state
+from flapjax.control import cascaded
+from flapjax.dynamics import coupled
+from flapjax.dynamics.wings import wing_mass_properties
+from flapjax.vehicles import robobee
+from flapjax.vehicles.robobee.flight import tilt_deg
+
+from conftest import central_jacobian
+
+DEG = np.pi / 180.0
+QUAD = dict(n_samples=16, method="trapezoid")  # one compile shared by every check here
+
+
+@pytest.fixture(scope="module")
+def bee():
+    return flapjax.vehicle("robobee")
+
+
+def test_preset_carries_the_published_values(bee):
+    s = bee.surface
+    wm = wing_mass_properties(s.planform, s.mass)
+    # about the chord line through the hinge: the stroke axis when the chord is vertical
+    stroke_inertia = float(wm.inertia_g[0, 0]) * 1e12  # mg·mm²
+    assert abs(stroke_inertia - 51.0) < 1.0
+    np.testing.assert_allclose(float(s.planform.area), 54.4e-6, rtol=1e-12)
+    np.testing.assert_allclose(float(bee.mass), 80e-6)
+    assert bee.controls.names == ("phi0", "phi_p", "phi_r")
+    assert [a.coordinate for a in bee.actuators] == ["stroke", "pitch"]
+
+
+@pytest.mark.parametrize("override,words", [
+    (dict(frequency=0.0), "frequency must be positive"),
+    (dict(frequency=-120.0), "frequency must be positive"),
+    (dict(hinge_stiffness=0.0), "hinge_stiffness must be positive"),
+    (dict(hinge_stiffness=float("nan")), "hinge_stiffness must be positive"),
+    (dict(actuator_damping_ratio=-0.2), "actuator_damping_ratio"),
+    (dict(max_stroke_deg=95.0), "max_stroke_deg"),
+    (dict(wingspan=1.0), "unknown robobee parameter"),
+])
+def test_bad_parameters_are_named(override, words):
+    with pytest.raises(ValueError, match=words):
+        flapjax.vehicle("robobee", **override)
+
+
+def test_saturating_command_is_refused_with_the_stroke_it_would_need(bee):
+    """A command whose steady stroke exceeds the transmission's travel is outside the model."""
+    lim = float(bee.controls.limits[0, 1])
+    gain = float(bee.actuators[0].response(120.0)[0])
+    np.testing.assert_allclose(lim * gain, 75 * DEG, rtol=1e-12)
+    with pytest.raises(ValueError, match=r"phi0 = .* outside what the model can represent"):
+        flapjax.averaged_wrench(bee, [1.2 * lim, 0.0, 0.0])
+    u = [0.9 * lim, 0.0, 0.3]
+    assert float(robobee.stroke_peak(bee, u)) > 75 * DEG  # a combination past the travel is reported
+
+
+def test_hinge_natural_frequency_without_air_is_sqrt_k_over_i():
+    """No air, no damping, stroke held: the released hinge swings at exactly √(k_h / I_ψ)."""
+    v = flapjax.vehicle("robobee", rho=1e-300, hinge_damping=0.0)
+    u = jnp.array([0.0, 0.0, 0.0])
+    s = v.surface
+    i_psi = float(wing_mass_properties(s.planform, s.mass).inertia_g[1, 1])
+    omega = np.sqrt(1e-5 / i_psi)
+    psi0 = 0.1
+    z0 = jnp.array([0.0, 0.0, 0.0, 0.0, psi0, 0.0, psi0, 0.0])
+    ts = jnp.linspace(0.0, 10 * 2 * np.pi / omega, 201)
+    sol = diffrax.diffeqsolve(
+        diffrax.ODETerm(lambda t, z, a: coupled.tethered_rates(v, t, z, u)), diffrax.Dopri8(),
+        0.0, ts[-1], None, z0, saveat=diffrax.SaveAt(ts=ts),
+        stepsize_controller=diffrax.PIDController(rtol=1e-12, atol=1e-14), max_steps=20000)
+    psi = np.asarray(sol.ys)[:, [4, 6]]
+    np.testing.assert_allclose(psi, psi0 * np.cos(omega * np.asarray(ts))[:, None], atol=1e-8)
+    assert 1000 < omega < 3000  # rad/s: about twice the 120 Hz wingbeat
+
+
+def test_steady_stroke_is_the_filter_response_and_the_wing_pitches_passively(bee):
+    """Steady state at the nominal command: each stroke is |H| A sin(ωt + ∠H) exactly (a linear
+    filter), both wings alike; the hinge feathers the wing by tens of degrees."""
+    u = bee.controls.nominal
+    ss = flapjax.periodic_steady_state(bee, u)
+    phase = np.linspace(0.0, 1.0, 64, endpoint=False)
+    zs = np.asarray(steady_state.states_at(bee, ss.z0, u, phase))
+    gain, lag = (float(x) for x in bee.actuators[0].response(120.0))
+    want = gain * float(u[0]) * np.sin(2 * np.pi * phase + lag)
+    np.testing.assert_allclose(zs[:, 0], want, atol=1e-7)
+    np.testing.assert_allclose(zs[:, 2], zs[:, 0], atol=1e-12)
+    np.testing.assert_allclose(zs[:, 6], zs[:, 4], atol=1e-12)
+    pitch_amp = 0.5 * np.ptp(zs[:, 4]) / DEG
+    assert 20.0 < pitch_amp < 60.0, pitch_amp
+
+
+# --- through the periodic steady state: effectiveness, trim, linear model, flight --------------
+
+
+@pytest.fixture(scope="module")
+def trim(bee):
+    return flapjax.hover_trim(bee, **QUAD)
+
+
+@pytest.fixture(scope="module")
+def effectiveness(bee, trim):
+    return flapjax.control_effectiveness(bee, trim.u, **QUAD)
+
+
+@pytest.mark.slow
+def test_effectiveness_through_the_steady_state_matches_central_differences(bee, trim,
+                                                                           effectiveness):
+    u = np.asarray(trim.u)
+    fd = central_jacobian(lambda x: np.asarray(flapjax.averaged_wrench(bee, x, **QUAD)), u,
+                          [1e-5] * u.size)
+    row = np.abs(fd).max(axis=1, keepdims=True) + 1e-30
+    assert np.max(np.abs(effectiveness.matrix - fd) / row) < 1e-6
+    # structure: lift from φ₀, pitch moment from φ_p, roll moment (and side force) from φ_r
+    m = np.asarray(effectiveness.matrix) / row
+    assert m[2, 0] > 0.99 and abs(m[4, 1]) > 0.99 and abs(m[3, 2]) > 0.99
+    assert np.all(np.abs(m[[2, 4, 3], [1, 2, 1]]) < 1e-9)
+
+
+@pytest.mark.slow
+def test_hover_trim_balances_weight_with_zero_pitch_and_roll_inputs(bee, trim):
+    assert trim.converged
+    assert np.max(np.abs(trim.scaled_residual)) <= 1e-9
+    w = np.asarray(flapjax.averaged_wrench(bee, trim.u, **QUAD))
+    np.testing.assert_allclose(w[2], float(bee.weight), rtol=1e-9)
+    assert abs(float(trim.u[1])) < 1e-10 and abs(float(trim.u[2])) < 1e-10  # symmetry
+    assert 10 * DEG < float(trim.u[0]) < float(bee.controls.limits[0, 1])
+
+
+@pytest.mark.slow
+def test_open_loop_leaves_hover_and_the_cascaded_controller_holds_it(bee, trim, effectiveness):
+    """From rest in hover at the trim (wings on their steady state): open loop tilts past 30° or
+    drifts past 5 cm within 0.5 s; the cascaded controller holds 1 cm and 5° for 2 s."""
+    ol = flapjax.simulate(bee, None, 0.5, u=trim.u)
+    drift = np.linalg.norm(ol.position_w, axis=1)
+    assert tilt_deg(ol).max() > 30.0 or drift.max() > 0.05
+    ctrl = robobee.cascaded_controller(bee, trim, effectiveness=effectiveness)
+    cl = flapjax.simulate(bee, None, 2.0, controller=ctrl)
+    assert cl.converged and cl.t[-1] == pytest.approx(2.0)
+    assert np.linalg.norm(cl.position_w, axis=1).max() < 0.01
+    assert tilt_deg(cl).max() < 5.0
+    lim = np.asarray(bee.controls.limits)
+    assert np.all((cl.u > lim[:, 0]) & (cl.u < lim[:, 1]))
+
+
+@pytest.mark.slow
+def test_gains_are_tuned_on_the_sampled_linear_model(bee, trim, effectiveness):
+    """The averaged model is open-loop unstable (oscillatory pitch and roll); with the default
+    gains the loop sampled once per wingbeat is stable, and they are the tuning's choice."""
+    lin = flapjax.linearize(bee, trim)
+    assert max(np.linalg.eigvals(lin.A).real) > 1.0  # 1/s
+    ctrl = robobee.cascaded_controller(bee, trim, effectiveness=effectiveness)
+    delay = robobee.controller.settling_time(bee)
+    radius = np.max(np.abs(cascaded.sampled_closed_loop(ctrl, lin, delay)))
+    assert radius < 0.98
+    tuned, best = cascaded.tune_attitude_bandwidth(ctrl, lin, delay=delay)
+    assert tuned.gains.attitude_bandwidth == ctrl.gains.attitude_bandwidth
+    assert best == pytest.approx(radius)
+    lqr = flapjax.lqr_controller(bee, trim)
+    assert lqr.K.shape == (3, 12)
+
+
+@pytest.mark.slow
+def test_forced_response_follows_the_actuator_filter(bee):
+    """Bode sweep by vmap: the steady stroke's first harmonic is |H(f)| A at every drive
+    frequency; the passive pitch responds with it."""
+    from flapjax.vehicles.robobee.response import forced_response
+
+    freqs = np.array([60.0, 120.0, 180.0])
+    r = forced_response(bee, freqs)
+    gain = np.array([float(bee.actuators[0].response(f)[0]) for f in freqs])
+    np.testing.assert_allclose(r["stroke_amplitude"], gain * float(bee.controls.nominal[0]),
+                               rtol=1e-7)
+    assert np.all(r["residual"] < 1e-9)
+    assert np.all(r["pitch_amplitude"] > 1 * DEG)
+    with pytest.raises(ValueError, match="positive Hz"):
+        forced_response(bee, [0.0, 100.0])
