@@ -7,13 +7,20 @@ Data flow (every stage a pure function of explicit inputs)::
      array, SI)    per wing         summed per wing          in body frame B    jacfwd, sweep
 
 Importing flapjax enables JAX's float64 mode (``jax_enable_x64``): every
-result is computed in double precision.  Conventions (frames, signs, units)
+result is computed in double precision.  With ``FLAPJAX_CACHE_DIR`` set, it
+also keeps compiled programs there (JAX's persistent compilation cache), so a
+second process — a notebook, a script, the command line — reuses them.  Conventions (frames, signs, units)
 are stated once, in :mod:`flapjax.frames`.
 """
+
+import os
 
 import jax
 
 jax.config.update("jax_enable_x64", True)
+if os.environ.get("FLAPJAX_CACHE_DIR"):  # keep compiled code between processes (CI, notebooks)
+    jax.config.update("jax_compilation_cache_dir", os.environ["FLAPJAX_CACHE_DIR"])
+    jax.config.update("jax_persistent_cache_min_compile_time_secs", 1.0)
 
 from flapjax import actuators, vehicles  # noqa: E402
 from flapjax.aero.wrench import wrench  # noqa: E402

@@ -1,6 +1,9 @@
 """RoboBee: preset, passive hinge, steady state, effectiveness, trim, open and closed loop."""
 
+import dataclasses
+
 import diffrax
+import equinox as eqx
 import jax.numpy as jnp
 import numpy as np
 import pytest
@@ -76,8 +79,31 @@ def test_hinge_natural_frequency_without_air_is_sqrt_k_over_i():
         0.0, ts[-1], None, z0, saveat=diffrax.SaveAt(ts=ts),
         stepsize_controller=diffrax.PIDController(rtol=1e-12, atol=1e-14), max_steps=20000)
     psi = np.asarray(sol.ys)[:, [4, 6]]
-    np.testing.assert_allclose(psi, psi0 * np.cos(omega * np.asarray(ts))[:, None], atol=1e-8)
+    want = psi0 * np.cos(omega * np.asarray(ts))
+    np.testing.assert_allclose(psi, np.stack([want, want], axis=1), atol=1e-8)
     assert 1000 < omega < 3000  # rad/s: about twice the 120 Hz wingbeat
+
+
+def test_hinge_rows_decouple_exactly_with_added_mass(bee):
+    """Body held: each pitch hinge's acceleration from one evaluation (slope e·J e plus the
+    added-mass inertia) equals the coupled affine solve of every hinge row; added mass matters."""
+    u = bee.controls.nominal
+    z = jnp.array([0.3, 400.0, 0.25, 380.0, -0.4, 50.0, -0.35, 60.0])
+    t, zero = 1.3e-3, jnp.zeros(3)
+    slots, qdd = coupled.tethered_accelerations(bee, t, z, u)
+    idx = coupled.inertial_slots(slots)
+
+    def rows(x):
+        q = coupled.with_slots(coupled.kinematic_accelerations(t, slots), idx, x)
+        return coupled.slot_rows(bee, t, u, slots, q, coupled.member_motions(bee, t, u, slots, q),
+                                 zero, zero, zero, zero, zero)
+
+    solved = np.asarray(coupled.solve_affine(rows, len(idx)))
+    np.testing.assert_allclose([float(qdd[j]) for j in idx], solved, rtol=1e-10)
+    no_am = dataclasses.replace(bee.surface.aero, added_mass=False)
+    light = bee.replace(surfaces=(eqx.tree_at(lambda s: s.aero, bee.surface, no_am),))
+    _, q_light = coupled.tethered_accelerations(light, t, z, u)
+    assert abs(float(q_light[idx[0]]) - solved[0]) > 1e-3 * abs(solved[0])
 
 
 def test_steady_stroke_is_the_filter_response_and_the_wing_pitches_passively(bee):
@@ -115,7 +141,10 @@ def test_effectiveness_through_the_steady_state_matches_central_differences(bee,
     u = np.asarray(trim.u)
     fd = central_jacobian(lambda x: np.asarray(flapjax.averaged_wrench(bee, x, **QUAD)), u,
                           [1e-5] * u.size)
-    row = np.abs(fd).max(axis=1, keepdims=True) + 1e-30
+    # row-relative; a row zero by symmetry (Mz) against 1e-3 of its physical scale
+    # (weight, or weight × wing length, per rad), far below every other row
+    scale = float(bee.weight) * np.array([1, 1, 1] + [float(bee.reference_length)] * 3)
+    row = np.maximum(np.abs(fd).max(axis=1), 1e-3 * scale)[:, None]
     assert np.max(np.abs(effectiveness.matrix - fd) / row) < 1e-6
     # structure: lift from φ₀, pitch moment from φ_p, roll moment (and side force) from φ_r
     m = np.asarray(effectiveness.matrix) / row

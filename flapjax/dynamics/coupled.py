@@ -117,8 +117,25 @@ def hinge_axis_b(surface, motion, angles, index):
     return surface.R_bs @ motion.R_sg @ relative_omega_g(angles, unit)
 
 
+def added_mass_inertia(surface, index):
+    """Added-mass inertia (kg·m²) of the pitch coordinate: ``(π/4) ρ Σ c² Δr x_h²``.
+
+    The added-mass force of :mod:`flapjax.aero.blade_element` acts at the half
+    chord, ``x_h = (x̂₀ − ½) c`` from the pitch axis, and its normal acceleration
+    holds ``α̈ x_h``: the pitch row's coefficient of ``α̈`` gains this term (zero
+    for the other coordinates, whose accelerations the force does not see
+    directly, or without added mass).
+    """
+    if not surface.aero.added_mass or index != 2:
+        return 0.0
+    wing = surface.planform
+    x_h = (wing.pitch_axis - 0.5) * wing.chord
+    return 0.25 * jnp.pi * surface.aero.rho * jnp.sum(wing.chord**2 * wing.width * x_h**2)
+
+
 def hinge_equation(surface, motion, angles, index, v, w, dv, dw, g_b):
-    """``(G, e·J_H e)`` of the module docstring for one member (first-member world)."""
+    """``(G, e·J_H e + added-mass inertia)`` of the module docstring for one member
+    (first-member world): ``G`` is affine in the coordinate's own acceleration with that slope."""
     wm = wing_mass_properties(surface.planform, surface.mass)
     R = surface.R_bs @ motion.R_sg
     e = hinge_axis_b(surface, motion, angles, index)
@@ -130,7 +147,7 @@ def hinge_equation(surface, motion, angles, index, v, w, dv, dw, g_b):
     a_h = dv + jnp.cross(w, v) + jnp.cross(dw, h) + jnp.cross(w, jnp.cross(w, h))
     m_aero = surface.R_bs @ stroke_wrench(surface, motion, v, w)[3:]
     g = J @ aw + jnp.cross(ww, J @ ww) + jnp.cross(s, a_h) - m_aero - jnp.cross(s, g_b)
-    return e @ g, e @ J @ e
+    return e @ g, e @ J @ e + added_mass_inertia(surface, index)
 
 
 def slot_rows(vehicle, t, u, slots, qdd, motions, v, w, dv, dw, g_b):
@@ -183,19 +200,21 @@ def slot_rates(t, slots, qdd):
 
 
 def _one_per_member(vehicle, slots) -> bool:
-    """One inertial coordinate per member and no added mass: each row decouples (see below)."""
+    """One inertial coordinate per member, and added mass (if on) only on pitch coordinates,
+    whose slope :func:`hinge_equation` includes: each row then decouples (see below)."""
     seen = [(a.surface, m) for a, m, _, _ in slots if a.inertial]
     return len(seen) == len(set(seen)) and not any(
-        vehicle.surfaces[a.surface].aero.added_mass for a, _, _, _ in slots if a.inertial)
+        vehicle.surfaces[a.surface].aero.added_mass and a.index != 2
+        for a, _, _, _ in slots if a.inertial)
 
 
 def tethered_accelerations(vehicle, t, z, u, v_b=None, w_b=None):
     """``(slots, q̈ per slot)`` with the body in steady motion (default at rest), no gravity.
 
     With the body held, members do not interact; with one inertial coordinate
-    per member and no added mass each ``q̈`` follows from one evaluation of its
-    load at ``q̈ = 0``; otherwise (added mass makes the air load depend on the
-    coordinate's own acceleration) the affine system is solved.
+    per member each ``q̈`` follows from one evaluation of its load at ``q̈ = 0``
+    (the row's slope, added mass of a pitch coordinate included, is known:
+    :func:`hinge_equation`); otherwise the affine system is solved.
     """
     v = jnp.zeros(3) if v_b is None else v_b
     w = jnp.zeros(3) if w_b is None else w_b
