@@ -9,63 +9,80 @@ Data flow (every stage a pure function of explicit inputs)::
 Importing flapjax enables JAX's float64 mode (``jax_enable_x64``): every
 result is computed in double precision.  Conventions (frames, signs, units)
 are stated once, in :mod:`flapjax.frames`.
+
+The public names below are loaded on first use (PEP 562 ``__getattr__``), so
+``import flapjax`` and the command line's ``--help`` do not import JAX; x64 is
+switched on through ``JAX_ENABLE_X64`` before JAX loads (or through its config
+if JAX is already imported).
 """
 
-import jax
+import importlib
+import os
+import sys
+import types
 
-jax.config.update("jax_enable_x64", True)
 
-from flapjax import actuators, vehicles  # noqa: E402
-from flapjax.aero.wrench import wrench  # noqa: E402
-from flapjax.analysis.averaging import averaged_wrench, cycle_average, quadrature  # noqa: E402
-from flapjax.analysis.effectiveness import Effectiveness, control_effectiveness  # noqa: E402
-from flapjax.analysis.linearize import LinearModel, linearize, lqr, modes  # noqa: E402
-from flapjax.analysis.optimize import optimize_kinematics  # noqa: E402
-from flapjax.analysis.periodic import (  # noqa: E402
-    compare_averaging,
-    periodic_orbit,
-    periodic_steady_state,
-)
-from flapjax.analysis.stability import stability_derivatives  # noqa: E402
-from flapjax.analysis.sweep import sweep, sweep_batch  # noqa: E402
-from flapjax.analysis.trim import TrimError, TrimResult, hover_trim  # noqa: E402
-from flapjax.simulate import Trajectory, simulate  # noqa: E402
-from flapjax.status import ConvergenceError, IntegrationError, ShootingError, Status  # noqa: E402
-from flapjax.vehicle import AbstractThruster, Surface, Vehicle  # noqa: E402
-from flapjax.vehicles import get as vehicle  # noqa: E402
+def _enable_x64() -> None:
+    if "jax" in sys.modules:
+        sys.modules["jax"].config.update("jax_enable_x64", True)
+    else:
+        os.environ["JAX_ENABLE_X64"] = "1"
 
-__all__ = [
-    "AbstractThruster",
-    "ConvergenceError",
-    "Effectiveness",
-    "IntegrationError",
-    "LinearModel",
-    "ShootingError",
-    "Status",
-    "TrimError",
-    "TrimResult",
-    "Trajectory",
-    "Surface",
-    "Vehicle",
-    "averaged_wrench",
-    "compare_averaging",
-    "control_effectiveness",
-    "cycle_average",
-    "hover_trim",
-    "linearize",
-    "lqr",
-    "modes",
-    "periodic_orbit",
-    "periodic_steady_state",
-    "optimize_kinematics",
-    "quadrature",
-    "simulate",
-    "stability_derivatives",
-    "sweep",
-    "sweep_batch",
-    "vehicle",
-    "vehicles",
-    "actuators",
-    "wrench",
-]
+
+_enable_x64()
+
+#: public name → the module that defines it (``None``: the name is that module)
+_PUBLIC = {
+    "actuators": ("flapjax.actuators", None),
+    "vehicles": ("flapjax.vehicles", None),
+    "wrench": ("flapjax.aero.wrench", "wrench"),
+    **{n: ("flapjax.analysis.averaging", n)
+       for n in ("averaged_wrench", "cycle_average", "quadrature")},
+    **{n: ("flapjax.analysis.effectiveness", n) for n in ("Effectiveness", "control_effectiveness")},
+    **{n: ("flapjax.analysis.linearize", n) for n in ("LinearModel", "linearize", "lqr", "modes")},
+    "optimize_kinematics": ("flapjax.analysis.optimize", "optimize_kinematics"),
+    **{n: ("flapjax.analysis.periodic", n)
+       for n in ("compare_averaging", "periodic_orbit", "periodic_steady_state")},
+    "stability_derivatives": ("flapjax.analysis.stability", "stability_derivatives"),
+    **{n: ("flapjax.analysis.sweep", n) for n in ("sweep", "sweep_batch")},
+    **{n: ("flapjax.analysis.trim", n) for n in ("TrimError", "TrimResult", "hover_trim")},
+    **{n: ("flapjax.simulate", n) for n in ("Trajectory", "simulate")},
+    **{n: ("flapjax.status", n)
+       for n in ("ConvergenceError", "IntegrationError", "ShootingError", "Status")},
+    **{n: ("flapjax.vehicle", n) for n in ("AbstractThruster", "Surface", "Vehicle")},
+    "vehicle": ("flapjax.vehicles", "get"),
+}
+
+__all__ = sorted(_PUBLIC)
 __version__ = "0.1.0"
+
+
+class _Package(types.ModuleType):
+    """``flapjax.vehicle`` stays the preset builder when the submodule ``flapjax/vehicle.py`` loads.
+
+    (Eager imports used to rebind the name after the submodule; loading lazily,
+    the import system would otherwise set the attribute to the module.)
+    """
+
+    def __setattr__(self, name, value):
+        if name == "vehicle" and isinstance(value, types.ModuleType):
+            return
+        super().__setattr__(name, value)
+
+
+sys.modules[__name__].__class__ = _Package
+
+
+def __getattr__(name):
+    try:
+        module, attr = _PUBLIC[name]
+    except KeyError:
+        raise AttributeError(f"module 'flapjax' has no attribute {name!r}") from None
+    value = importlib.import_module(module)
+    value = value if attr is None else getattr(value, attr)
+    globals()[name] = value
+    return value
+
+
+def __dir__():
+    return sorted(set(globals()) | set(_PUBLIC))

@@ -66,3 +66,44 @@ def test_report_writes_every_artifact(capsys, tmp_path):
     assert not list(out_dir.glob(".*"))  # no temporary files left behind
     csv = (out_dir / "effectiveness.csv").read_text().splitlines()
     assert csv[0].startswith("output,unit,phi_amp [rad]") and len(csv) == 7
+
+
+_STARTUP = """
+import json, sys, time
+t = time.perf_counter()
+from flapjax.cli import main
+try:
+    main({argv!r})
+except SystemExit:
+    pass
+print(json.dumps({{"jax": "jax" in sys.modules, "matplotlib": "matplotlib" in sys.modules,
+                  "seconds": time.perf_counter() - t}}))
+"""
+
+
+@pytest.mark.parametrize("argv", [["--help"], ["vehicles"], ["vehicles", "--json"]])
+def test_help_and_vehicles_do_not_import_jax(argv):
+    import os
+    import subprocess
+    import sys
+
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(sys.path)}
+    proc = subprocess.run([sys.executable, "-c", _STARTUP.format(argv=argv)], env=env,
+                          capture_output=True, text=True, check=True)
+    doc = json.loads(proc.stdout.strip().splitlines()[-1])
+    print(f"flapjax {' '.join(argv)}: {doc['seconds']:.3f} s in process")  # reported, not asserted
+    assert not doc["jax"] and not doc["matplotlib"], doc
+
+
+def test_import_flapjax_is_lazy_and_turns_on_x64():
+    import os
+    import subprocess
+    import sys
+
+    src = ("import sys, flapjax; assert 'jax' not in sys.modules; flapjax.hover_trim; "
+           "import jax.numpy as jnp; print(jnp.ones(1).dtype)")
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(sys.path)}
+    env.pop("JAX_ENABLE_X64", None)
+    proc = subprocess.run([sys.executable, "-c", src], env=env, capture_output=True, text=True,
+                          check=True)
+    assert proc.stdout.strip() == "float64"

@@ -18,17 +18,25 @@ COMMAND_MODULES = ("flapjax.cli.core", "flapjax.cli.analysis", "flapjax.cli.pres
 
 
 def _enable_compilation_cache() -> None:
-    import jax
+    """JAX's persistent compilation cache in ``$FLAPJAX_CACHE_DIR`` (or ~/.cache/flapjax/xla).
 
+    Set through JAX's environment variables, read when JAX is first imported,
+    so that commands which never need JAX do not load it; through its config
+    where JAX is already loaded (``main`` called from Python).
+    """
     cache = os.environ.get(
         "FLAPJAX_CACHE_DIR", os.path.join(os.path.expanduser("~"), ".cache", "flapjax", "xla")
     )
     try:
         os.makedirs(cache, exist_ok=True)
-        jax.config.update("jax_compilation_cache_dir", cache)
-        jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.0)
     except OSError:
-        pass
+        return
+    if "jax" in sys.modules:
+        sys.modules["jax"].config.update("jax_compilation_cache_dir", cache)
+        sys.modules["jax"].config.update("jax_persistent_cache_min_compile_time_secs", 0.0)
+    else:
+        os.environ.setdefault("JAX_COMPILATION_CACHE_DIR", cache)
+        os.environ.setdefault("JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS", "0")
 
 
 def build_parser() -> argparse.ArgumentParser:

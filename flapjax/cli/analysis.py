@@ -2,7 +2,8 @@
 
 Tables in degrees, mN and mN·mm; ``--json`` prints SI documents.  A trim that
 fails prints its diagnosis (largest residual, inputs at their bounds) and
-exits with status 1.
+exits with status 1.  The analysis modules are imported inside the commands
+(``flapjax --help`` does not load JAX).
 """
 
 from __future__ import annotations
@@ -13,12 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from flapjax import report as rp
-from flapjax.analysis.linearize import linearize
-from flapjax.analysis.stability import stability_derivatives
-from flapjax.analysis.trim import failure_message, hover_trim
 from flapjax.cli.common import add_vehicle_arg, load_vehicle
-from flapjax.controls import display_unit
 
 
 def _add_trim_args(p):
@@ -44,6 +40,8 @@ def register(sub):
 
 
 def _trim(args, v):
+    from flapjax.analysis.trim import hover_trim
+
     if args.mass_g is not None:
         if not (np.isfinite(args.mass_g) and args.mass_g > 0):
             raise ValueError(f"--mass-g must be positive, got {args.mass_g}")
@@ -54,6 +52,8 @@ def _trim(args, v):
 
 
 def _fail(args, v, r, command):
+    from flapjax.analysis.trim import failure_message
+
     msg = failure_message(r, v)
     if args.json:
         print(json.dumps({**r.to_dict(), "error": msg}, indent=2))
@@ -63,6 +63,9 @@ def _fail(args, v, r, command):
 
 def trim_text(v, r) -> str:
     """Human tables of a trim: free values, residual, world-frame force beside weight."""
+    from flapjax import report as rp
+    from flapjax.controls import display_unit
+
     rows = []
     for name, x, rng in zip(r.free, np.asarray(r.x), np.asarray(r.outside_range), strict=True):
         if name in ("pitch", "roll"):
@@ -98,6 +101,9 @@ def cmd_trim(args):
 
 
 def _linear_docs(v, r):
+    from flapjax.analysis.linearize import linearize
+    from flapjax.analysis.stability import stability_derivatives
+
     model = linearize(v, r)
     md = model.modes()
     sd = stability_derivatives(v, r)
@@ -105,6 +111,8 @@ def _linear_docs(v, r):
 
 
 def cmd_linearize(args):
+    from flapjax import report as rp
+
     v, r = _trim(args, load_vehicle(args))
     if not bool(r.converged):
         return _fail(args, v, r, "linearize")
@@ -132,6 +140,8 @@ def cmd_linearize(args):
 
 def eigenvalue_figure(md, title=""):
     """Eigenvalues in the complex plane, longitudinal and lateral marked apart."""
+    from flapjax import report as rp
+
     plt = rp._plt()
     fig, ax = plt.subplots(figsize=(6.0, 4.5))
     for group, marker in (("longitudinal", "o"), ("lateral", "s")):
@@ -154,6 +164,9 @@ def report_trim_section(vehicle, out_dir, n_samples):
 
     Returns ``(summary, files, text)``; raises ``TrimError`` if the trim fails.
     """
+    from flapjax import report as rp
+    from flapjax.analysis.trim import hover_trim
+
     out_dir = Path(out_dir)
     r = hover_trim(vehicle, n_samples=n_samples)
     model, md, sd = _linear_docs(vehicle, r)

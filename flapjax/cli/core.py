@@ -1,4 +1,8 @@
-"""Core commands: ``vehicles``, ``effectiveness``, ``sweep``, ``report``."""
+"""Core commands: ``vehicles``, ``effectiveness``, ``sweep``, ``report``.
+
+The analysis modules (and JAX with them) are imported inside the commands
+that use them, so that ``flapjax --help`` and ``flapjax vehicles`` start fast.
+"""
 
 from __future__ import annotations
 
@@ -7,13 +11,8 @@ from pathlib import Path
 
 import numpy as np
 
-from flapjax import report as rp
-from flapjax.analysis.effectiveness import control_effectiveness
-from flapjax.analysis.sweep import default_values, one_at_a_time, sweep, sweep_batch
-from flapjax.analysis.trim import TrimError
-from flapjax.cli.analysis import report_trim_section
 from flapjax.cli.common import add_vehicle_arg, load_vehicle, progress_bar
-from flapjax.controls import display_unit
+from flapjax.text import table
 from flapjax.vehicles import registry
 
 
@@ -45,11 +44,14 @@ def cmd_vehicles(args):
     if args.json:
         print(json.dumps({"vehicles": [{"name": n, "title": t} for n, t in rows]}, indent=2))
     else:
-        print(rp.table(["vehicle", "description"], rows))
+        print(table(["vehicle", "description"], rows))
     return 0
 
 
 def cmd_effectiveness(args):
+    from flapjax import report as rp
+    from flapjax.analysis.effectiveness import control_effectiveness
+
     v = load_vehicle(args)
     eff = control_effectiveness(v, n_samples=args.samples)
     if args.json:
@@ -64,6 +66,9 @@ def cmd_effectiveness(args):
 
 
 def _sweep_values(v, name, values_display):
+    from flapjax.analysis.sweep import default_values
+    from flapjax.controls import display_unit
+
     j = v.controls.index(name)
     if values_display is None:
         return default_values(v, name)
@@ -72,6 +77,9 @@ def _sweep_values(v, name, values_display):
 
 
 def cmd_sweep(args):
+    from flapjax import report as rp
+    from flapjax.analysis.sweep import sweep
+
     v = load_vehicle(args)
     name = args.input
     j = v.controls.index(name)
@@ -104,6 +112,12 @@ def lift_and_weight(v, wrench_b) -> dict:
 
 
 def cmd_report(args):
+    from flapjax import report as rp
+    from flapjax.analysis.effectiveness import control_effectiveness
+    from flapjax.analysis.sweep import default_values, one_at_a_time, sweep_batch
+    from flapjax.analysis.trim import TrimError
+    from flapjax.cli.analysis import report_trim_section
+
     v = load_vehicle(args)
     out = args.out
     eff = control_effectiveness(v, n_samples=args.samples)
@@ -148,7 +162,7 @@ def cmd_report(args):
     print(f"control effectiveness at nominal controls, wrench about the CoM in {v.body_axes}:")
     print(rp.effectiveness_table(eff))
     print()
-    print(rp.table(
+    print(table(
         ["quantity", "value", "unit"],
         [("nominal lift (vertical force at the hover attitude)", lw["lift_N"] * 1e3, "mN"),
          ("weight", lw["weight_N"] * 1e3, "mN"),

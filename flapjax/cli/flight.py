@@ -14,12 +14,8 @@ import json
 
 import numpy as np
 
-from flapjax import report as rp
-from flapjax.analysis.periodic import ShootingError, compare_averaging, periodic_orbit
-from flapjax.analysis.trim import TrimError, hover_trim
 from flapjax.cli import presets
 from flapjax.cli.common import add_vehicle_arg, load_vehicle, progress_bar
-from flapjax.simulate import IntegrationError, as_model, lqr_controller, simulate, trim_state_vector
 
 
 def register(sub):
@@ -41,9 +37,11 @@ def register(sub):
 
 
 def _errors_as_value_errors(fn):
+    from flapjax.status import ConvergenceError
+
     try:
         return fn()
-    except (IntegrationError, ShootingError, TrimError) as err:
+    except ConvergenceError as err:
         raise ValueError(str(err)) from None
 
 
@@ -57,6 +55,11 @@ def cmd_simulate(args):
         raise ValueError("--controller ndi is the samara's; flappers take none or lqr")
     if not (np.isfinite(args.duration) and args.duration > 0):
         raise ValueError(f"--duration must be positive, got {args.duration}")
+    from flapjax import report as rp
+    from flapjax.analysis.periodic import periodic_orbit
+    from flapjax.analysis.trim import hover_trim
+    from flapjax.simulate import as_model, lqr_controller, simulate, trim_state_vector
+
     v = load_vehicle(args)
     wi = not args.no_wing_inertia
 
@@ -98,6 +101,8 @@ def cmd_simulate(args):
 
 
 def _figure(tr, name):
+    from flapjax import report as rp
+
     plt = rp._plt()
     fig, axes = plt.subplots(2, 1, figsize=(7, 5), sharex=True)
     for k, lab in enumerate("xyz"):
@@ -114,6 +119,9 @@ def _figure(tr, name):
 
 
 def cmd_floquet(args):
+    from flapjax.analysis.periodic import compare_averaging
+    from flapjax.analysis.trim import hover_trim
+
     v = load_vehicle(args)
     cmp = _errors_as_value_errors(lambda: compare_averaging(
         v, hover_trim(v, n_samples=args.samples)))

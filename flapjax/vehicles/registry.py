@@ -11,6 +11,7 @@ preset adds (:attr:`Preset.cli`).
 from __future__ import annotations
 
 import dataclasses
+import importlib
 from collections.abc import Callable, Mapping
 
 
@@ -18,7 +19,10 @@ from collections.abc import Callable, Mapping
 class Preset:
     """A named vehicle preset.
 
-    ``builder(**overrides)`` returns the :class:`~flapjax.vehicle.Vehicle`;
+    ``builder(**overrides)`` returns the :class:`~flapjax.vehicle.Vehicle`; it
+    may also be given as ``"package.module:function"``, imported on the first
+    :meth:`build`, so that registering a preset (and listing the presets with
+    ``flapjax vehicles``) costs no import of JAX or of the preset's modules;
     ``title`` is the one-line description ``flapjax vehicles`` lists;
     ``sections`` the report/CLI sections that apply (as the built vehicle's
     ``info.sections``); ``reference``: a published operating point, input name
@@ -31,14 +35,24 @@ class Preset:
     """
 
     name: str
-    builder: Callable[..., object]
+    builder: Callable[..., object] | str
     title: str
     sections: tuple[str, ...] = ()
     reference: Mapping[str, float] | None = None
     cli: str | None = None
 
     def build(self, **overrides):
-        return self.builder(**overrides)
+        return resolve(self.builder)(**overrides)
+
+
+def resolve(target):
+    """``target`` itself if callable, else the object a ``"module:attribute"`` string names."""
+    if callable(target):
+        return target
+    module, sep, attr = str(target).partition(":")
+    if not sep or not module or not attr:
+        raise ValueError(f"a builder is a callable or 'module:function', got {target!r}")
+    return getattr(importlib.import_module(module), attr)
 
 
 _PRESETS: dict[str, Preset] = {}
@@ -48,6 +62,9 @@ def register(preset: Preset) -> Preset:
     """Add ``preset`` under its name (a second registration of a name replaces the first)."""
     if not isinstance(preset, Preset):
         raise TypeError(f"register takes a Preset, got {type(preset).__name__}")
+    if not callable(preset.builder) and ":" not in str(preset.builder):
+        raise ValueError(f"preset {preset.name!r}: builder must be a callable or "
+                         f"'module:function', got {preset.builder!r}")
     if not preset.name or not isinstance(preset.name, str):
         raise ValueError(f"a preset needs a non-empty name, got {preset.name!r}")
     _PRESETS[preset.name] = preset

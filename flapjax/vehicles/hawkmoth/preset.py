@@ -57,6 +57,7 @@ from flapjax.geometry.planform import beta_planform
 from flapjax.kinematics.harmonic import HarmonicKinematics
 from flapjax.metadata import VehicleInfo
 from flapjax.vehicle import Surface, Vehicle, as_array
+from flapjax.vehicles.hawkmoth import SECTIONS, TITLE
 
 DEG = np.pi / 180.0
 
@@ -86,8 +87,6 @@ _RANGE_DEG = dict(phi_amp=(30.0, 80.0), alpha_amp=(20.0, 70.0))
 _LIMITS_DEG = dict(phi_amp=(-180.0, 180.0), alpha_amp=(-90.0, 90.0))
 BODY_AXES = "body axes parallel to the stroke plane (x forward, y left, z along its normal)"
 TRIM_FREE = ("phi_amp", "phi0", "alpha0")  # hover-trim inputs (flapjax.analysis.trim)
-TITLE = __doc__.splitlines()[0]
-SECTIONS = ("effectiveness", "sweep", "trim", "linearize", "simulate", "floquet")
 INFO = VehicleInfo(title=TITLE, body_axes=BODY_AXES, trim_inputs=TRIM_FREE, sections=SECTIONS)
 
 

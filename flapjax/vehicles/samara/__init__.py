@@ -17,104 +17,62 @@ Modules, lowest first (each imports only those before it):
 * :mod:`~flapjax.vehicles.samara.cli` — the preset's command-line section
   (loaded by the command line only).
 
-The public names of all but the last are re-exported here, so
+The public names of all but the last are re-exported here, loaded on first
+use (so registering the preset imports neither JAX nor these modules), and
 ``from flapjax.vehicles import samara; samara.flight_parameters()`` works.
 """
 
 from __future__ import annotations
 
+import importlib
+
 from flapjax.vehicles.registry import Preset, register
-from flapjax.vehicles.samara.closed_loop import (
-    averaged_closed_loop_eigenvalues,
-    floquet_exponents,
-    lateral_step,
-    reduced_lateral_step,
-    simulate_doc,
-    step_figure,
-    step_metrics,
-    tilt,
-)
-from flapjax.vehicles.samara.controller import (
-    ALTITUDE_POLE,
-    CONTROL_DT,
-    LATERAL_POLE,
-    OUTPUT_HEIGHT,
-    ControllerMemory,
-    NDIGains,
-    altitude_thrust,
-    averaged_plant,
-    design_matrices,
-    design_plant,
-    inclination,
-    lateral_force,
-    output_matrix,
-    transmission_zeros,
-)
-from flapjax.vehicles.samara.dynamics import (
-    FlightParameters,
-    body_forces,
-    flight_parameters,
-    full_linearisation,
-    hover_state,
-    vector_field,
-)
-from flapjax.vehicles.samara.preset import (
-    DEFAULTS,
-    PUBLISHED,
-    REFERENCE,
-    SECTIONS,
-    TITLE,
-    TRIM_EQUATIONS,
-    TRIM_FREE,
-    TipPropellers,
-    component_model,
-    planform,
-    spinning_inertia,
-    vehicle,
-)
-from flapjax.vehicles.samara.reduced import (
-    I_CROSS,
-    REDUCED_FIELDS,
-    ReducedModel,
-    passive_stability,
-    reduced_linear_model,
-    routh_hurwitz_terms,
-)
-from flapjax.vehicles.samara.rotor import (
-    N_SAMPLES,
-    RotorDerivatives,
-    bemt_figures_of_merit,
-    closed_form_hover,
-    figures_of_merit,
-    hover_controls,
-    hover_spin_rate,
-    induced_velocity,
-    rotor_coefficients,
-    rotor_derivatives,
-    rotor_wrench,
-)
-from flapjax.vehicles.samara.stability import (
-    default_maps,
-    stability_doc,
-    stability_figure,
-    stability_map,
-)
 
-PRESET = register(Preset(name="samara", builder=vehicle, title=TITLE, sections=SECTIONS,
-                         reference=REFERENCE, cli="flapjax.vehicles.samara.cli"))
+TITLE = "Samara-inspired revolving-wing drone (Bai et al., Sci. Robot. 7, eabg5913, 2022)."
+SECTIONS = ("effectiveness", "sweep", "trim", "linearize", "stability", "simulate")
+REFERENCE = {"spin_rate": 18.8}  # the published hover spin rate (rad/s), preset.PUBLISHED
 
-__all__ = [
-    "ALTITUDE_POLE", "CONTROL_DT", "DEFAULTS", "I_CROSS", "LATERAL_POLE", "N_SAMPLES",
-    "OUTPUT_HEIGHT", "PRESET", "PUBLISHED", "REDUCED_FIELDS", "REFERENCE", "SECTIONS", "TITLE",
-    "TRIM_EQUATIONS", "TRIM_FREE", "ControllerMemory", "FlightParameters", "NDIGains",
-    "ReducedModel", "RotorDerivatives", "TipPropellers", "altitude_thrust",
-    "averaged_closed_loop_eigenvalues", "averaged_plant", "bemt_figures_of_merit", "body_forces",
-    "closed_form_hover", "component_model", "default_maps", "design_matrices", "design_plant",
-    "figures_of_merit", "flight_parameters", "floquet_exponents", "full_linearisation",
-    "hover_controls", "hover_spin_rate", "hover_state", "inclination", "induced_velocity",
-    "lateral_force", "lateral_step", "output_matrix", "passive_stability", "planform",
-    "reduced_lateral_step", "reduced_linear_model", "rotor_coefficients", "rotor_derivatives",
-    "rotor_wrench", "routh_hurwitz_terms", "simulate_doc", "spinning_inertia", "stability_doc",
-    "stability_figure", "stability_map", "step_figure", "step_metrics", "tilt",
-    "transmission_zeros", "vector_field", "vehicle",
-]
+PRESET = register(Preset(name="samara", builder="flapjax.vehicles.samara.preset:vehicle",
+                         title=TITLE, sections=SECTIONS, reference=REFERENCE,
+                         cli="flapjax.vehicles.samara.cli"))
+
+#: public name → the submodule that defines it
+_LAZY = {
+    **dict.fromkeys((
+        "averaged_closed_loop_eigenvalues", "floquet_exponents", "lateral_step",
+        "reduced_lateral_step", "simulate_doc", "step_figure", "step_metrics", "tilt"),
+        "flapjax.vehicles.samara.closed_loop"),
+    **dict.fromkeys((
+        "ALTITUDE_POLE", "CONTROL_DT", "LATERAL_POLE", "OUTPUT_HEIGHT", "ControllerMemory",
+        "NDIGains", "altitude_thrust", "averaged_plant", "design_matrices", "design_plant",
+        "inclination", "lateral_force", "output_matrix", "transmission_zeros"),
+        "flapjax.vehicles.samara.controller"),
+    **dict.fromkeys((
+        "FlightParameters", "body_forces", "flight_parameters", "full_linearisation",
+        "hover_state", "vector_field"),
+        "flapjax.vehicles.samara.dynamics"),
+    **dict.fromkeys((
+        "DEFAULTS", "PUBLISHED", "TRIM_EQUATIONS", "TRIM_FREE", "TipPropellers",
+        "component_model", "planform", "spinning_inertia", "vehicle"),
+        "flapjax.vehicles.samara.preset"),
+    **dict.fromkeys((
+        "I_CROSS", "REDUCED_FIELDS", "ReducedModel", "passive_stability", "reduced_linear_model",
+        "routh_hurwitz_terms"),
+        "flapjax.vehicles.samara.reduced"),
+    **dict.fromkeys((
+        "N_SAMPLES", "RotorDerivatives", "bemt_figures_of_merit", "closed_form_hover",
+        "figures_of_merit", "hover_controls", "hover_spin_rate", "induced_velocity",
+        "rotor_coefficients", "rotor_derivatives", "rotor_wrench"),
+        "flapjax.vehicles.samara.rotor"),
+    **dict.fromkeys((
+        "default_maps", "stability_doc", "stability_figure", "stability_map"),
+        "flapjax.vehicles.samara.stability"),
+}
+
+__all__ = sorted(["PRESET", "REFERENCE", "SECTIONS", "TITLE", *_LAZY])
+
+
+def __getattr__(name):
+    if name not in _LAZY:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    return getattr(importlib.import_module(_LAZY[name]), name)

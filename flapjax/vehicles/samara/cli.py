@@ -5,7 +5,8 @@ adds the ``stability`` command; :data:`HANDLERS` serves ``flapjax simulate
 samara --controller ndi [--duration S] [--step M] [--plot FILE] [--json]``
 for the generic ``simulate`` command of :mod:`flapjax.cli.flight`: the full
 spinning model hovers at 1 m under the NDI/INDI controller and the lateral
-reference steps by ``--step`` metres in x at t = 1 s.
+reference steps by ``--step`` metres in x at t = 1 s.  The vehicle's modules are
+imported inside the commands, so that registering them loads no JAX.
 """
 
 from __future__ import annotations
@@ -15,16 +16,8 @@ from pathlib import Path
 
 import numpy as np
 
-from flapjax import report as rp
 from flapjax.cli.common import progress_bar
-from flapjax.vehicles.samara.closed_loop import (
-    SIM_ALTITUDE,
-    SIM_DEFAULT_DURATION,
-    SIM_T_STEP,
-    simulate_doc,
-    step_figure,
-)
-from flapjax.vehicles.samara.stability import default_maps, stability_doc, stability_figure
+from flapjax.text import table
 
 NAME = "samara"
 
@@ -37,6 +30,9 @@ def register(sub):
 
 
 def cmd_stability(args):
+    from flapjax import report as rp
+    from flapjax.vehicles.samara.stability import default_maps, stability_doc, stability_figure
+
     if args.vehicle != NAME:
         raise ValueError(f"stability is defined for the samara only, got vehicle {args.vehicle!r}")
     v, base, doc = stability_doc()
@@ -50,8 +46,8 @@ def cmd_stability(args):
             ("C_Q (BEMT, inflow)", doc["C_Q"], doc["C_Q"] / doc["C_Q_published"]),
             ("C_T (no inflow)", doc["C_T_no_inflow"], doc["C_T_no_inflow"] / doc["C_T_published"]),
             ("C_Q (no inflow)", doc["C_Q_no_inflow"], doc["C_Q_no_inflow"] / doc["C_Q_published"])]
-    print(rp.table(["coefficient", "value (SI)", "/ published"], rows))
-    print(rp.table(["parameter", "value (SI)"], [(k, x) for k, x in base.items()]
+    print(table(["coefficient", "value (SI)", "/ published"], rows))
+    print(table(["parameter", "value (SI)"], [(k, x) for k, x in base.items()]
                    + [("b_z", doc["b_z"]), ("hover |Omega| rad/s", doc["hover_spin_rate"]),
                       ("hover thrust each N", doc["hover_thrust_each"])]))
     for name in ("reduced", "drag_dominated", "full"):
@@ -64,6 +60,15 @@ def cmd_stability(args):
 
 def cmd_simulate(args):
     """``simulate samara``: arguments of :mod:`flapjax.cli.flight` plus ``--step``."""
+    from flapjax import report as rp
+    from flapjax.vehicles.samara.closed_loop import (
+        SIM_ALTITUDE,
+        SIM_DEFAULT_DURATION,
+        SIM_T_STEP,
+        simulate_doc,
+        step_figure,
+    )
+
     controller = "ndi" if args.controller is None else args.controller
     if controller != "ndi":
         raise ValueError(f"samara: --controller must be ndi, got {controller!r}")
@@ -102,7 +107,7 @@ def cmd_simulate(args):
                                    f"{m['max_thrust_N'] * 1e3:.1f}", "mN"),
         ("steps at the thrust limit", f"{m['saturated_fraction'] * 100:.1f}", "%"),
     ]
-    print(rp.table(["quantity", "value", "unit"], rows))
+    print(table(["quantity", "value", "unit"], rows))
     if args.plot:
         print(f"figure: {args.plot}")
     return 0

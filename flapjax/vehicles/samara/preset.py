@@ -60,6 +60,7 @@ from flapjax.geometry.planform import Wing
 from flapjax.kinematics.revolving import RevolvingKinematics
 from flapjax.metadata import VehicleInfo
 from flapjax.vehicle import AbstractThruster, Surface, Vehicle, as_array
+from flapjax.vehicles.samara import SECTIONS, TITLE
 
 DEG = np.pi / 180.0
 
@@ -95,11 +96,8 @@ DEFAULTS = dict(
 
 TRIM_FREE = ("spin_rate", "thrust")  # hover-trim inputs (flapjax.analysis.trim)
 TRIM_EQUATIONS = ("Fz", "Mz")
-TITLE = __doc__.splitlines()[0]
-SECTIONS = ("effectiveness", "sweep", "trim", "linearize", "stability", "simulate")
 INFO = VehicleInfo(title=TITLE, trim_inputs=TRIM_FREE, trim_equations=TRIM_EQUATIONS,
                    sections=SECTIONS)
-REFERENCE = {"spin_rate": PUBLISHED["hover_spin_rate"]}  # the published hover spin rate (rad/s)
 
 
 class TipPropellers(AbstractThruster):
