@@ -3,12 +3,16 @@
 Tables show angles in degrees, forces in mN and moments in mN·mm; JSON stays in
 SI with the units named.  Every file is written atomically (to a temporary
 file in the same folder, then renamed), so a failure never leaves a
-half-written result.
+half-written result; it gets the permissions of any new file (``0666`` less
+the umask).  The folder must exist: a missing one is an error naming it,
+never created silently, and an ``OSError`` names the file asked for, not
+the temporary one.
 """
 
 from __future__ import annotations
 
 import contextlib
+import errno
 import json
 import os
 import tempfile
@@ -24,16 +28,36 @@ HUMAN_WRENCH_UNITS = ("mN", "mN", "mN", "mN*mm", "mN*mm", "mN*mm")
 HUMAN_WRENCH_SCALE = np.array([1e3, 1e3, 1e3, 1e6, 1e6, 1e6])
 
 
+def _new_file_mode() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return 0o666 & ~mask
+
+
+def _naming(err: OSError, path: Path) -> OSError:
+    return type(err)(err.errno, err.strerror, str(path))
+
+
 @contextlib.contextmanager
 def atomic_path(path, suffix=""):
     """Yield a temporary path beside ``path``; rename onto ``path`` only on success."""
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=suffix)
+    if not path.parent.is_dir():
+        what = "is not a folder" if path.parent.exists() else "does not exist"
+        raise FileNotFoundError(errno.ENOENT, f"folder {path.parent} {what}", str(path))
+    if path.is_dir():
+        raise IsADirectoryError(errno.EISDIR, "is a folder, not a file", str(path))
+    try:
+        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=suffix)
+    except OSError as err:
+        raise _naming(err, path) from None
     os.close(fd)
     try:
         yield Path(tmp)
+        os.chmod(tmp, _new_file_mode())
         os.replace(tmp, path)
+    except OSError as err:
+        raise _naming(err, path) from None
     finally:
         if os.path.exists(tmp):
             os.remove(tmp)

@@ -48,6 +48,23 @@ from flapjax.frames import rotmat_to_quat
 from flapjax.status import IntegrationError, Status  # noqa: F401  (re-exported)
 from flapjax.vehicle import Vehicle
 
+#: the most memory the saved states of one simulation may take, bytes (checked before any work)
+MAX_SAVED_BYTES = 2 * 2**30
+
+
+class HorizonTooLong(ValueError):
+    """A horizon whose saved states would not fit in :data:`MAX_SAVED_BYTES`."""
+
+
+def check_horizon(n_intervals: int, dt: float, values_per_interval: int) -> None:
+    """Refuse, before allocating anything, a horizon whose saved values exceed the memory bound."""
+    need = 8.0 * float(n_intervals) * float(values_per_interval)
+    if need > MAX_SAVED_BYTES:
+        raise HorizonTooLong(
+            f"the horizon is {float(n_intervals):.3g} control intervals of {dt * 1e3:.3g} ms; "
+            f"its saved states would take {need / 2**30:.3g} GiB (limit "
+            f"{MAX_SAVED_BYTES / 2**30:g} GiB): shorten it")
+
 
 class Trajectory(eqx.Module):
     """Saved states ``y (n, n_y)`` at times ``t (n,)`` (s) and the controls ``u (n, n_u)`` held there.
@@ -299,6 +316,7 @@ def simulate(
     if saves_per_interval < 1 or max_steps < 1:
         raise ValueError("saves_per_interval and max_steps must be ≥ 1")
     n = max(1, math.ceil((t1 - t0) / dt - 1e-9))
+    check_horizon(n, dt, saves_per_interval * x0.shape[0])
     per_chunk = max(1, round((chunk_time or max(2 * dt, 2.0 / 26.0)) / dt))
     n_chunks = math.ceil(n / per_chunk)
     edges = np.minimum(t0 + dt * np.arange(n_chunks * per_chunk + 1), t1)

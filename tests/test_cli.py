@@ -107,3 +107,74 @@ def test_import_flapjax_is_lazy_and_turns_on_x64():
     proc = subprocess.run([sys.executable, "-c", src], env=env, capture_output=True, text=True,
                           check=True)
     assert proc.stdout.strip() == "float64"
+
+
+@pytest.fixture()
+def a_file(tmp_path):
+    path = tmp_path / "a_file"
+    path.write_text("x")
+    return path
+
+
+@pytest.mark.parametrize("argv,needle", [
+    (["report", "--out", "{file}"], "--out {file}: is a file, not a folder"),
+    (["sweep", "--input", "alpha0", "--plot", "{file}/x.png"], "is a file, not a folder"),
+    (["sweep", "--input", "alpha0", "--plot", "/proc/x.png"], "--plot /proc/x.png: "),
+    (["sweep", "--input", "alpha0", "--plot", "/no/such/dir/x.png"],
+     "folder /no/such/dir does not exist"),
+    (["simulate", "hawkmoth", "--duration", "1e9"], "--duration 1e+09 s: the horizon is 2.6e+10"),
+    (["simulate", "samara", "--duration", "1e9"], "--duration 1e+09 s: the horizon is"),
+    (["simulate", "hawkmoth", "--duration", "-1"], "--duration must be a positive number"),
+    (["simulate", "samara", "--step", "100"], "--step 100 m: the lateral reference step is in metres"),
+    (["simulate", "hawkmoth", "--step", "0.1"], "--step 0.1 is the samara's lateral step"),
+    (["simulate", "hawkmoth", "--controller", "ndi"], "--controller ndi is the samara's"),
+    (["simulate", "samara", "--no-wing-inertia"], "--no-wing-inertia is for flappers"),
+    (["floquet", "samara"], "floquet is not defined for samara"),
+    (["trim", "--mass-g", "1e6"], "did not converge: phi_amp went to"),
+    (["effectiveness", "--samples", "0"], "--samples: must be a positive integer, got 0"),
+])
+def test_every_bad_input_is_one_line_naming_it_exit_2(capsys, a_file, argv, needle):
+    argv = [a.replace("{file}", str(a_file)) for a in argv]
+    try:
+        rc = main(argv)
+    except SystemExit as exit_:  # argparse's own errors
+        rc = exit_.code
+    out, err = capsys.readouterr()
+    assert rc == 2, (out, err)
+    assert needle.replace("{file}", str(a_file)) in err and len(err.strip().splitlines()) == 1, err
+    assert len(err.strip()) < 250, err
+
+
+def test_files_follow_the_umask_and_missing_folders_are_errors(tmp_path):
+    import os
+
+    from flapjax import report as rp
+
+    old = os.umask(0o022)
+    try:
+        path = rp.write_json(tmp_path / "x.json", {"a": 1})
+    finally:
+        os.umask(old)
+    assert (path.stat().st_mode & 0o777) == 0o644
+    with pytest.raises(FileNotFoundError, match="does not exist") as info:
+        rp.write_json(tmp_path / "missing" / "x.json", {})
+    assert info.value.filename == str(tmp_path / "missing" / "x.json")  # not a temporary name
+    assert not (tmp_path / "missing").exists()
+
+
+def test_progress_writes_one_summary_line_off_a_terminal():
+    import io
+
+    from flapjax.cli.progress import Progress
+
+    stream = io.StringIO()
+    with Progress(1000, "hawkmoth simulate", unit="ms", stream=stream) as bar:
+        for k in range(1, 27):
+            bar.set(round(k / 26 * 1000))
+    assert bar.updates == 26
+    assert stream.getvalue().count("\n") == 1
+    assert stream.getvalue().startswith("hawkmoth simulate: 1000/1000 ms in ")
+    stream = io.StringIO()
+    with pytest.raises(RuntimeError), Progress(10, "x", stream=stream):
+        raise RuntimeError  # the error has its own line
+    assert stream.getvalue() == ""

@@ -199,3 +199,18 @@ def test_failed_wing_steady_state_is_reported(passive):
                        r"residual"):
         flapjax.averaged_wrench(bad, n_samples=16)
     assert st.name(flapjax.periodic_steady_state(passive).status) == "successful"
+
+
+def test_match_keeps_conjugate_pairs_and_names_a_mode_the_average_lacks():
+    from flapjax.analysis.floquet import match, modes_the_average_lacks
+
+    avg = np.array([4.4 + 13.4j, 4.4 - 13.4j, 0, 0, -0.46 + 4.48j, -0.46 - 4.48j, -3.10, -20.7])
+    flo = np.array([4.6 - 12.8j, 11.9, -9.1 + 10.8j, 4.6 + 12.8j, 1e-15, -3.18, 0, -9.1 - 10.8j])
+    m = match(avg, flo)
+    np.testing.assert_allclose(m, [4.6 + 12.8j, 4.6 - 12.8j, 0, 0, -9.1 + 10.8j, -9.1 - 10.8j,
+                                   -3.18, 11.9], atol=1e-12)
+    rel = np.abs(m - avg) / np.maximum(np.abs(avg), 1e-6)
+    notes = modes_the_average_lacks(avg, m, rel, 1e-6)
+    assert any("+11.9 1/s (real, unstable) that the average lacks" in n and "-20.7" in n
+               for n in notes), notes
+    assert not any("+4.6" in n for n in notes)

@@ -187,7 +187,16 @@ def _minus(y, y_ref):
     return jnp.concatenate([rb.boxminus(y[:n_r], y_ref[:n_r]), y[n_r:] - y_ref[n_r:]])
 
 
-def _newton(problem, dyn, y0, u, setup, tol, max_iter):
+def newton_fraction(history, tol) -> float:
+    """How far Newton has come, in [0, 1): decades of residual removed over decades to go."""
+    first, last = history[0], history[-1]
+    if not (first > tol and np.isfinite(last)):
+        return 0.0 if not np.isfinite(last) else 0.99
+    done = np.log10(first / max(last, tol)) / np.log10(first / tol)
+    return float(np.clip(done, 0.0, 0.99))
+
+
+def _newton(problem, dyn, y0, u, setup, tol, max_iter, progress=None):
     """Newton iterations on the closure residual; Jacobian ``[(M − 1)_cols, B]`` per step.
 
     The unknowns are the free rate components (and wing states) of ``y0`` and
@@ -210,6 +219,8 @@ def _newton(problem, dyn, y0, u, setup, tol, max_iter):
             return y0, u, res, m, Status.nonfinite, it, history
         norm = float(np.linalg.norm(res))
         history.append(norm)
+        if progress is not None:
+            progress(newton_fraction(history, tol))
         stalled = len(history) > 1 and norm > 0.25 * history[-2]
         if (norm <= tol and (norm <= 1e-3 * tol or stalled)) or it == max_iter:
             status = Status.successful if norm <= tol else Status.nonlinear_max_steps_reached
@@ -289,7 +300,7 @@ def periodic_orbit(
     vehicle, u0=None, *, free=None, attitude_wb=None, z0=None, wing_inertia: bool = True,
     aerodynamics: bool = True, gravity: bool = True, solver=None, steps: int | None = 256,
     rtol: float = 1e-11, atol: float = 1e-13, tol: float = 1e-10, max_iter: int = 20,
-    max_steps: int = 20000, throw: bool = True,
+    max_steps: int = 20000, throw: bool = True, progress=None,
 ) -> PeriodicOrbit:
     """Hover periodic orbit by shooting, and its Floquet analysis (module docstring).
 
@@ -303,7 +314,8 @@ def periodic_orbit(
     adaptive steps (``rtol``, ``atol``; closure then limited by the solver's
     step selection).  ``throw=False`` returns a non-closing orbit (with
     ``monodromy`` at the last iterate) and its ``status`` instead of raising
-    :class:`ShootingError`.
+    :class:`ShootingError`.  ``progress(fraction)`` is called after each Newton
+    step (:func:`newton_fraction`: decades of residual removed so far).
     """
 
     dyn = FlightDynamics(vehicle, bool(wing_inertia), bool(aerodynamics), bool(gravity))
@@ -317,7 +329,7 @@ def periodic_orbit(
     y_start = jnp.concatenate([y_start, z_start])
     setup = flow_setup(solver or diffrax.Tsit5(), rtol, atol, steps, max_steps)
     y0, u, res, mono, status, iters, history = _newton(problem, dyn, y_start, u_base, setup, tol,
-                                                       max_iter)
+                                                       max_iter, progress)
     period = float(dyn.period(u))
     mu, lam = floquet(mono, period) if np.all(np.isfinite(mono)) else (None, None)
     orbit = PeriodicOrbit(np.asarray(y0), np.asarray(u), period, res, iters, mono, mu, lam,
@@ -347,22 +359,29 @@ def _orbit_failure(full, status, iters, tol, free, max_steps, history):
             f"free inputs: {', '.join(free)}")
 
 
-def compare_averaging(vehicle, trim=None, *, zero_tol: float = 1e-6, **orbit_options):
+def compare_averaging(vehicle, trim=None, *, zero_tol: float = 1e-6, progress=None,
+                      **orbit_options):
     """Floquet exponents (wing inertia off and on) beside the averaged model's eigenvalues.
 
     ``trim``: a hover trim of ``vehicle`` (default :func:`~flapjax.analysis.trim.hover_trim`);
-    its inputs start the shooting and its free inputs are adjusted.
+    its inputs start the shooting and its free inputs are adjusted.  ``progress(fraction)``
+    (0 … 1 over both orbits) after each Newton step.
     """
     trim = hover_trim(vehicle) if trim is None else trim
     eig = np.linalg.eigvals(linearize(vehicle, trim).A)
     eig = eig[np.argsort(-eig.real, kind="stable")]
     free = orbit_options.pop("free", None) or tuple(
         n for n in trim.free if n not in ("pitch", "roll"))
+    def part(k):
+        return None if progress is None else (lambda f: progress((k + f) / 2))
+
     orbits = [
         periodic_orbit(vehicle, trim.u, free=free, attitude_wb=trim.attitude_wb,
-                       wing_inertia=wi, **orbit_options)
-        for wi in (False, True)
+                       wing_inertia=wi, progress=part(k), **orbit_options)
+        for k, wi in enumerate((False, True))
     ]
+    if progress is not None:
+        progress(1.0)
     lam = [match(eig, o.exponents) for o in orbits]
     return AveragingComparison(eig, lam[0], lam[1], _relative(eig, lam[0], zero_tol),
                                _relative(eig, lam[1], zero_tol), orbits[0], orbits[1],

@@ -2,16 +2,21 @@
 
 Each command group lives in its own module here with a ``register(subparsers)``
 function; :data:`COMMAND_MODULES` lists them.  Human-readable tables by default
-(degrees, mN, mN·mm), ``--json`` for SI documents with units named.  A
-``ValueError`` (bad input) prints one line and exits with status 2.
+(degrees, mN, mN·mm), ``--json`` for SI documents with units named.
+
+One error path: a usage error, a ``ValueError`` (bad input, an analysis that
+did not converge), an ``OSError`` (a file that cannot be written) or a
+``MemoryError`` prints one line ``flapjax COMMAND: error: …`` naming the
+argument and its value, and exits with status 2.
 """
 
 from __future__ import annotations
 
-import argparse
 import importlib
 import os
 import sys
+
+from flapjax.cli.common import Parser
 
 # flapjax.cli.presets adds the commands of the presets' own sections (Preset.cli)
 COMMAND_MODULES = ("flapjax.cli.core", "flapjax.cli.analysis", "flapjax.cli.presets", "flapjax.cli.flight")
@@ -39,8 +44,8 @@ def _enable_compilation_cache() -> None:
         os.environ.setdefault("JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS", "0")
 
 
-def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+def build_parser() -> Parser:
+    parser = Parser(
         prog="flapjax",
         description="Differentiable blade-element analysis of flapping- and revolving-wing MAVs.",
     )
@@ -50,15 +55,26 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def error_line(err: BaseException) -> str:
+    """One line for the user: the message's first line, the file for an ``OSError``."""
+    if isinstance(err, OSError) and err.strerror:
+        where = f"{err.filename}: " if err.filename else ""
+        return f"{where}{err.strerror}"
+    if isinstance(err, MemoryError):
+        first = str(err).splitlines()[0] if str(err) else "the request does not fit in memory"
+        return f"out of memory ({first}); ask for less (a shorter --duration, fewer --samples)"
+    text = str(err).strip()
+    return text.splitlines()[0] if text else type(err).__name__
+
+
 def main(argv=None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     _enable_compilation_cache()
     try:
         return int(args.func(args) or 0)
-    except ValueError as err:
-        msg = str(err).splitlines()[0] if str(err) else type(err).__name__
-        print(f"flapjax {args.command}: error: {msg}", file=sys.stderr)
+    except (ValueError, OSError, MemoryError) as err:
+        print(f"flapjax {args.command}: error: {error_line(err)}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)

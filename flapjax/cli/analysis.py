@@ -1,26 +1,27 @@
 """Analysis commands: ``trim`` and ``linearize``; the trim/stability section of ``report``.
 
 Tables in degrees, mN and mN·mm; ``--json`` prints SI documents.  A trim that
-fails prints its diagnosis (largest residual, inputs at their bounds) and
-exits with status 1.  The analysis modules are imported inside the commands
+fails prints one line (the equation left unbalanced) and exits with status 2
+like every error; ``--json`` adds the full diagnosis (largest residual, inputs
+at their bounds).  The analysis modules are imported inside the commands
 (``flapjax --help`` does not load JAX).
 """
 
 from __future__ import annotations
 
 import json
-import sys
 from pathlib import Path
 
 import numpy as np
 
-from flapjax.cli.common import add_vehicle_arg, load_vehicle
+from flapjax.cli.common import CLIError, add_vehicle_arg, load_vehicle, output_file
 
 
 def _add_trim_args(p):
     p.add_argument("--free", nargs="+", default=None, metavar="NAME",
                    help="free inputs (and pitch/roll); default: the preset's trim inputs")
-    p.add_argument("--mass-g", type=float, default=None, help="body mass in grams (default preset)")
+    p.add_argument("--mass-g", type=float, default=None, metavar="GRAMS",
+                   help="total mass in grams (default: the preset's)")
     p.add_argument("--ranges", action="store_true",
                    help="require the free inputs inside their published ranges")
 
@@ -35,7 +36,8 @@ def register(sub):
                                          "stability derivatives")
     add_vehicle_arg(p)
     _add_trim_args(p)
-    p.add_argument("--plot", type=Path, default=None, help="write an eigenvalue figure here")
+    p.add_argument("--plot", type=Path, default=None, metavar="FILE",
+                   help="write an eigenvalue figure here (the folder must exist)")
     p.set_defaults(func=cmd_linearize)
 
 
@@ -51,14 +53,38 @@ def _trim(args, v):
     return v, r
 
 
+def short_failure(args, v, r) -> str:
+    """One line: the first input beyond its limits (or the equation left unbalanced)."""
+    from flapjax.analysis.effectiveness import WRENCH_NAMES
+    from flapjax.controls import display_unit
+
+    beyond = [k for k, b in enumerate(np.asarray(r.outside_limits)) if b]
+    if beyond and r.free[beyond[0]] not in ("pitch", "roll"):
+        name = r.free[beyond[0]]
+        c = v.controls
+        unit, k = display_unit(c.units[c.index(name)])
+        lo, hi = (float(x) * k for x in np.asarray(c.limits)[c.index(name)])
+        why = (f"{name} went to {float(np.asarray(r.x)[beyond[0]]) * k:.3g} {unit}, beyond its "
+               f"limits {lo:g} to {hi:g} {unit}")
+        if len(beyond) > 1:
+            why += f" (and {len(beyond) - 1} more free inputs)"
+    else:
+        scaled = np.asarray(r.scaled_residual)
+        i = int(np.argmax(np.abs(scaled)))
+        why = (f"{WRENCH_NAMES[i]} is left unbalanced by {abs(scaled[i]):.2g} of the weight"
+               f"{'' if i < 3 else ' x wing length'}")
+    line = f"hover trim of {v.name} did not converge: {why}"
+    if args.mass_g is not None:
+        line += f"; at --mass-g {args.mass_g:g} the weight is {float(v.weight):.3g} N"
+    return line + " (--json for the full diagnosis)"
+
+
 def _fail(args, v, r, command):
     from flapjax.analysis.trim import failure_message
 
-    msg = failure_message(r, v)
     if args.json:
-        print(json.dumps({**r.to_dict(), "error": msg}, indent=2))
-    print(f"flapjax {command}: {msg}", file=sys.stderr)
-    return 1
+        print(json.dumps({**r.to_dict(), "error": failure_message(r, v)}, indent=2))
+    raise CLIError(short_failure(args, v, r))
 
 
 def trim_text(v, r) -> str:
@@ -113,6 +139,7 @@ def _linear_docs(v, r):
 def cmd_linearize(args):
     from flapjax import report as rp
 
+    output_file(args.plot, "--plot")
     v, r = _trim(args, load_vehicle(args))
     if not bool(r.converged):
         return _fail(args, v, r, "linearize")

@@ -11,7 +11,13 @@ from pathlib import Path
 
 import numpy as np
 
-from flapjax.cli.common import add_vehicle_arg, load_vehicle, progress_bar
+from flapjax.cli.common import (
+    add_vehicle_arg,
+    load_vehicle,
+    output_dir,
+    output_file,
+    progress_bar,
+)
 from flapjax.text import table
 from flapjax.vehicles import registry
 
@@ -30,12 +36,14 @@ def register(sub):
     p.add_argument("--input", required=True, help="input name (see `flapjax effectiveness`)")
     p.add_argument("--values", type=float, nargs="+", default=None,
                    help="values in display units (degrees for angles); default: published range")
-    p.add_argument("--plot", type=Path, default=None, help="write a figure to this file")
+    p.add_argument("--plot", type=Path, default=None, metavar="FILE",
+                   help="write a figure to this file (PNG, PDF, SVG; the folder must exist)")
     p.set_defaults(func=cmd_sweep)
 
     p = sub.add_parser("report", help="effectiveness, sweeps, figures and lift vs weight")
     add_vehicle_arg(p)
-    p.add_argument("--out", type=Path, default=Path("report"), help="output folder")
+    p.add_argument("--out", type=Path, default=Path("report"), metavar="FOLDER",
+                   help="output folder (default ./report; created if missing, and said so)")
     p.set_defaults(func=cmd_report)
 
 
@@ -77,6 +85,7 @@ def _sweep_values(v, name, values_display):
 
 
 def cmd_sweep(args):
+    output_file(args.plot, "--plot")
     from flapjax import report as rp
     from flapjax.analysis.sweep import sweep
 
@@ -112,6 +121,7 @@ def lift_and_weight(v, wrench_b) -> dict:
 
 
 def cmd_report(args):
+    out = output_dir(args.out, "--out")
     from flapjax import report as rp
     from flapjax.analysis.effectiveness import control_effectiveness
     from flapjax.analysis.sweep import default_values, one_at_a_time, sweep_batch
@@ -119,12 +129,11 @@ def cmd_report(args):
     from flapjax.cli.analysis import report_trim_section
 
     v = load_vehicle(args)
-    out = args.out
     eff = control_effectiveness(v, n_samples=args.samples)
     grids = [(n, default_values(v, n)) for n in v.controls.names]
     total = sum(len(g) for _, g in grids)
     sweeps = []
-    with progress_bar(total, f"{v.name} sweeps") as bar:
+    with progress_bar(total, f"{v.name} sweeps", "point") as bar:
         for name, values in grids:
             w = sweep_batch(v, one_at_a_time(v, name, values), args.samples)
             sweeps.append((name, v.controls.units[v.controls.index(name)], values, w))

@@ -11,24 +11,36 @@ orbit beside the averaged model's eigenvalues, with wing inertia on and off.
 from __future__ import annotations
 
 import json
+import math
+from pathlib import Path
 
 import numpy as np
 
 from flapjax.cli import presets
-from flapjax.cli.common import add_vehicle_arg, load_vehicle, progress_bar
+from flapjax.cli.common import (
+    CLIError,
+    add_vehicle_arg,
+    load_vehicle,
+    output_file,
+    progress_bar,
+    require_section,
+)
 
 
 def register(sub):
     p = sub.add_parser("simulate", help="time-accurate free flight from hover (open loop or LQR)")
     add_vehicle_arg(p)
-    p.add_argument("--duration", type=float, default=None,
+    p.add_argument("--duration", type=float, default=None, metavar="SECONDS",
                    help="simulated time, s (default 1; samara 15)")
     p.add_argument("--controller", choices=("none", "lqr", "ndi"), default=None,
                    help="flappers: none (default) or lqr; samara: ndi (default)")
-    p.add_argument("--step", type=float, default=0.2,
-                   help="samara: lateral reference step in x at t = 1 s, m (default 0.2)")
-    p.add_argument("--no-wing-inertia", action="store_true", help="lump the wings at the hinges")
-    p.add_argument("--plot", default=None, help="write a figure of the trajectory")
+    p.add_argument("--step", type=float, default=None, metavar="METRES",
+                   help="samara only: lateral reference step in x at t = 1 s, in metres "
+                        "(default 0.2, at most 2)")
+    p.add_argument("--no-wing-inertia", action="store_true",
+                   help="flappers: lump the wings at the hinges")
+    p.add_argument("--plot", type=Path, default=None, metavar="FILE",
+                   help="write a figure of the trajectory (PNG, PDF, SVG; the folder must exist)")
     p.set_defaults(func=cmd_simulate)
 
     p = sub.add_parser("floquet", help="Floquet exponents of hover vs averaged eigenvalues")
@@ -45,39 +57,62 @@ def _errors_as_value_errors(fn):
         raise ValueError(str(err)) from None
 
 
+def check_duration(duration) -> None:
+    if duration is not None and not (np.isfinite(duration) and duration > 0):
+        raise CLIError(f"--duration must be a positive number of seconds, got {duration:g}")
+
+
 def cmd_simulate(args):
+    check_duration(args.duration)
+    output_file(args.plot, "--plot")
     own = presets.handler(args.vehicle, "simulate")
     if own is not None:  # a preset that simulates in its own way (the samara's NDI loop)
         return own(args)
     args.duration = 1.0 if args.duration is None else args.duration
     args.controller = "none" if args.controller is None else args.controller
     if args.controller == "ndi":
-        raise ValueError("--controller ndi is the samara's; flappers take none or lqr")
-    if not (np.isfinite(args.duration) and args.duration > 0):
-        raise ValueError(f"--duration must be positive, got {args.duration}")
+        raise CLIError("--controller ndi is the samara's; flappers take none or lqr")
+    if args.step is not None:
+        raise CLIError(f"--step {args.step:g} is the samara's lateral step; {args.vehicle} "
+                       "simulates hover (--controller none or lqr) without a reference step")
     from flapjax import report as rp
     from flapjax.analysis.periodic import periodic_orbit
     from flapjax.analysis.trim import hover_trim
-    from flapjax.simulate import as_model, lqr_controller, simulate, trim_state_vector
+    from flapjax.simulate import (
+        HorizonTooLong,
+        as_model,
+        check_horizon,
+        lqr_controller,
+        simulate,
+        trim_state_vector,
+    )
 
     v = load_vehicle(args)
     wi = not args.no_wing_inertia
+    model = as_model(v, wing_inertia=wi)
+    period = float(model.period(v.controls.nominal))
+    try:  # before the trim: a horizon too long for memory fails at once
+        check_horizon(math.ceil(args.duration / period), period, 8 * model.size)
+    except HorizonTooLong as err:
+        raise CLIError(f"--duration {args.duration:g} s: {err}") from None
 
     def run():
         trim = hover_trim(v, n_samples=args.samples)
-        with progress_bar(round(args.duration * 1000), f"{v.name} simulate") as bar:
+        # one progress step per control interval (a wingbeat): chunks of at most 1/50 of the run
+        chunk = args.duration / 50
+        with progress_bar(round(args.duration * 1000), f"{v.name} simulate", "ms") as bar:
             def progress(done, total):
-                bar.n = round(min(done, total) * 1000)
-                bar.refresh()
+                bar.set(round(min(done, total) * 1000))
 
             if args.controller == "lqr":
                 orbit = periodic_orbit(v, trim.u, free=trim.free,
                                        attitude_wb=trim.attitude_wb, wing_inertia=wi)
                 ctrl, _, _ = lqr_controller(v, trim, reference=orbit)
                 return simulate(v, orbit.y0, args.duration, controller=ctrl, wing_inertia=wi,
-                                progress=progress)
+                                progress=progress, chunk_time=chunk)
             y0 = trim_state_vector(as_model(v), trim.attitude_wb)
-            return simulate(v, y0, args.duration, u=trim.u, wing_inertia=wi, progress=progress)
+            return simulate(v, y0, args.duration, u=trim.u, wing_inertia=wi, progress=progress,
+                            chunk_time=chunk)
 
     tr = _errors_as_value_errors(run)
     if args.plot:
@@ -119,12 +154,18 @@ def _figure(tr, name):
 
 
 def cmd_floquet(args):
+    require_section(args.vehicle, "floquet")
     from flapjax.analysis.periodic import compare_averaging
     from flapjax.analysis.trim import hover_trim
 
     v = load_vehicle(args)
-    cmp = _errors_as_value_errors(lambda: compare_averaging(
-        v, hover_trim(v, n_samples=args.samples)))
+
+    def run():
+        trim = hover_trim(v, n_samples=args.samples)
+        with progress_bar(100, f"{v.name} periodic orbits (2) by shooting", "%") as bar:
+            return compare_averaging(v, trim, progress=lambda f: bar.set(round(100 * f)))
+
+    cmp = _errors_as_value_errors(run)
     if args.json:
         print(json.dumps({"vehicle": v.name, **cmp.to_dict()}, indent=2))
         return 0

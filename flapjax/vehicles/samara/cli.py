@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from flapjax.cli.common import progress_bar
+from flapjax.cli.common import output_file, progress_bar
 from flapjax.text import table
 
 NAME = "samara"
@@ -25,7 +25,8 @@ def register(sub):
     p = sub.add_parser("stability", help="samara rotor coefficients, derivatives and stability")
     p.add_argument("vehicle", nargs="?", default="samara", help="preset name (only samara)")
     p.add_argument("--json", action="store_true", help="print a JSON document in SI units")
-    p.add_argument("--plot", type=Path, default=None, help="write the stability maps here")
+    p.add_argument("--plot", type=Path, default=None, metavar="FILE",
+                   help="write the stability maps here (the folder must exist)")
     p.set_defaults(func=cmd_stability)
 
 
@@ -35,6 +36,7 @@ def cmd_stability(args):
 
     if args.vehicle != NAME:
         raise ValueError(f"stability is defined for the samara only, got vehicle {args.vehicle!r}")
+    output_file(args.plot, "--plot")
     v, base, doc = stability_doc()
     if args.plot is not None:
         rp.save_figure(stability_figure(default_maps(base)), args.plot)
@@ -60,7 +62,14 @@ def cmd_stability(args):
 
 def cmd_simulate(args):
     """``simulate samara``: arguments of :mod:`flapjax.cli.flight` plus ``--step``."""
+    controller = "ndi" if args.controller is None else args.controller
+    if controller != "ndi":
+        raise ValueError(f"samara: --controller must be ndi, got {controller!r}")
+    if args.no_wing_inertia:
+        raise ValueError("--no-wing-inertia is for flappers; the samara's wings spin with the body")
+    args.step = 0.2 if args.step is None else float(args.step)
     from flapjax import report as rp
+    from flapjax.simulate import HorizonTooLong
     from flapjax.vehicles.samara.closed_loop import (
         SIM_ALTITUDE,
         SIM_DEFAULT_DURATION,
@@ -69,17 +78,16 @@ def cmd_simulate(args):
         step_figure,
     )
 
-    controller = "ndi" if args.controller is None else args.controller
-    if controller != "ndi":
-        raise ValueError(f"samara: --controller must be ndi, got {controller!r}")
     duration = SIM_DEFAULT_DURATION if args.duration is None else float(args.duration)
-    with progress_bar(round(duration * 1000), "samara simulate") as bar:
+    with progress_bar(round(duration * 1000), "samara simulate", "ms") as bar:
         def progress(done, total):
-            bar.n = round(min(done, total) * 1000)
-            bar.refresh()
+            bar.set(round(min(done, total) * 1000))
 
-        run, m, doc = simulate_doc(duration, float(args.step), n_strips=args.strips,
-                                   progress=progress)
+        try:
+            run, m, doc = simulate_doc(duration, float(args.step), n_strips=args.strips,
+                                       progress=progress)
+        except HorizonTooLong as err:
+            raise ValueError(f"--duration {duration:g} s: {err}") from None
     if args.plot:
         rp._plt()
         rp.save_figure(step_figure(run), args.plot)

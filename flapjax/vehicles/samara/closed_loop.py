@@ -17,7 +17,9 @@ import jax.numpy as jnp
 import numpy as np
 import scipy.linalg
 
+from flapjax.simulate import check_horizon
 from flapjax.vehicles.samara.controller import (
+    CONTROL_DT,
     ControllerMemory,
     NDIGains,
     _averaged_matrices,
@@ -285,6 +287,7 @@ def step_metrics(run, band=0.02):
 SIM_DEFAULT_DURATION = 15.0  # s
 SIM_ALTITUDE = 1.0  # m
 SIM_T_STEP = 1.0  # s
+SIM_MAX_STEP = 2.0  # m, the largest lateral step accepted
 SIM_SAVE_EVERY = 10  # control periods between saved samples in --json
 
 
@@ -297,11 +300,17 @@ def simulate_doc(duration=SIM_DEFAULT_DURATION, step=0.2, *, n_strips=None, prog
         raise ValueError(f"--duration must exceed the step time {SIM_T_STEP:g} s, got {duration}")
     if step == 0.0:
         raise ValueError("--step must be non-zero (m)")
+    if abs(step) > SIM_MAX_STEP:
+        raise ValueError(f"--step {step:g} m: the lateral reference step is in metres; at most "
+                         f"±{SIM_MAX_STEP:g} m keeps the near-hover model of the NDI/INDI design "
+                         f"valid (for {step:g} mm give --step {step * 1e-3:g})")
+    check_horizon(int(round(duration / CONTROL_DT)), CONTROL_DT, 16)
     v = samara_vehicle() if n_strips is None else samara_vehicle(n_strips=n_strips)
     prm = flight_parameters(v, J=spinning_inertia().diagonal())
     gains = NDIGains()
     run = lateral_step(prm, gains, altitude=SIM_ALTITUDE, step=(step, 0.0),
-                       t_step=SIM_T_STEP, t_final=duration, chunk_s=1.0, progress=progress)
+                       t_step=SIM_T_STEP, t_final=duration,
+                       chunk_s=min(1.0, duration / 20), progress=progress)
     metrics = step_metrics(run)
     k = slice(None, None, SIM_SAVE_EVERY)
     doc = {

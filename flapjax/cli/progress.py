@@ -1,0 +1,61 @@
+"""Progress of a long command: a tqdm bar on a terminal, one summary line elsewhere.
+
+:class:`Progress` is a context manager with ``update(k)`` (k more units done)
+and ``set(n)`` (n units done, e.g. simulated milliseconds).  On a terminal it
+draws a tqdm bar with rate and ETA; when the stream is not a terminal (piped,
+redirected, a CI log) it draws nothing while running and writes one line when
+it closes: what was done, how much, in how long.  ``updates`` counts the moves
+(the tests read it).
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+
+
+class Progress:
+    def __init__(self, total, desc, *, unit="pt", stream=None, terminal=None):
+        self.total, self.desc, self.unit = float(total), desc, unit
+        self.stream = sys.stderr if stream is None else stream
+        is_tty = getattr(self.stream, "isatty", lambda: False)
+        self.terminal = bool(is_tty()) if terminal is None else bool(terminal)
+        self.n, self.updates, self._t0 = 0.0, 0, time.perf_counter()
+        self._bar = None
+        if self.terminal:
+            from tqdm import tqdm
+
+            self._bar = tqdm(total=total, desc=desc, unit=unit, leave=False,
+                             dynamic_ncols=True, file=self.stream, mininterval=0.0)
+
+    def set(self, n) -> None:
+        """``n`` units done in all (never more than the total)."""
+        n = min(float(n), self.total)
+        if n <= self.n:
+            return
+        self.update(n - self.n)
+
+    def update(self, k=1) -> None:
+        self.n += float(k)
+        self.updates += 1
+        if self._bar is not None:
+            self._bar.update(k)
+
+    def summary(self) -> str:
+        dt = time.perf_counter() - self._t0
+        return f"{self.desc}: {self.n:g}/{self.total:g} {self.unit} in {dt:.1f} s"
+
+    def close(self, *, summary: bool = True) -> None:
+        """Remove the bar (terminal) or write the summary line (elsewhere, unless ``summary=False``)."""
+        if self._bar is not None:
+            self._bar.close()
+            self._bar = None
+        elif summary:
+            print(self.summary(), file=self.stream, flush=True)
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, exc_type, *exc):
+        self.close(summary=exc_type is None)  # an error is reported on its own line
+        return False
