@@ -135,3 +135,22 @@ def test_too_few_steps_status_without_throw(hawkmoth):
     assert tr.t.shape == (1,) and np.all(np.isfinite(tr.y))
     ok = simulate(hawkmoth, None, 2 / 26.0)
     assert ok.converged and ok.to_dict()["status"] == "successful"
+
+
+def test_progress_advances_once_per_wingbeat_at_the_cli_chunking():
+    """``flapjax simulate hawkmoth --duration 1`` reports after each of its 26 wingbeats."""
+    from flapjax.cli.flight import progress_chunk
+
+    class Decay(eqx.Module):
+        def __call__(self, t, y, u):
+            return -y
+
+        def period(self, u):
+            return jnp.asarray(1.0 / 26.0)
+
+    calls = []
+    simulate(Decay(), jnp.ones(2), 1.0, u=jnp.zeros(1), chunk_time=progress_chunk(1.0),
+                     progress=lambda done, total: calls.append((done, total)))
+    done = [d for d, _ in calls]
+    assert len(calls) >= 10 and done == sorted(done)
+    np.testing.assert_allclose(done[-1], 1.0)

@@ -57,6 +57,12 @@ def _errors_as_value_errors(fn):
         raise ValueError(str(err)) from None
 
 
+def progress_chunk(duration: float) -> float:
+    """Simulated seconds between progress reports: 1/50 of the run (at least one control interval
+    each, i.e. one wingbeat: ``simulate`` rounds up), so a 1 s hawkmoth run reports 26 times."""
+    return duration / 50
+
+
 def check_duration(duration) -> None:
     if duration is not None and not (np.isfinite(duration) and duration > 0):
         raise CLIError(f"--duration must be a positive number of seconds, got {duration:g}")
@@ -98,8 +104,7 @@ def cmd_simulate(args):
 
     def run():
         trim = hover_trim(v, n_samples=args.samples)
-        # one progress step per control interval (a wingbeat): chunks of at most 1/50 of the run
-        chunk = args.duration / 50
+        chunk = progress_chunk(args.duration)
         with progress_bar(round(args.duration * 1000), f"{v.name} simulate", "ms") as bar:
             def progress(done, total):
                 bar.set(round(min(done, total) * 1000))
