@@ -169,11 +169,14 @@ def test_progress_writes_one_summary_line_off_a_terminal():
 
     stream = io.StringIO()
     with Progress(1000, "hawkmoth simulate", unit="ms", stream=stream) as bar:
+        bar.stage("hover trim")
+        bar.stage("integrating")
         for k in range(1, 27):
             bar.set(round(k / 26 * 1000))
     assert bar.updates == 26
     assert stream.getvalue().count("\n") == 1
     assert stream.getvalue().startswith("hawkmoth simulate: 1000/1000 ms in ")
+    assert "(hover trim " in stream.getvalue() and ", integrating " in stream.getvalue()
     stream = io.StringIO()
     with pytest.raises(RuntimeError), Progress(10, "x", stream=stream):
         raise RuntimeError  # the error has its own line

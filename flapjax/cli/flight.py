@@ -103,16 +103,23 @@ def cmd_simulate(args):
         raise CLIError(f"--duration {args.duration:g} s: {err}") from None
 
     def run():
-        trim = hover_trim(v, n_samples=args.samples)
         chunk = progress_chunk(args.duration)
         with progress_bar(round(args.duration * 1000), f"{v.name} simulate", "ms") as bar:
+            bar.stage("hover trim")
+            trim = hover_trim(v, n_samples=args.samples)
+            bar.stage("tracing and compiling, first wingbeats")
+
             def progress(done, total):
+                if bar.n == 0:
+                    bar.stage("integrating")
                 bar.set(round(min(done, total) * 1000))
 
             if args.controller == "lqr":
+                bar.stage("periodic orbit and LQR gains")
                 orbit = periodic_orbit(v, trim.u, free=trim.free,
                                        attitude_wb=trim.attitude_wb, wing_inertia=wi)
                 ctrl, _, _ = lqr_controller(v, trim, reference=orbit)
+                bar.stage("tracing and compiling, first wingbeats")
                 return simulate(v, orbit.y0, args.duration, controller=ctrl, wing_inertia=wi,
                                 progress=progress, chunk_time=chunk)
             y0 = trim_state_vector(as_model(v), trim.attitude_wb)
@@ -166,8 +173,10 @@ def cmd_floquet(args):
     v = load_vehicle(args)
 
     def run():
-        trim = hover_trim(v, n_samples=args.samples)
-        with progress_bar(100, f"{v.name} periodic orbits (2) by shooting", "%") as bar:
+        with progress_bar(100, f"{v.name} floquet", "%") as bar:
+            bar.stage("hover trim")
+            trim = hover_trim(v, n_samples=args.samples)
+            bar.stage("two periodic orbits by shooting, wings lumped then with inertia")
             return compare_averaging(v, trim, progress=lambda f: bar.set(round(100 * f)))
 
     cmp = _errors_as_value_errors(run)

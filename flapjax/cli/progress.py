@@ -4,8 +4,10 @@
 and ``set(n)`` (n units done, e.g. simulated milliseconds).  On a terminal it
 draws a tqdm bar with rate and ETA; when the stream is not a terminal (piped,
 redirected, a CI log) it draws nothing while running and writes one line when
-it closes: what was done, how much, in how long.  ``updates`` counts the moves
-(the tests read it).
+it closes: what was done, how much, in how long, and how long each stage took.
+``stage(text)`` names what runs now (a hover trim, tracing and compiling, the
+integration): on a terminal it is the bar's description, so a bar waiting on
+a compilation says so.  ``updates`` counts the moves (the tests read it).
 """
 
 from __future__ import annotations
@@ -22,11 +24,21 @@ class Progress:
         self.terminal = bool(is_tty()) if terminal is None else bool(terminal)
         self.n, self.updates, self._t0 = 0.0, 0, time.perf_counter()
         self._bar = None
+        self._stages, self._stage, self._t_stage = [], None, self._t0
         if self.terminal:
             from tqdm import tqdm
 
             self._bar = tqdm(total=total, desc=desc, unit=unit, leave=False,
                              dynamic_ncols=True, file=self.stream, mininterval=0.0)
+
+    def stage(self, text: str) -> None:
+        """Start stage ``text`` (the previous one ends and its time is kept for the summary)."""
+        now = time.perf_counter()
+        if self._stage is not None:
+            self._stages.append((self._stage, now - self._t_stage))
+        self._stage, self._t_stage = text, now
+        if self._bar is not None:
+            self._bar.set_description_str(f"{self.desc} ({text})")
 
     def set(self, n) -> None:
         """``n`` units done in all (never more than the total)."""
@@ -42,8 +54,11 @@ class Progress:
             self._bar.update(k)
 
     def summary(self) -> str:
-        dt = time.perf_counter() - self._t0
-        return f"{self.desc}: {self.n:g}/{self.total:g} {self.unit} in {dt:.1f} s"
+        now = time.perf_counter()
+        stages = self._stages + ([(self._stage, now - self._t_stage)] if self._stage else [])
+        parts = ", ".join(f"{name} {dt:.1f} s" for name, dt in stages)
+        return (f"{self.desc}: {self.n:g}/{self.total:g} {self.unit} in {now - self._t0:.1f} s"
+                + (f" ({parts})" if parts else ""))
 
     def close(self, *, summary: bool = True) -> None:
         """Remove the bar (terminal) or write the summary line (elsewhere, unless ``summary=False``)."""
