@@ -1,7 +1,8 @@
-"""Human tables, JSON documents and matplotlib figures.
+"""Human tables, JSON documents, and the atomic writing of files and figures.
 
 Tables show angles in degrees, forces in mN and moments in mN·mm; JSON stays in
-SI with the units named.  Every file is written atomically (to a temporary
+SI with the units named.  The figures are drawn in :mod:`flapjax.figures`
+(re-exported here).  Every file is written atomically (to a temporary
 file in the same folder, then renamed), so a failure never leaves a
 half-written result; it gets the permissions of any new file (``0666`` less
 the umask).  The folder must exist: a missing one is an error naming it,
@@ -22,6 +23,13 @@ import numpy as np
 
 from flapjax.analysis.effectiveness import WRENCH_NAMES, WRENCH_UNITS
 from flapjax.controls import display_unit
+from flapjax.figures import (  # noqa: F401  (re-exported: the report's figures)
+    STYLE,
+    heatmap_figure,
+    sweep_figure,
+    sweep_grid_figure,
+)
+from flapjax.figures import pyplot as _plt  # noqa: F401  (kept for callers of report._plt)
 from flapjax.text import table  # re-exported: report.table is the text table
 
 HUMAN_WRENCH_UNITS = ("mN", "mN", "mN", "mN*mm", "mN*mm", "mN*mm")
@@ -74,12 +82,14 @@ def write_json(path, doc) -> Path:
 
 
 def save_figure(fig, path) -> Path:
-    import matplotlib.pyplot as plt
-
+    """Write ``fig`` (200 dpi for raster formats, tight bounding box) and close it."""
+    plt = _plt()
     suffix = Path(path).suffix or ".png"
-    with atomic_path(path, suffix=suffix) as tmp:
-        fig.savefig(tmp, dpi=120, bbox_inches="tight")
-    plt.close(fig)
+    try:  # under the style: colours named "C0" … resolve when drawn
+        with plt.style.context(STYLE), atomic_path(path, suffix=suffix) as tmp:
+            fig.savefig(tmp, dpi=200, bbox_inches="tight")
+    finally:
+        plt.close(fig)
     return Path(path)
 
 
@@ -133,58 +143,3 @@ def sweep_table(name, unit, values, wrenches) -> str:
     headers = [f"{name} [{hu}]"] + [f"{n} [{u}]" for n, u in units]
     rows = [[float(v * k)] + [float(x) for x in row] for v, row in zip(values, w, strict=True)]
     return table(headers, rows)
-
-
-def _plt():
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
-
-
-def heatmap_figure(eff, title=""):
-    """Effectiveness matrix, each row scaled by its largest entry (per display unit)."""
-    plt = _plt()
-    m = eff.display_matrix()
-    scale = np.max(np.abs(m), axis=1, keepdims=True)
-    scale[scale == 0] = 1.0
-    fig, ax = plt.subplots(figsize=(1.0 + 0.75 * m.shape[1], 4.2))
-    im = ax.imshow(m / scale, cmap="RdBu_r", vmin=-1, vmax=1)
-    ax.set_xticks(range(m.shape[1]), [f"{n}" for n in eff.inputs], rotation=60, ha="right")
-    ax.set_yticks(range(6), [f"{o} [{u}]" for o, u in zip(eff.outputs, HUMAN_WRENCH_UNITS, strict=True)])
-    for i in range(m.shape[0]):
-        for j in range(m.shape[1]):
-            ax.text(j, i, f"{m[i, j]:.2g}", ha="center", va="center", fontsize=6)
-    ax.set_title(title or "control effectiveness (per deg; row-normalised colour)")
-    fig.colorbar(im, ax=ax, shrink=0.8)
-    return fig
-
-
-def sweep_grid_figure(sweeps, title=""):
-    """One panel per input: the six averaged wrench components against the input."""
-    plt = _plt()
-    n = len(sweeps)
-    cols = 4
-    rows = int(np.ceil(n / cols))
-    fig, axes = plt.subplots(rows, cols, figsize=(4.0 * cols, 3.0 * rows), squeeze=False)
-    for ax, (name, unit, values, w) in zip(axes.flat, sweeps, strict=False):
-        hu, k = display_unit(unit)
-        wh = np.asarray(w) * HUMAN_WRENCH_SCALE
-        for c in range(3):
-            ax.plot(values * k, wh[:, c], "-", label=f"{WRENCH_NAMES[c]} [mN]")
-        for c in range(3, 6):
-            ax.plot(values * k, wh[:, c] / 10.0, "--", label=f"{WRENCH_NAMES[c]} [10 mN·mm]")
-        ax.set_xlabel(f"{name} [{hu}]")
-        ax.grid(alpha=0.3)
-    for ax in list(axes.flat)[n:]:
-        ax.axis("off")
-    axes.flat[0].legend(fontsize=6)
-    fig.suptitle(title)
-    fig.tight_layout()
-    return fig
-
-
-def sweep_figure(name, unit, values, wrenches, title=""):
-    return sweep_grid_figure([(name, unit, np.asarray(values), wrenches)], title)

@@ -28,6 +28,7 @@ LAYERS = (
     ("flapjax.analysis",),
     ("flapjax.control",),
     ("flapjax.simulate",),
+    ("flapjax.figures",),  # the one figure style; presets draw their own figures with it
     ("flapjax.vehicles",),
     ("flapjax.report",),
     # a preset's command-line section lives with its vehicle but sits on the CLI's layer

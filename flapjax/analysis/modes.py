@@ -86,13 +86,18 @@ class Modes:
                 continue
             lam = m.eigenvalue
             t = m.time_to_double if np.isfinite(m.time_to_double) else m.time_to_half
-            out.append((m.group, f"{lam.real:.4g}{lam.imag:+.4g}j", m.damping_ratio,
-                        m.natural_frequency, m.period, t, m.kind))
+            neutral = m.natural_frequency == 0.0
+            out.append((m.group, _eig_text(lam),
+                        "neutral" if neutral else f"{m.damping_ratio:.4g}",
+                        f"{m.natural_frequency:.4g}",
+                        f"{m.period:.4g}" if np.isfinite(m.period) else "aperiodic",
+                        f"{t:.4g}" if np.isfinite(t) else "neutral", m.kind))
         return out
 
     def table(self) -> str:
-        return table(["group", "eigenvalue [1/s]", "damping", "wn [rad/s]", "period [s]",
-                      "t_double/half [s]", "kind"], self.rows())
+        """One row per real root or pair; a neutral mode says so instead of nan/inf."""
+        return table(["group", "eigenvalue (1/s)", "damping ratio", "wn (rad/s)", "period (s)",
+                      "t_double/half (s)", "kind"], self.rows())
 
     def to_dict(self) -> dict:
         return {"state_names": list(self.state_names),
@@ -141,3 +146,9 @@ def modes(model, *, zero_tol: float | None = None) -> Modes:
         ))
     out.sort(key=lambda m: (m.group != "longitudinal", m.eigenvalue.real, m.eigenvalue.imag))
     return Modes(tuple(out), tuple(model.state_names))
+
+
+def _eig_text(lam) -> str:
+    if lam.imag == 0.0:
+        return "0" if lam.real == 0.0 else f"{lam.real:.4g}"
+    return f"{lam.real:.4g} ± {abs(lam.imag):.4g}j"

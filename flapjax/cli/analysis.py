@@ -145,7 +145,7 @@ def cmd_linearize(args):
         return _fail(args, v, r, "linearize")
     model, md, sd = _linear_docs(v, r)
     if args.plot is not None:
-        rp.save_figure(eigenvalue_figure(md, f"{v.name}: hover modes"), args.plot)
+        rp.save_figure(eigenvalue_figure(md, _eig_title(v, r)), args.plot)
     if args.json:
         print(json.dumps({"trim": r.to_dict(), "model": model.to_dict(), "modes": md.to_dict(),
                           "stability_derivatives": sd.to_dict()}, indent=2))
@@ -166,24 +166,15 @@ def cmd_linearize(args):
 
 
 def eigenvalue_figure(md, title=""):
-    """Eigenvalues in the complex plane, longitudinal and lateral marked apart."""
-    from flapjax import report as rp
+    """The averaged model's eigenvalues (:func:`flapjax.figures.eigenvalue_figure`)."""
+    from flapjax.figures import eigenvalue_figure as draw
 
-    plt = rp._plt()
-    fig, ax = plt.subplots(figsize=(6.0, 4.5))
-    for group, marker in (("longitudinal", "o"), ("lateral", "s")):
-        lam = np.array([m.eigenvalue for m in md if m.group == group])
-        if lam.size:
-            ax.plot(lam.real, lam.imag, marker, fillstyle="none", label=group)
-    ax.axvline(0.0, color="k", lw=0.8)
-    ax.axhline(0.0, color="k", lw=0.4)
-    ax.set_xscale("symlog", linthresh=1.0)
-    ax.set_xlabel("Re λ [1/s] (symlog)")
-    ax.set_ylabel("Im λ [rad/s]")
-    ax.grid(alpha=0.3)
-    ax.legend()
-    ax.set_title(title or "eigenvalues of the averaged hover model")
-    return fig
+    return draw(md, title)
+
+
+def _eig_title(v, r):
+    return (f"{v.name}: eigenvalues of the cycle-averaged model about hover trim "
+            f"({', '.join(r.free)} free)")
 
 
 def report_trim_section(vehicle, out_dir, n_samples):
@@ -201,7 +192,7 @@ def report_trim_section(vehicle, out_dir, n_samples):
         rp.write_json(out_dir / "trim.json", r.to_dict()),
         rp.write_json(out_dir / "stability_derivatives.json", sd.to_dict()),
         rp.write_json(out_dir / "linear_model.json", {**model.to_dict(), "modes": md.to_dict()}),
-        rp.save_figure(eigenvalue_figure(md, f"{vehicle.name}: hover modes"),
+        rp.save_figure(eigenvalue_figure(md, _eig_title(vehicle, r)),
                        out_dir / "eigenvalues.png"),
     ]
     summary = {

@@ -96,7 +96,7 @@ def cmd_sweep(args):
     w = sweep(v, name, values, n_samples=args.samples)
     unit = v.controls.units[j]
     if args.plot is not None:
-        rp.save_figure(rp.sweep_figure(name, unit, values, w, title=f"{v.name}: sweep of {name}"),
+        rp.save_figure(rp.sweep_figure(name, unit, values, w, title=_sweep_title(v, name)),
                        args.plot)
     if args.json:
         print(json.dumps({"vehicle": v.name, **rp.sweep_doc(name, unit, values, w)}, indent=2))
@@ -106,6 +106,11 @@ def cmd_sweep(args):
         if args.plot is not None:
             print(f"figure: {args.plot}")
     return 0
+
+
+def _sweep_title(v, what):
+    return (f"{v.name}: cycle-averaged wrench about the CoM against {what},\n"
+            f"the other inputs at nominal; {v.body_axes}")
 
 
 def lift_and_weight(v, wrench_b) -> dict:
@@ -143,10 +148,12 @@ def cmd_report(args):
         "matrix_csv": rp.write_text(out / "effectiveness.csv", rp.effectiveness_csv(eff)),
         "matrix_json": rp.write_json(out / "effectiveness.json",
                                      {"vehicle": v.name, "frame": v.body_axes, **eff.to_dict()}),
-        "heatmap": rp.save_figure(rp.heatmap_figure(eff, f"{v.name}: control effectiveness"),
-                                  out / "effectiveness.png"),
+        "heatmap": rp.save_figure(rp.heatmap_figure(
+            eff, f"{v.name}: control effectiveness at nominal controls, {v.body_axes} "
+                 f"({args.samples} samples per wingbeat)"), out / "effectiveness.png"),
         "sweeps_figure": rp.save_figure(
-            rp.sweep_grid_figure(sweeps, f"{v.name}: one-at-a-time sweeps"), out / "sweeps.png"
+            rp.sweep_grid_figure(sweeps, _sweep_title(v, "each input over its published range")),
+            out / "sweeps.png"
         ),
         "sweeps_json": rp.write_json(
             out / "sweeps.json",

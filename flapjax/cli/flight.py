@@ -128,7 +128,7 @@ def cmd_simulate(args):
 
     tr = _errors_as_value_errors(run)
     if args.plot:
-        rp.save_figure(_figure(tr, v.name), args.plot)
+        rp.save_figure(_figure(tr, v.name, args.controller, wi), args.plot)
     if args.json:
         print(json.dumps({"vehicle": v.name, "controller": args.controller,
                           "wing_inertia": wi, **tr.to_dict()}))
@@ -147,22 +147,13 @@ def cmd_simulate(args):
     return 0
 
 
-def _figure(tr, name):
-    from flapjax import report as rp
+def _figure(tr, name, controller, wing_inertia):
+    from flapjax.figures import trajectory_figure
 
-    plt = rp._plt()
-    fig, axes = plt.subplots(2, 1, figsize=(7, 5), sharex=True)
-    for k, lab in enumerate("xyz"):
-        axes[0].plot(tr.t, tr.position_w[:, k] * 1e3, label=lab)
-    axes[0].set_ylabel("position (mm)")
-    axes[0].legend()
-    axes[1].plot(tr.t, -np.degrees(tr.euler_zyx[:, 1]), label="nose-up pitch")
-    axes[1].plot(tr.t, np.degrees(tr.euler_zyx[:, 2]), label="roll")
-    axes[1].set_ylabel("angle (deg)")
-    axes[1].set_xlabel("t (s)")
-    axes[1].legend()
-    fig.suptitle(f"{name}: free flight")
-    return fig
+    how = "open loop at the hover-trim inputs" if controller == "none" else (
+        "sampled LQR of the averaged model, once per wingbeat")
+    return trajectory_figure(tr, f"{name}: {tr.t[-1]:g} s of free flight from hover\n{how}, "
+                                 f"wing inertia {'on' if wing_inertia else 'off'}")
 
 
 def cmd_floquet(args):

@@ -52,9 +52,15 @@ def cmd_stability(args):
     print(table(["parameter", "value (SI)"], [(k, x) for k, x in base.items()]
                    + [("b_z", doc["b_z"]), ("hover |Omega| rad/s", doc["hover_spin_rate"]),
                       ("hover thrust each N", doc["hover_thrust_each"])]))
-    for name in ("reduced", "drag_dominated", "full"):
-        print(f"stable ({name}): {doc['stable_' + name]}")
-    print(f"closed-form criterion (drag-dominated): {doc['passive_stability_closed_form']}")
+    print("passive attitude stability of the nominal design, one verdict per model:")
+    rows = [(name, "stable" if doc["stable_" + name] else "unstable",
+             f"{doc['max_real_' + name]:+.3g}") for name in doc["models"]]
+    rows.append(("closed form (Routh-Hurwitz, drag-dominated)",
+                 "stable" if doc["passive_stability_closed_form"] else "unstable", "-"))
+    print(table(["model", "verdict", "max Re λ (1/s)"], rows))
+    for name, what in doc["models"].items():
+        print(f"  {name}: {what}")
+    print(doc["why_the_verdicts_differ"])
     if args.plot is not None:
         print(f"figure: {args.plot}")
     return 0

@@ -332,26 +332,33 @@ def simulate_doc(duration=SIM_DEFAULT_DURATION, step=0.2, *, n_strips=None, prog
     return run, metrics, doc
 
 
-def step_figure(run, title="samara: lateral step, NDI/INDI on the full spinning model"):
-    """Position, altitude, tilt and propeller thrusts against time."""
-    import matplotlib.pyplot as plt
+def step_figure(run, title=None):
+    """Position, altitude error, tilt and propeller thrusts against time."""
+    from flapjax.figures import pyplot, styled
 
-    t, y, ref = run["t"], run["y"], run["reference"]
-    fig, axes = plt.subplots(4, 1, figsize=(7.0, 8.0), sharex=True)
-    for k, lab in enumerate("xy"):
-        axes[0].plot(t, y[:, k] * 1e3, label=lab)
-        axes[0].plot(t, ref[:, k] * 1e3, "k--", lw=0.8)
-    axes[0].set_ylabel("position (mm)")
-    axes[0].legend()
-    axes[1].plot(t, (y[:, 2] - ref[:, 2]) * 1e3)
-    axes[1].set_ylabel("altitude error (mm)")
-    axes[2].plot(t, np.degrees(tilt(run)))
-    axes[2].set_ylabel("tilt (deg)")
-    for k in range(2):
-        axes[3].plot(t, run["thrusts"][:, k] * 1e3, lw=0.5, label=f"t_p,{k + 1}")
-    axes[3].set_ylabel("thrust (mN)")
-    axes[3].set_xlabel("t (s)")
-    axes[3].legend()
-    fig.suptitle(title)
-    fig.tight_layout()
-    return fig
+    @styled
+    def draw():
+        plt = pyplot()
+        t, y, ref = run["t"], run["y"], run["reference"]
+        fig, axes = plt.subplots(4, 1, figsize=(6.4, 7.6), sharex=True)
+        for k, lab in enumerate("xy"):
+            axes[0].plot(t, y[:, k] * 1e3, color=f"C{k}", label=f"{lab}")
+            axes[0].plot(t, ref[:, k] * 1e3, "--", color=f"C{k}", lw=0.9,
+                         label=f"{lab} reference")
+        axes[0].set_ylabel("position, world axes (mm)")
+        axes[0].legend(ncols=2)
+        axes[1].plot(t, (y[:, 2] - ref[:, 2]) * 1e3)
+        axes[1].set_ylabel("altitude error (mm)")
+        axes[2].plot(t, np.degrees(tilt(run)))
+        axes[2].set_ylabel("tilt of the spin axis (deg)")
+        for k in range(2):
+            axes[3].plot(t, run["thrusts"][:, k] * 1e3, lw=0.6, label=f"propeller {k + 1}")
+        axes[3].set_ylabel("propeller thrust (mN)")
+        axes[3].set_xlabel("time (s)")
+        axes[3].legend(ncols=2)
+        step = float(np.max(np.abs(ref[-1, :2] - ref[0, :2])))
+        fig.suptitle(title or f"samara: {step * 1e3:g} mm lateral step at t = {SIM_T_STEP:g} s, "
+                              "NDI/INDI on the full spinning model")
+        return fig
+
+    return draw()

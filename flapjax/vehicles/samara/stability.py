@@ -77,32 +77,69 @@ _AXIS_LABEL = {"l_cp": ("l_cp (mm)", 1e3), "Omega": ("|Ω| (rad/s)", -1.0),
                "I_d": ("I_d (g·m²)", 1e3), "I_z": ("I_z (g·m²)", 1e3), "m": ("m (g)", 1e3)}
 
 
-def stability_figure(maps, title="samara: passive attitude stability"):
-    """One panel per map: max real part (colour) and the closed-form boundary (contour)."""
-    import matplotlib
+def stability_figure(maps, title="samara: passive attitude stability of the reduced near-hover "
+                                  "model"):
+    """One panel per map: max Re λ of the reduced model (one colour scale for all panels),
+    its stability boundary, the closed-form (drag-dominated) boundary and the nominal design."""
+    from matplotlib.colors import SymLogNorm
+    from matplotlib.lines import Line2D
 
-    matplotlib.use(matplotlib.get_backend())
-    import matplotlib.pyplot as plt
+    from flapjax.figures import pyplot, styled
 
-    fig, axes = plt.subplots(1, len(maps), figsize=(5.2 * len(maps), 4.2), squeeze=False)
-    for ax, mp in zip(axes[0], maps, strict=True):
-        (lx, kx), (ly, ky) = _AXIS_LABEL[mp["x_name"]], _AXIS_LABEL[mp["y_name"]]
-        x, y = mp["x"] * kx, mp["y"] * ky
-        lim = np.max(np.abs(mp["max_real"]))
-        pc = ax.pcolormesh(x, y, mp["max_real"], cmap="RdBu_r", vmin=-lim, vmax=lim,
-                           shading="auto")
-        ax.contour(x, y, mp["closed_form"].astype(float), levels=[0.5], colors="k")
-        ax.contour(x, y, mp["max_real"], levels=[0.0], colors="w", linestyles="--")
-        b = mp["base"]
-        ax.plot(b[mp["x_name"]] * kx, b[mp["y_name"]] * ky, "k*", ms=10)
-        ax.set_xlabel(lx)
-        ax.set_ylabel(ly)
-        fig.colorbar(pc, ax=ax, label="max Re(λ) (1/s)")
-    axes[0][0].set_title("black: closed form (drag-dominated); white dashed: eigenvalues",
-                         fontsize=8)
-    fig.suptitle(title)
-    fig.tight_layout()
-    return fig
+    @styled
+    def draw():
+        plt = pyplot()
+        lim = max(float(np.max(np.abs(mp["max_real"]))) for mp in maps)
+        norm = SymLogNorm(0.1, vmin=-lim, vmax=lim)  # one scale for all panels, sign kept
+        fig, axes = plt.subplots(1, len(maps), figsize=(4.6 * len(maps) + 1.2, 4.2),
+                                 squeeze=False)
+        for ax, mp in zip(axes[0], maps, strict=True):
+            pc = _panel(ax, mp, norm)
+        bar = fig.colorbar(pc, ax=axes[0].tolist(), shrink=0.9)
+        bar.set_label("max Re λ of the reduced model (1/s), symmetric log; < 0 stable")
+        handles = [Line2D([], [], color="k", ls="--", label="reduced model: Re λ = 0"),
+                   Line2D([], [], color="C2", lw=2, label="closed form, drag-dominated"),
+                   Line2D([], [], color="k", marker="*", ls="none", ms=10,
+                          markerfacecolor="gold", label="nominal design")]
+        fig.legend(handles=handles, loc="outside lower center", ncols=3)
+        fig.suptitle(title)
+        return fig
+
+    return draw()
+
+
+def _panel(ax, mp, norm):
+    (lx, kx), (ly, ky) = _AXIS_LABEL[mp["x_name"]], _AXIS_LABEL[mp["y_name"]]
+    x, y = mp["x"] * kx, mp["y"] * ky
+    pc = ax.pcolormesh(x, y, mp["max_real"], cmap="RdBu_r", norm=norm, shading="auto")
+    ax.contour(x, y, mp["closed_form"].astype(float), levels=[0.5], colors="C2", linewidths=2)
+    ax.contour(x, y, mp["max_real"], levels=[0.0], colors="k", linestyles="--")
+    b = mp["base"]
+    ax.plot(b[mp["x_name"]] * kx, b[mp["y_name"]] * ky, "*", color="k", markerfacecolor="gold",
+            ms=12)
+    nominal = float(reduced_linear_model(**b).max_real())
+    ax.set_title(f"{ly.split(' (')[0]} against {lx.split(' (')[0]}; nominal: "
+                 f"{'stable' if nominal < 0 else 'unstable'} (max Re λ = {nominal:+.3g} 1/s)")
+    ax.set_xlabel(lx)
+    ax.set_ylabel(ly)
+    ax.grid(False)
+    return pc
+
+
+#: the models of ``flapjax stability``, what each keeps, and why their verdicts can differ
+MODELS = (
+    ("reduced", "reduced near-hover model: axisymmetric rotor (I_d = (I_x + I_y)/2), "
+                "horizontal drift with its inertia"),
+    ("drag_dominated", "reduced, drag-dominated: drift in equilibrium with the rotor drag "
+                       "(m p̈ dropped)"),
+    ("full", "full spinning model linearised in the spinning frame: the two-bladed rotor's "
+             "own inertia (I_y ≈ I_x / 50); its neutral mode (|g_c| = 1) aside"),
+)
+WHY_THEY_DIFFER = (
+    "the verdicts can differ: the reduced models average the rotor's inertia over a "
+    "revolution (exact only for an axisymmetric rotor), and the drag-dominated one also drops "
+    "the drift's inertia, which removes the slow pair; the full model keeps both, so its "
+    "verdict is the one for the vehicle as modelled")
 
 
 def stability_doc():
@@ -121,7 +158,8 @@ def stability_doc():
         "C_T_published": PUBLISHED["C_T"], "C_Q_published": PUBLISHED["C_Q"],
         "units": {"C_T": "N*s^2/rad^2", "C_Q": "N*m*s^2/rad^2", "b": "N*s/m", "b_z": "N*s/m",
                   "c": "N*m*s/rad", "kappa": "N*s^2/rad", "l_cp": "m", "Omega": "rad/s",
-                  "I_d": "kg*m^2", "I_z": "kg*m^2", "m": "kg", "eigenvalues": "1/s"},
+                  "I_d": "kg*m^2", "I_z": "kg*m^2", "m": "kg", "eigenvalues": "1/s",
+                  "max_real": "1/s", "hover_spin_rate": "rad/s", "hover_thrust_each": "N"},
         "hover_spin_rate": float(-prm.hover_spin), "hover_thrust_each": float(prm.hover_thrust),
         "b_z": float(prm.b_z), "reduced_parameters": base,
         "passive_stability_closed_form": bool(passive_stability(**base)),
@@ -130,6 +168,11 @@ def stability_doc():
         "stable_reduced": bool(np.max(red.real) < 0),
         "stable_drag_dominated": bool(np.max(dd.real) < 0),
         "stable_full": bool(np.max(full.real) < 1e-12),
+        "max_real_reduced": float(np.max(red.real)),
+        "max_real_drag_dominated": float(np.max(dd.real)),
+        "max_real_full": float(np.max(full.real[np.abs(full) > 1e-9])),  # the neutral one aside
+        "models": {name: what for name, what in MODELS},
+        "why_the_verdicts_differ": WHY_THEY_DIFFER,
         "figures_of_merit_published": figures_of_merit(),
     }
 

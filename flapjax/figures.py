@@ -1,0 +1,194 @@
+"""Figures of the report and the command line, all in one style (``flapjax.mplstyle``).
+
+Every panel has its axes labelled with units — ``quantity (unit)`` throughout
+— every colour bar says what it shows, annotation text picks black or white
+by the luminance of the cell beneath it, and values below a tolerance of the
+largest one are written ``0`` (round-off is not a number worth printing).
+Figure functions return a ``matplotlib.figure.Figure`` drawn under the style;
+:func:`flapjax.report.save_figure` writes it atomically.
+"""
+
+from __future__ import annotations
+
+import functools
+from pathlib import Path
+
+import numpy as np
+
+from flapjax.analysis.effectiveness import WRENCH_NAMES
+from flapjax.controls import display_unit
+
+STYLE = Path(__file__).with_name("flapjax.mplstyle")
+FORCE_UNIT, MOMENT_UNIT = "mN", "mN·mm"
+WRENCH_SCALE = np.array([1e3, 1e3, 1e3, 1e6, 1e6, 1e6])
+WRENCH_LABELS = tuple(f"{n} ({FORCE_UNIT if i < 3 else MOMENT_UNIT})"
+                      for i, n in enumerate(WRENCH_NAMES))
+#: relative to the largest magnitude shown: smaller values are written 0
+ZERO_TOL = 1e-9
+
+
+def pyplot():
+    """``matplotlib.pyplot`` on the non-interactive Agg backend."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def styled(fn):
+    """Draw ``fn``'s figure under the package style."""
+    @functools.wraps(fn)
+    def wrapper(*args, **kwargs):
+        plt = pyplot()
+        with plt.style.context(STYLE):
+            return fn(*args, **kwargs)
+
+    return wrapper
+
+
+def text_colour(rgba) -> str:
+    """Black on light cells, white on dark ones (relative luminance, ITU-R BT.709)."""
+    r, g, b = (float(c) for c in rgba[:3])
+    return "black" if 0.2126 * r + 0.7152 * g + 0.0722 * b > 0.45 else "white"
+
+
+def cell_text(x, scale, digits=2) -> str:
+    """``x`` with ``digits`` significant digits; ``0`` if ``|x| ≤ ZERO_TOL · scale``."""
+    return "0" if abs(x) <= ZERO_TOL * scale else f"{x:.{digits}g}"
+
+
+def grid_shape(n: int, max_cols: int = 4) -> tuple[int, int]:
+    """Rows and columns for ``n`` panels: one row up to ``max_cols``, then full rows."""
+    cols = min(n, max_cols)
+    return int(np.ceil(n / cols)), cols
+
+
+@styled
+def heatmap_figure(eff, title=""):
+    """Effectiveness matrix: colour per row scaled by the row's largest |entry|, numbers as is."""
+    plt = pyplot()
+    m = eff.display_matrix()
+    scale = np.max(np.abs(m), axis=1, keepdims=True)
+    scale[scale == 0] = 1.0
+    fig, ax = plt.subplots(figsize=(1.6 + 0.62 * m.shape[1], 3.6))
+    im = ax.imshow(m / scale, cmap="RdBu_r", vmin=-1, vmax=1, aspect="auto")
+    labels = [f"{n} (per {display_unit(u)[0]})" for n, u in
+              zip(eff.inputs, eff.input_units, strict=True)]
+    ax.set_xticks(range(m.shape[1]), labels, rotation=50, ha="right", rotation_mode="anchor")
+    ax.set_yticks(range(6), list(WRENCH_LABELS))
+    ax.set_xlabel("input moved (each column per the unit shown)")
+    ax.set_ylabel("averaged output about the CoM (unit on each row)")
+    ax.grid(False)
+    for i in range(m.shape[0]):
+        for j in range(m.shape[1]):
+            ax.text(j, i, cell_text(m[i, j], scale[i, 0]), ha="center", va="center",
+                    fontsize=7, color=text_colour(im.cmap(im.norm(m[i, j] / scale[i, 0]))))
+    bar = fig.colorbar(im, ax=ax, shrink=0.9)
+    bar.set_label("entry / largest |entry| of its row (-)")
+    ax.set_title(title or "control effectiveness at nominal controls")
+    return fig
+
+
+def _sweep_panel(ax, name, unit, values, w):
+    hu, k = display_unit(unit)
+    wh = np.asarray(w) * WRENCH_SCALE
+    x = np.asarray(values) * k
+    colours = ("C0", "C1", "C2")
+    for c in range(3):
+        ax.plot(x, wh[:, c], "-", color=colours[c], label=WRENCH_LABELS[c])
+    ax.set_xlabel(f"{name} ({hu})")
+    ax.set_ylabel(f"force ({FORCE_UNIT}), solid")
+    twin = ax.twinx()
+    for c in range(3, 6):
+        twin.plot(x, wh[:, c], "--", color=colours[c - 3], label=WRENCH_LABELS[c])
+    twin.set_ylabel(f"moment ({MOMENT_UNIT}), dashed")
+    twin.grid(False)
+    twin.spines["right"].set_visible(True)
+    return ax, twin
+
+
+@styled
+def sweep_grid_figure(sweeps, title=""):
+    """One panel per input: averaged forces (left axis) and moments (right axis) against it."""
+    plt = pyplot()
+    rows, cols = grid_shape(len(sweeps))
+    fig, axes = plt.subplots(rows, cols, figsize=(4.0 * cols, 3.0 * rows + 0.6), squeeze=False)
+    panels = [_sweep_panel(ax, *s) for ax, s in zip(axes.flat, sweeps, strict=False)]
+    for ax in list(axes.flat)[len(sweeps):]:
+        ax.set_visible(False)
+    lines = [h for a in panels[0] for h in a.get_lines()]
+    fig.legend(lines, [h.get_label() for h in lines], loc="outside lower center",
+               ncols=6 if cols > 1 else 3)
+    fig.suptitle(title or "cycle-averaged wrench against each input, the others at nominal")
+    return fig
+
+
+def sweep_figure(name, unit, values, wrenches, title=""):
+    return sweep_grid_figure([(name, unit, np.asarray(values), wrenches)], title)
+
+
+def _symlog_limits(x, linthresh):
+    """Limits on a symlog axis that keep every marker inside (a quarter decade of margin)."""
+    lo, hi = min(float(np.min(x)), -linthresh), max(float(np.max(x)), linthresh)
+    grow = 10 ** 0.25
+    return (lo * grow if lo < -linthresh else lo - linthresh,
+            hi * grow if hi > linthresh else hi + linthresh)
+
+
+@styled
+def eigenvalue_figure(md, title=""):
+    """Eigenvalues in the complex plane, longitudinal and lateral marked apart.
+
+    Repeated eigenvalues (the neutral ones) are one marker labelled with their count.
+    """
+    plt = pyplot()
+    fig, ax = plt.subplots(figsize=(6.0, 4.2))
+    lam_all = np.array([m.eigenvalue for m in md])
+    for group, marker in (("longitudinal", "o"), ("lateral", "s")):
+        lam = np.array([m.eigenvalue for m in md if m.group == group])
+        if lam.size:
+            ax.plot(lam.real, lam.imag, marker, fillstyle="none", mew=1.3, label=group)
+    scale = max(1.0, float(np.max(np.abs(lam_all))))
+    seen = []
+    for z in lam_all:
+        if any(abs(z - s) <= 1e-6 * scale for s in seen):
+            continue
+        seen.append(z)
+        count = int(np.sum(np.abs(lam_all - z) <= 1e-6 * scale))
+        if count > 1:
+            ax.annotate(f"×{count}", (z.real, z.imag), textcoords="offset points",
+                        xytext=(6, 6), fontsize=8)
+    ax.axvline(0.0, color="k", lw=0.8)
+    ax.axhline(0.0, color="k", lw=0.4)
+    ax.set_xscale("symlog", linthresh=1.0)
+    ax.set_xlim(*_symlog_limits(lam_all.real, 1.0))
+    im = np.abs(lam_all.imag)
+    top = 1.15 * float(np.max(im)) if np.max(im) > 0 else 1.0
+    ax.set_ylim(-top, top)
+    ax.set_xlabel("Re λ (1/s), symmetric log scale (linear for |Re λ| < 1)")
+    ax.set_ylabel("Im λ (rad/s)")
+    ax.legend(loc="upper left")
+    ax.set_title(title or "eigenvalues of the cycle-averaged hover model")
+    return fig
+
+
+@styled
+def trajectory_figure(tr, title):
+    """Position (mm) and attitude (deg) of a free-flight run against time."""
+    plt = pyplot()
+    fig, axes = plt.subplots(2, 1, figsize=(6.4, 4.8), sharex=True)
+    for k, lab in enumerate("xyz"):
+        axes[0].plot(tr.t, (tr.position_w[:, k] - tr.position_w[0, k]) * 1e3, label=lab)
+    axes[0].set_ylabel("displacement, world axes (mm)")
+    axes[0].legend(ncols=3)
+    euler = np.degrees(tr.euler_zyx)
+    axes[1].plot(tr.t, -(euler[:, 1] - euler[0, 1]), label="nose-up pitch")
+    axes[1].plot(tr.t, euler[:, 2] - euler[0, 2], label="roll")
+    axes[1].plot(tr.t, euler[:, 0] - euler[0, 0], label="yaw")
+    axes[1].set_ylabel("attitude change (deg)")
+    axes[1].set_xlabel("time (s)")
+    axes[1].legend(ncols=3)
+    fig.suptitle(title)
+    return fig

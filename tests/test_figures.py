@@ -1,0 +1,94 @@
+"""Every figure the package draws: labelled axes with units, labelled colour bars, a title."""
+
+import numpy as np
+import pytest
+
+from flapjax import figures
+from flapjax.analysis.effectiveness import WRENCH_NAMES, WRENCH_UNITS, Effectiveness
+from flapjax.analysis.linearize import LinearModel
+from flapjax.analysis.modes import modes
+
+
+def _check(fig):
+    """Each visible panel: y label with a unit; an x label with a unit where x ticks show."""
+    title = fig.get_suptitle() or " ".join(ax.get_title() for ax in fig.axes)
+    assert title.strip(), "figure without a title"
+    for ax in fig.axes:
+        if not ax.get_visible():
+            continue
+        assert "(" in ax.get_ylabel() and ")" in ax.get_ylabel(), ("y label", ax.get_ylabel())
+        shown = any(t.get_visible() and t.get_text() for t in ax.get_xticklabels())
+        if shown and ax.get_xlabel() == "" and ax.xaxis.get_visible():
+            raise AssertionError(f"x ticks without a label on {ax.get_ylabel()!r}")
+        if ax.get_xlabel():
+            assert "(" in ax.get_xlabel(), ("x label", ax.get_xlabel())
+
+
+def _effectiveness():
+    rng = np.random.default_rng(0)
+    m = rng.normal(size=(6, 3)) * 1e-3
+    m[0, 1] = 1e-19  # round-off
+    return Effectiveness(m, ("phi_amp", "phi0", "f"), tuple(WRENCH_NAMES), ("rad", "rad", "Hz"),
+                         tuple(WRENCH_UNITS), np.zeros(3), np.zeros(6))
+
+
+def test_heatmap_labels_colour_bar_and_writes_round_off_as_zero():
+    fig = figures.heatmap_figure(_effectiveness(), "test: control effectiveness")
+    fig.canvas.draw()
+    _check(fig)
+    bar = [ax for ax in fig.axes if "row" in ax.get_ylabel()]
+    assert bar, "colour bar must say what is normalised"
+    texts = [t for t in fig.axes[0].texts]
+    assert texts[1].get_text() == "0"  # the 1e-19 entry
+    colours = {t.get_color() for t in texts}
+    assert colours <= {"black", "white"}
+
+
+def test_text_colour_follows_the_cell():
+    assert figures.text_colour((0.02, 0.19, 0.38, 1.0)) == "white"
+    assert figures.text_colour((0.97, 0.97, 0.97, 1.0)) == "black"
+    assert figures.cell_text(1e-17, 1.0) == "0" and figures.cell_text(0.034, 1.0) == "0.034"
+
+
+@pytest.mark.parametrize("n,shape", [(1, (1, 1)), (3, (1, 3)), (12, (3, 4))])
+def test_sweep_layout_fits_the_panel_count(n, shape):
+    values = np.linspace(-0.2, 0.2, 5)
+    w = np.outer(values, np.arange(1, 7)) * 1e-3
+    fig = figures.sweep_grid_figure([(f"in{k}", "rad", values, w) for k in range(n)], "test")
+    assert figures.grid_shape(n) == shape
+    visible = [ax for ax in fig.axes if ax.get_visible() and "moment" not in ax.get_ylabel()]
+    assert len(visible) == n
+    _check(fig)
+    assert any("moment (mN·mm)" in ax.get_ylabel() for ax in fig.axes)
+
+
+def test_eigenvalue_markers_inside_and_repeats_counted():
+    a = np.diag([0.0, 0.0, 0.0, 0.0, -510.0, -3.0, 4.0, -20.0, -1.0, -2.0, -5.0, -6.0])
+    a[0, 1], a[1, 0] = 5.0, -5.0
+    md = modes(LinearModel(a, np.zeros((12, 1))))
+    fig = figures.eigenvalue_figure(md, "test: hover modes")
+    _check(fig)
+    ax = fig.axes[0]
+    lo, hi = ax.get_xlim()
+    assert lo < -510 and hi > 4.0
+    assert any(t.get_text() == "×2" for t in ax.texts)
+
+
+def test_trajectory_and_samara_figures_are_labelled():
+    from flapjax.simulate import Trajectory
+    from flapjax.vehicles.samara.closed_loop import step_figure
+
+    t = np.linspace(0, 0.1, 11)
+    y = np.zeros((11, 13))
+    y[:, 3] = 1.0
+    y[:, 0] = t ** 2
+    fig = figures.trajectory_figure(Trajectory(t, y, np.zeros((11, 1)), tuple(f"s{i}" for i in
+                                                                             range(13))), "t")
+    _check(fig)
+    run = {"t": t, "y": np.zeros((11, 12)), "reference": np.zeros((11, 3)),
+           "thrusts": np.full((11, 2), 0.05)}
+    run["y"][:, 6] = 1.0
+    run["reference"][5:, 0] = 0.2
+    fig = step_figure(run)
+    _check(fig)
+    assert "200 mm lateral step" in fig.get_suptitle()
