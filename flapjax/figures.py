@@ -11,6 +11,7 @@ Figure functions return a ``matplotlib.figure.Figure`` drawn under the style;
 from __future__ import annotations
 
 import functools
+import textwrap
 from pathlib import Path
 
 import numpy as np
@@ -59,6 +60,12 @@ def cell_text(x, scale, digits=2) -> str:
     return "0" if abs(x) <= ZERO_TOL * scale else f"{x:.{digits}g}"
 
 
+def wrap(title: str, width_in: float) -> str:
+    """``title`` broken into lines that fit a figure ``width_in`` inches wide (9 pt text)."""
+    width = max(30, int(width_in * 13))
+    return "\n".join(line for part in title.splitlines() for line in textwrap.wrap(part, width))
+
+
 def grid_shape(n: int, max_cols: int = 4) -> tuple[int, int]:
     """Rows and columns for ``n`` panels: one row up to ``max_cols``, then full rows."""
     cols = min(n, max_cols)
@@ -72,7 +79,8 @@ def heatmap_figure(eff, title=""):
     m = eff.display_matrix()
     scale = np.max(np.abs(m), axis=1, keepdims=True)
     scale[scale == 0] = 1.0
-    fig, ax = plt.subplots(figsize=(1.6 + 0.62 * m.shape[1], 3.6))
+    width = 1.6 + 0.62 * m.shape[1]
+    fig, ax = plt.subplots(figsize=(width, 3.6))
     im = ax.imshow(m / scale, cmap="RdBu_r", vmin=-1, vmax=1, aspect="auto")
     labels = [f"{n} (per {display_unit(u)[0]})" for n, u in
               zip(eff.inputs, eff.input_units, strict=True)]
@@ -87,7 +95,7 @@ def heatmap_figure(eff, title=""):
                     fontsize=7, color=text_colour(im.cmap(im.norm(m[i, j] / scale[i, 0]))))
     bar = fig.colorbar(im, ax=ax, shrink=0.9)
     bar.set_label("entry / largest |entry| of its row (-)")
-    ax.set_title(title or "control effectiveness at nominal controls")
+    ax.set_title(wrap(title or "control effectiveness at nominal controls", width))
     return fig
 
 
@@ -114,14 +122,16 @@ def sweep_grid_figure(sweeps, title=""):
     """One panel per input: averaged forces (left axis) and moments (right axis) against it."""
     plt = pyplot()
     rows, cols = grid_shape(len(sweeps))
-    fig, axes = plt.subplots(rows, cols, figsize=(4.0 * cols, 3.0 * rows + 0.6), squeeze=False)
+    width = 4.0 * cols + (1.0 if cols == 1 else 0.0)
+    fig, axes = plt.subplots(rows, cols, figsize=(width, 3.0 * rows + 0.6), squeeze=False)
     panels = [_sweep_panel(ax, *s) for ax, s in zip(axes.flat, sweeps, strict=False)]
     for ax in list(axes.flat)[len(sweeps):]:
         ax.set_visible(False)
     lines = [h for a in panels[0] for h in a.get_lines()]
     fig.legend(lines, [h.get_label() for h in lines], loc="outside lower center",
                ncols=6 if cols > 1 else 3)
-    fig.suptitle(title or "cycle-averaged wrench against each input, the others at nominal")
+    fig.suptitle(wrap(title or "cycle-averaged wrench against each input, the others at nominal",
+                      width))
     return fig
 
 
