@@ -52,6 +52,35 @@ def test_bad_input_gives_one_line_and_nonzero_exit(capsys, argv, needle):
     assert needle in err and len(err.strip().splitlines()) == 1
 
 
+_UNIT_SUFFIXES = ("_N", "_s", "_rad", "_m", "_kg", "_deg", "_Hz", "_m_s", "_rad_s", "_to_weight",
+                  "_per_beat", "_max", "_m2",
+                  "_kg_m3")
+
+
+def _numeric(x):
+    if isinstance(x, bool):
+        return False
+    if isinstance(x, (int, float)):
+        return True
+    return isinstance(x, list) and bool(x) and all(_numeric(e) for e in x)
+
+
+def _without_units(doc, where=""):
+    """Numeric entries of a JSON document with no unit: no unit suffix, no ``KEY_units``,
+    not named in its ``units`` map (nested maps are checked the same way)."""
+    missing = []
+    units = doc.get("units", {}) if isinstance(doc.get("units"), dict) else {}
+    for key, x in doc.items():
+        if isinstance(x, dict) and key not in ("units",) and not key.endswith("_units"):
+            if all(_numeric(e) for e in x.values()) and (f"{key}_units" in doc or key in units):
+                continue
+            missing += _without_units(x, f"{where}{key}.")
+        elif _numeric(x) and not (key.endswith(_UNIT_SUFFIXES) or f"{key}_units" in doc
+                                  or key in units or key in ("iterations", "num_steps")):
+            missing.append(where + key)
+    return missing
+
+
 def test_report_writes_every_artifact(capsys, tmp_path):
     out_dir = tmp_path / "rep"
     rc, out, _ = run(capsys, "report", "hawkmoth", "--out", str(out_dir), "--samples", "16")
@@ -64,6 +93,13 @@ def test_report_writes_every_artifact(capsys, tmp_path):
     assert 0.3 < summary["lift_to_weight"] < 3.0
     assert "nominal lift" in out and "weight" in out
     assert not list(out_dir.glob(".*"))  # no temporary files left behind
+    for path in out_dir.glob("*.json"):
+        missing = _without_units(json.loads(path.read_text()))
+        assert not missing, f"{path.name}: no units for {missing}"
+    trim = json.loads((out_dir / "trim.json").read_text())
+    np.testing.assert_allclose(  # the Euler angles are those of the attitude it solved for
+        trim["attitude_euler_zyx_rad"]["pitch"],
+        -np.arcsin(np.clip(trim["attitude_wb"][2][0], -1, 1)), atol=1e-12)
     csv = (out_dir / "effectiveness.csv").read_text().splitlines()
     assert csv[0].startswith("output,unit,phi_amp [rad]") and len(csv) == 7
 

@@ -66,7 +66,9 @@ class Effectiveness:
                 [f"{o}/{i}" for i in self.input_units] for o in self.output_units
             ],
             "u0": np.asarray(self.u0).tolist(),
+            "u0_units": list(self.input_units),
             "wrench0": np.asarray(self.wrench0).tolist(),
+            "wrench0_units": list(self.output_units),
         }
 
     def display_matrix(self) -> np.ndarray:

@@ -210,6 +210,12 @@ class LinearModel:
             "x_trim": opt(self.x_trim), "u_trim": opt(self.u_trim),
             "attitude_wb": opt(self.attitude_wb),
             "equilibrium_residual": opt(self.equilibrium_residual),
+            "units": {"A": "d(state_i/s)/d(state_j): row unit state_units[i]/s per column "
+                           "unit state_units[j]",
+                      "B": "d(state_i/s)/d(input_j): state_units[i]/s per input_units[j]",
+                      "x_trim": "state_units", "u_trim": "input_units",
+                      "attitude_wb": "-, rotation matrix body to world",
+                      "equilibrium_residual": "state_units[i]/s"},
         }
 
 

@@ -101,7 +101,10 @@ class Modes:
 
     def to_dict(self) -> dict:
         return {"state_names": list(self.state_names),
-                "modes": [m.to_dict() for m in self.modes]}
+                "modes": [m.to_dict() for m in self.modes],
+                "units": {"eigenvalue": "1/s, [real, imag]", "damping_ratio": "-",
+                          "longitudinal_fraction": "-",
+                          "other fields": "suffix of the name (rad_s, s)"}}
 
 
 def _classify(lam, tol):

@@ -104,9 +104,19 @@ class StabilityDerivatives:
     def as_dict(self) -> dict[str, float]:
         return {n: float(x) for n, x in zip(self.names, self.matrix.reshape(-1), strict=True)}
 
+    def units(self) -> dict[str, str]:
+        """Unit of each dimensional derivative: its output's unit per its motion's unit."""
+        return {n: f"{OUTPUT_UNITS[k // 6]}/({MOTION_UNITS[k % 6]})"
+                for k, n in enumerate(self.names)}
+
     def to_dict(self) -> dict:
         return {
             "vehicle": self.vehicle_name,
+            "derivatives_units": self.units(),
+            "nondimensional_derivatives_units": "-",
+            "units": {"matrix": "row_units[i]/(column_units[j])", "nondimensional": "-",
+                      "reference": "as the key's suffix",
+                      "u_trim": "SI unit of each control input of the vehicle"},
             "rows": list(FORCE_SYMBOLS), "columns": list(MOTION_SYMBOLS),
             "row_units": list(OUTPUT_UNITS), "column_units": list(MOTION_UNITS),
             "matrix": self.matrix.tolist(), "nondimensional": self.nondimensional.tolist(),

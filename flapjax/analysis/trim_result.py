@@ -17,6 +17,7 @@ import numpy as np
 from flapjax import status as st
 from flapjax.analysis.effectiveness import WRENCH_NAMES, WRENCH_UNITS
 from flapjax.controls import display_unit
+from flapjax.frames import rotmat_to_euler_zyx
 from flapjax.status import Status, TrimError
 
 ATTITUDE_NAMES = ("pitch", "roll")
@@ -79,8 +80,12 @@ class TrimResult(eqx.Module):
             "free_values": [float(v) for v in np.asarray(self.x)],
             "equations_solved": list(self.equations),
             "u": np.asarray(self.u).tolist(),
-            "attitude_pitch_roll_rad": np.asarray(self.attitude).tolist(),
+            "attitude_change_pitch_roll_rad": np.asarray(self.attitude).tolist(),
             "attitude_wb": np.asarray(self.attitude_wb).tolist(),
+            "attitude_euler_zyx_rad": dict(zip(
+                ("yaw", "pitch", "roll"),
+                np.asarray(rotmat_to_euler_zyx(np.asarray(self.attitude_wb))).tolist(),
+                strict=True)),
             "residual": np.asarray(self.residual).tolist(),
             "residual_names": list(WRENCH_NAMES),
             "residual_units": list(WRENCH_UNITS),
@@ -88,6 +93,16 @@ class TrimResult(eqx.Module):
                                                 strict=True) if b],
             "outside_limits": [n for n, b in zip(self.free, np.asarray(self.outside_limits),
                                                  strict=True) if b],
+            "units": {
+                "free_values": "SI unit of each input (see free_units where given); rad for "
+                               "pitch and roll",
+                "u": "SI unit of each control input",
+                "attitude_change_pitch_roll_rad": "rad, from the vehicle's hover attitude "
+                                                  "(zero unless pitch/roll are free)",
+                "attitude_wb": "-, rotation matrix body to world (the attitude trimmed)",
+                "attitude_euler_zyx_rad": "rad, of attitude_wb; positive pitch is nose-down",
+                "residual": "N, N, N, N*m, N*m, N*m (body axes, about the CoM)",
+            },
         }
 
 

@@ -83,7 +83,7 @@ def _fail(args, v, r, command):
     from flapjax.analysis.trim import failure_message
 
     if args.json:
-        print(json.dumps({**r.to_dict(), "error": failure_message(r, v)}, indent=2))
+        print(json.dumps({**trim_doc(v, r), "error": failure_message(r, v)}, indent=2))
     raise CLIError(short_failure(args, v, r))
 
 
@@ -111,6 +111,14 @@ def trim_text(v, r) -> str:
     ])
 
 
+def trim_doc(v, r) -> dict:
+    """The trim's SI document with the unit of each free variable."""
+    doc = r.to_dict()
+    doc["free_units"] = ["rad" if n in ("pitch", "roll") else v.controls.units[v.controls.index(n)]
+                         for n in r.free]
+    return doc
+
+
 def _gravity_b(v, r):
     return float(v.mass) * np.asarray(r.attitude_wb).T @ np.array([0.0, 0.0, -v.gravity])
 
@@ -120,7 +128,7 @@ def cmd_trim(args):
     if not bool(r.converged):
         return _fail(args, v, r, "trim")
     if args.json:
-        print(json.dumps(r.to_dict(), indent=2))
+        print(json.dumps(trim_doc(v, r), indent=2))
     else:
         print(trim_text(v, r))
     return 0
@@ -147,7 +155,7 @@ def cmd_linearize(args):
     if args.plot is not None:
         rp.save_figure(eigenvalue_figure(md, _eig_title(v, r)), args.plot)
     if args.json:
-        print(json.dumps({"trim": r.to_dict(), "model": model.to_dict(), "modes": md.to_dict(),
+        print(json.dumps({"trim": trim_doc(v, r), "model": model.to_dict(), "modes": md.to_dict(),
                           "stability_derivatives": sd.to_dict()}, indent=2))
         return 0
     print(f"{v.name}: cycle-averaged model about hover trim "
@@ -189,7 +197,7 @@ def report_trim_section(vehicle, out_dir, n_samples):
     r = hover_trim(vehicle, n_samples=n_samples)
     model, md, sd = _linear_docs(vehicle, r)
     files = [
-        rp.write_json(out_dir / "trim.json", r.to_dict()),
+        rp.write_json(out_dir / "trim.json", trim_doc(vehicle, r)),
         rp.write_json(out_dir / "stability_derivatives.json", sd.to_dict()),
         rp.write_json(out_dir / "linear_model.json", {**model.to_dict(), "modes": md.to_dict()}),
         rp.save_figure(eigenvalue_figure(md, _eig_title(vehicle, r)),
@@ -198,10 +206,14 @@ def report_trim_section(vehicle, out_dir, n_samples):
     summary = {
         "trim_converged": True,
         "trim_free": dict(zip(r.free, np.asarray(r.x).tolist(), strict=True)),
+        "trim_free_units": dict(zip(r.free, trim_doc(vehicle, r)["free_units"], strict=True)),
         "trim_residual_max": float(np.max(np.abs(np.asarray(r.residual)))),
         "eigenvalues": [[float(m.eigenvalue.real), float(m.eigenvalue.imag)] for m in md],
         "hover_stable": md.stable,
         "stability_derivatives": sd.as_dict(),
+        "stability_derivatives_units": sd.units(),
+        "eigenvalues_units": "1/s, [real, imag]",
+        "trim_residual_max_units": "N or N*m (largest |component| of the body-axes residual)",
     }
     text = "\n".join([trim_text(vehicle, r), "", "hover modes:", md.table(), "",
                       "stability derivatives (SI):", sd.table()])

@@ -167,7 +167,9 @@ def cmd_report(args):
                                            f"hover trim failed: {err}")
     files.update({pth.stem: pth for pth in trim_files})
     summary = {"vehicle": v.name, "samples_per_beat": args.samples, **lw,
-               "wrench_nominal": eff.wrench0.tolist(), "trim": trim_doc,
+               "wrench_nominal": eff.wrench0.tolist(),
+               "wrench_nominal_units": ["N", "N", "N", "N*m", "N*m", "N*m"],
+               "wrench_nominal_names": list(eff.outputs), "trim": trim_doc,
                "files": {k: str(p) for k, p in files.items()}}
     files["summary"] = rp.write_json(out / "summary.json", summary)
     if args.json:

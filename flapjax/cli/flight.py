@@ -131,7 +131,9 @@ def cmd_simulate(args):
         rp.save_figure(_figure(tr, v.name, args.controller, wi), args.plot)
     if args.json:
         print(json.dumps({"vehicle": v.name, "controller": args.controller,
-                          "wing_inertia": wi, **tr.to_dict()}))
+                          "wing_inertia": wi, **tr.to_dict(),
+                          "control_names": list(v.controls.names),
+                          "controls_units": list(v.controls.units)}))
         return 0
     pos = tr.position_w
     euler = np.degrees(tr.euler_zyx)
