@@ -213,6 +213,10 @@ def test_progress_writes_one_summary_line_off_a_terminal():
     assert stream.getvalue().count("\n") == 1
     assert stream.getvalue().startswith("hawkmoth simulate: 1000/1000 ms in ")
     assert "(hover trim " in stream.getvalue() and ", integrating " in stream.getvalue()
+    with Progress(10, "tqdm style", stream=io.StringIO()) as bar:
+        bar.n = 4  # handlers written for tqdm assign n and refresh
+        bar.refresh()
+    assert bar.n == 4 and bar.updates == 1
     stream = io.StringIO()
     with pytest.raises(RuntimeError), Progress(10, "x", stream=stream):
         raise RuntimeError  # the error has its own line

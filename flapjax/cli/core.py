@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from flapjax.cli.common import (
+    CLIError,
     add_vehicle_arg,
     load_vehicle,
     output_dir,
@@ -81,7 +82,15 @@ def _sweep_values(v, name, values_display):
     if values_display is None:
         return default_values(v, name)
     _, k = display_unit(v.controls.units[j])
-    return np.asarray(values_display, dtype=float) / k
+    values = np.asarray(values_display, dtype=float) / k
+    for shown, x in zip(values_display, values, strict=True):
+        u = np.array(v.controls.nominal)
+        u[j] = x
+        try:
+            v.controls.check(u)
+        except ValueError as err:
+            raise CLIError(f"--values {shown:g}: {err}") from None
+    return values
 
 
 def cmd_sweep(args):

@@ -22,7 +22,7 @@ class Progress:
         self.stream = sys.stderr if stream is None else stream
         is_tty = getattr(self.stream, "isatty", lambda: False)
         self.terminal = bool(is_tty()) if terminal is None else bool(terminal)
-        self.n, self.updates, self._t0 = 0.0, 0, time.perf_counter()
+        self._n, self.updates, self._t0 = 0.0, 0, time.perf_counter()
         self._bar = None
         self._stages, self._stage, self._t_stage = [], None, self._t0
         if self.terminal:
@@ -40,15 +40,29 @@ class Progress:
         if self._bar is not None:
             self._bar.set_description_str(f"{self.desc} ({text})")
 
+    @property
+    def n(self) -> float:
+        """Units done so far; assigning it moves the bar (as with tqdm, then ``refresh()``)."""
+        return self._n
+
+    @n.setter
+    def n(self, value) -> None:
+        self.set(value)
+
+    def refresh(self) -> None:
+        """Redraw (tqdm's name; the bar is redrawn on every move already)."""
+        if self._bar is not None:
+            self._bar.refresh()
+
     def set(self, n) -> None:
         """``n`` units done in all (never more than the total)."""
         n = min(float(n), self.total)
-        if n <= self.n:
+        if n <= self._n:
             return
-        self.update(n - self.n)
+        self.update(n - self._n)
 
     def update(self, k=1) -> None:
-        self.n += float(k)
+        self._n += float(k)
         self.updates += 1
         if self._bar is not None:
             self._bar.update(k)
