@@ -58,14 +58,16 @@ __version__ = "0.1.0"
 
 
 class _Package(types.ModuleType):
-    """``flapjax.vehicle`` stays the preset builder when the submodule ``flapjax/vehicle.py`` loads.
+    """``flapjax.vehicle`` and ``flapjax.simulate`` stay functions when their submodules load.
 
-    (Eager imports used to rebind the name after the submodule; loading lazily,
-    the import system would otherwise set the attribute to the module.)
+    Two public functions share their names with submodules (``flapjax/vehicle.py``,
+    ``flapjax/simulate.py``).  Eager imports used to rebind the names after the
+    submodules; loading lazily, the import system would otherwise set the
+    attributes to the modules when they are first imported.
     """
 
     def __setattr__(self, name, value):
-        if name == "vehicle" and isinstance(value, types.ModuleType):
+        if isinstance(value, types.ModuleType) and _PUBLIC.get(name, (None, None))[1]:
             return
         super().__setattr__(name, value)
 

@@ -221,3 +221,15 @@ def test_progress_writes_one_summary_line_off_a_terminal():
     with pytest.raises(RuntimeError), Progress(10, "x", stream=stream):
         raise RuntimeError  # the error has its own line
     assert stream.getvalue() == ""
+
+
+def test_public_functions_survive_their_submodules_loading():
+    import subprocess
+    import sys
+
+    src = ("import flapjax, flapjax.simulate, flapjax.vehicle, flapjax.vehicles; "
+           "assert callable(flapjax.simulate) and callable(flapjax.vehicle), "
+           "(flapjax.simulate, flapjax.vehicle); print(flapjax.Trajectory.__name__)")
+    proc = subprocess.run([sys.executable, "-c", src], capture_output=True, text=True,
+                          env={**__import__("os").environ, "PYTHONPATH": ":".join(sys.path)})
+    assert proc.returncode == 0 and proc.stdout.strip() == "Trajectory", proc.stderr

@@ -186,9 +186,10 @@ def test_cli_trim_linearize_and_report_section(hawkmoth, model, tmp_path, capsys
     doc = json.loads(capsys.readouterr().out)
     assert doc["converged"] and doc["free"] == ["phi_amp", "phi0", "alpha0"]
     assert max(abs(x) for x in doc["residual"]) <= 1e-9
-    assert main(["trim", "hawkmoth", "--mass-g", "30"]) == 1
-    err = capsys.readouterr().err
-    assert "largest residual" in err and "phi_amp" in err
+    assert main(["trim", "hawkmoth", "--mass-g", "30"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "hover trim of hawkmoth did not converge" in err and "--mass-g 30" in err
+    assert len(err.splitlines()) == 1
     assert main(["linearize", "hawkmoth"]) == 0
     out = capsys.readouterr().out
     assert "unstable oscillatory" in out and "X_u" not in out and "M [N*m]" in out

@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from flapjax.cli.common import CLIError, add_vehicle_arg, load_vehicle, output_file
+from flapjax.cli.common import CLIError, add_vehicle_arg, load_vehicle, output_file, progress_bar
 
 
 def _add_trim_args(p):
@@ -48,8 +48,13 @@ def _trim(args, v):
         if not (np.isfinite(args.mass_g) and args.mass_g > 0):
             raise ValueError(f"--mass-g must be positive, got {args.mass_g}")
         v = v.replace(mass=np.asarray(args.mass_g * 1e-3))
-    r = hover_trim(v, free=args.free, n_samples=args.samples, throw=False,
-                           bounds="ranges" if args.ranges else "limits")
+    with progress_bar(1, f"{v.name} trim", "step") as bar:
+        bar.stage("hover trim (first run compiles)")
+        r = hover_trim(v, free=args.free, n_samples=args.samples, throw=False,
+                       bounds="ranges" if args.ranges else "limits")
+        bar.update()
+        if not bool(r.converged):
+            bar.close(summary=False)  # the failure is the one line
     return v, r
 
 
@@ -151,7 +156,10 @@ def cmd_linearize(args):
     v, r = _trim(args, load_vehicle(args))
     if not bool(r.converged):
         return _fail(args, v, r, "linearize")
-    model, md, sd = _linear_docs(v, r)
+    with progress_bar(1, f"{v.name} linearize", "step") as bar:
+        bar.stage("linear model and stability derivatives")
+        model, md, sd = _linear_docs(v, r)
+        bar.update()
     if args.plot is not None:
         rp.save_figure(eigenvalue_figure(md, _eig_title(v, r)), args.plot)
     if args.json:

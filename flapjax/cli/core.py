@@ -62,7 +62,10 @@ def cmd_effectiveness(args):
     from flapjax.analysis.effectiveness import control_effectiveness
 
     v = load_vehicle(args)
-    eff = control_effectiveness(v, n_samples=args.samples)
+    with progress_bar(1, f"{v.name} effectiveness", "step") as bar:
+        bar.stage("averages and their derivatives (first run compiles)")
+        eff = control_effectiveness(v, n_samples=args.samples)
+        bar.update()
     if args.json:
         print(json.dumps({"vehicle": v.name, "frame": v.body_axes, **eff.to_dict()}, indent=2))
         return 0
@@ -102,7 +105,10 @@ def cmd_sweep(args):
     name = args.input
     j = v.controls.index(name)
     values = _sweep_values(v, name, args.values)
-    w = sweep(v, name, values, n_samples=args.samples)
+    with progress_bar(1, f"{v.name} sweep", "step") as bar:
+        bar.stage(f"{len(values)} averages (first run compiles)")
+        w = sweep(v, name, values, n_samples=args.samples)
+        bar.update()
     unit = v.controls.units[j]
     if args.plot is not None:
         rp.save_figure(rp.sweep_figure(name, unit, values, w, title=_sweep_title(v, name)),
@@ -134,32 +140,16 @@ def lift_and_weight(v, wrench_b) -> dict:
     }
 
 
-def cmd_report(args):
-    out = output_dir(args.out, "--out")
+def _report_files(v, eff, sweeps, out, samples):
     from flapjax import report as rp
-    from flapjax.analysis.effectiveness import control_effectiveness
-    from flapjax.analysis.sweep import default_values, one_at_a_time, sweep_batch
-    from flapjax.analysis.trim import TrimError
-    from flapjax.cli.analysis import report_trim_section
 
-    v = load_vehicle(args)
-    eff = control_effectiveness(v, n_samples=args.samples)
-    grids = [(n, default_values(v, n)) for n in v.controls.names]
-    total = sum(len(g) for _, g in grids)
-    sweeps = []
-    with progress_bar(total, f"{v.name} sweeps", "point") as bar:
-        for name, values in grids:
-            w = sweep_batch(v, one_at_a_time(v, name, values), args.samples)
-            sweeps.append((name, v.controls.units[v.controls.index(name)], values, w))
-            bar.update(len(values))
-    lw = lift_and_weight(v, eff.wrench0)
-    files = {
+    return {
         "matrix_csv": rp.write_text(out / "effectiveness.csv", rp.effectiveness_csv(eff)),
         "matrix_json": rp.write_json(out / "effectiveness.json",
                                      {"vehicle": v.name, "frame": v.body_axes, **eff.to_dict()}),
         "heatmap": rp.save_figure(rp.heatmap_figure(
             eff, f"{v.name}: control effectiveness at nominal controls, {v.body_axes} "
-                 f"({args.samples} samples per wingbeat)"), out / "effectiveness.png"),
+                 f"({samples} samples per wingbeat)"), out / "effectiveness.png"),
         "sweeps_figure": rp.save_figure(
             rp.sweep_grid_figure(sweeps, _sweep_title(v, "each input over its published range")),
             out / "sweeps.png"
@@ -169,11 +159,40 @@ def cmd_report(args):
             {"vehicle": v.name, "sweeps": [rp.sweep_doc(*s) for s in sweeps]},
         ),
     }
-    try:
-        trim_doc, trim_files, trim_text = report_trim_section(v, out, args.samples)
-    except TrimError as err:
-        trim_doc, trim_files, trim_text = ({"trim_converged": False, "trim_error": str(err)}, [],
-                                           f"hover trim failed: {err}")
+
+
+def cmd_report(args):
+    out = output_dir(args.out, "--out")
+    from flapjax import report as rp
+    from flapjax.analysis.effectiveness import control_effectiveness
+    from flapjax.analysis.sweep import default_values, one_at_a_time, sweep_batch
+    from flapjax.analysis.trim import TrimError
+    from flapjax.cli.analysis import report_trim_section
+
+    v = load_vehicle(args)
+    grids = [(n, default_values(v, n)) for n in v.controls.names]
+    total = 3 + sum(len(g) for _, g in grids)  # effectiveness, each sweep point, figures, trim
+    with progress_bar(total, f"{v.name} report", "step") as bar:
+        bar.stage("control effectiveness")
+        eff = control_effectiveness(v, n_samples=args.samples)
+        bar.update()
+        bar.stage("sweeps")
+        sweeps = []
+        for name, values in grids:
+            w = sweep_batch(v, one_at_a_time(v, name, values), args.samples)
+            sweeps.append((name, v.controls.units[v.controls.index(name)], values, w))
+            bar.update(len(values))
+        bar.stage("files and figures")
+        files = _report_files(v, eff, sweeps, out, args.samples)
+        bar.update()
+        bar.stage("hover trim, linear model, stability derivatives")
+        try:
+            trim_doc, trim_files, trim_text = report_trim_section(v, out, args.samples)
+        except TrimError as err:
+            trim_doc, trim_files, trim_text = ({"trim_converged": False, "trim_error": str(err)},
+                                               [], f"hover trim failed: {err}")
+        bar.update()
+    lw = lift_and_weight(v, eff.wrench0)
     files.update({pth.stem: pth for pth in trim_files})
     summary = {"vehicle": v.name, "samples_per_beat": args.samples, **lw,
                "wrench_nominal": eff.wrench0.tolist(),

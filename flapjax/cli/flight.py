@@ -107,7 +107,6 @@ def cmd_simulate(args):
         with progress_bar(round(args.duration * 1000), f"{v.name} simulate", "ms") as bar:
             bar.stage("hover trim")
             trim = hover_trim(v, n_samples=args.samples)
-            bar.stage("tracing and compiling, first wingbeats")
 
             def progress(done, total):
                 if bar.n == 0:
@@ -123,6 +122,7 @@ def cmd_simulate(args):
                 return simulate(v, orbit.y0, args.duration, controller=ctrl, wing_inertia=wi,
                                 progress=progress, chunk_time=chunk)
             y0 = trim_state_vector(as_model(v), trim.attitude_wb)
+            bar.stage("tracing and compiling, first wingbeats")
             return simulate(v, y0, args.duration, u=trim.u, wing_inertia=wi, progress=progress,
                             chunk_time=chunk)
 

@@ -23,7 +23,7 @@ class Progress:
         is_tty = getattr(self.stream, "isatty", lambda: False)
         self.terminal = bool(is_tty()) if terminal is None else bool(terminal)
         self._n, self.updates, self._t0 = 0.0, 0, time.perf_counter()
-        self._bar = None
+        self._bar, self._closed = None, False
         self._stages, self._stage, self._t_stage = [], None, self._t0
         if self.terminal:
             from tqdm import tqdm
@@ -76,6 +76,9 @@ class Progress:
 
     def close(self, *, summary: bool = True) -> None:
         """Remove the bar (terminal) or write the summary line (elsewhere, unless ``summary=False``)."""
+        if self._closed:
+            return
+        self._closed = True
         if self._bar is not None:
             self._bar.close()
             self._bar = None

@@ -31,15 +31,21 @@ def register(sub):
 
 
 def cmd_stability(args):
-    from flapjax import report as rp
-    from flapjax.vehicles.samara.stability import default_maps, stability_doc, stability_figure
-
     if args.vehicle != NAME:
         raise ValueError(f"stability is defined for the samara only, got vehicle {args.vehicle!r}")
     output_file(args.plot, "--plot")
-    v, base, doc = stability_doc()
+    from flapjax import report as rp
+    from flapjax.vehicles.samara.stability import default_maps, stability_doc, stability_figure
+
+    with progress_bar(2, "samara stability", "step") as bar:
+        bar.stage("rotor, hover and the three models")
+        v, base, doc = stability_doc()
+        bar.update()
+        if args.plot is not None:
+            bar.stage("stability maps")
+            rp.save_figure(stability_figure(default_maps(base)), args.plot)
+        bar.update()
     if args.plot is not None:
-        rp.save_figure(stability_figure(default_maps(base)), args.plot)
         doc["figure"] = str(args.plot)
     if args.json:
         print(json.dumps(doc, indent=2))
