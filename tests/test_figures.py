@@ -92,3 +92,19 @@ def test_trajectory_and_samara_figures_are_labelled():
     fig = step_figure(run)
     _check(fig)
     assert "200 mm lateral step" in fig.get_suptitle()
+
+
+def test_samara_stability_maps_share_one_labelled_colour_scale():
+    from flapjax.vehicles.samara.stability import stability_figure
+
+    base = {"I_d": 3.601e-4, "I_z": 7.042e-4, "Omega": -24.88, "c": 5.825e-3, "b": 2.496e-2,
+            "m": 0.0351, "l_cp": 0.01446, "kappa": 7.034e-4}
+    x, y = np.linspace(-0.02, 0.05, 4), -np.linspace(10.0, 60.0, 3)
+    grid = np.outer(np.linspace(0.5, -0.5, 3), np.ones(4))
+    mp = {"x_name": "l_cp", "x": x, "y_name": "Omega", "y": y, "max_real": grid,
+          "max_real_drag_dominated": grid - 0.1, "closed_form": grid < 0, "base": base}
+    fig = stability_figure([mp, {**mp, "max_real": 6 * grid}])
+    _check(fig)
+    bars = [ax for ax in fig.axes if "reduced model" in ax.get_ylabel()]
+    assert len(bars) == 1  # one colour scale for both panels
+    assert all("nominal: unstable" in ax.get_title() for ax in fig.axes if ax.get_title())
