@@ -175,8 +175,8 @@ def modes_the_average_lacks(eigenvalues, exponents, relative, zero_tol, *, rel_t
             continue
         if _kind(lam, zero_tol) != _kind(mu, zero_tol):
             out.append(f"the periodic system has a mode λ = {_c(mu, zero_tol)} 1/s "
-                       f"({_kind(mu, zero_tol)}) that the average lacks: its nearest averaged "
-                       f"eigenvalue is {_c(lam, zero_tol)} 1/s ({_kind(lam, zero_tol)})")
+                       f"({_kind(mu, zero_tol)}) that the average lacks: the averaged eigenvalue "
+                       f"assigned to it is {_c(lam, zero_tol)} 1/s ({_kind(lam, zero_tol)})")
         else:
             out.append(f"the periodic mode λ = {_c(mu, zero_tol)} 1/s ({_kind(mu, zero_tol)}) is "
                        f"far from its averaged counterpart {_c(lam, zero_tol)} 1/s (relative "

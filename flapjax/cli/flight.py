@@ -178,6 +178,8 @@ def cmd_floquet(args):
         return 0
     print(f"{v.name}: Floquet exponents of the hover orbit vs averaged eigenvalues (1/s)")
     print(cmp.table())
+    print(f"(exponents are defined up to multiples of i 2π/T = {2 * np.pi / cmp.orbit_rigid.period:.4g}"
+          "j 1/s; the principal branch is shown)")
     print(f"orbit closure ‖x(T) − x(0)‖: wings lumped {cmp.orbit_rigid.residual_norm:.2e}, "
           f"wing inertia {cmp.orbit_inertia.residual_norm:.2e}")
     return 0
