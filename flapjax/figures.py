@@ -29,10 +29,15 @@ ZERO_TOL = 1e-9
 
 
 def pyplot():
-    """``matplotlib.pyplot`` on the non-interactive Agg backend."""
+    """``matplotlib.pyplot``: on Agg unless a backend was chosen (``MPLBACKEND``, a notebook,
+    pyplot already imported), so the command line never needs a display."""
+    import os
+    import sys
+
     import matplotlib
 
-    matplotlib.use("Agg")
+    if "matplotlib.pyplot" not in sys.modules and not os.environ.get("MPLBACKEND"):
+        matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     return plt
