@@ -52,6 +52,35 @@ def test_bad_input_gives_one_line_and_nonzero_exit(capsys, argv, needle):
     assert needle in err and len(err.strip().splitlines()) == 1
 
 
+_UNIT_SUFFIXES = ("_N", "_s", "_rad", "_m", "_kg", "_deg", "_Hz", "_m_s", "_rad_s", "_to_weight",
+                  "_per_beat", "_max", "_m2",
+                  "_kg_m3")
+
+
+def _numeric(x):
+    if isinstance(x, bool):
+        return False
+    if isinstance(x, (int, float)):
+        return True
+    return isinstance(x, list) and bool(x) and all(_numeric(e) for e in x)
+
+
+def _without_units(doc, where=""):
+    """Numeric entries of a JSON document with no unit: no unit suffix, no ``KEY_units``,
+    not named in its ``units`` map (nested maps are checked the same way)."""
+    missing = []
+    units = doc.get("units", {}) if isinstance(doc.get("units"), dict) else {}
+    for key, x in doc.items():
+        if isinstance(x, dict) and key not in ("units",) and not key.endswith("_units"):
+            if all(_numeric(e) for e in x.values()) and (f"{key}_units" in doc or key in units):
+                continue
+            missing += _without_units(x, f"{where}{key}.")
+        elif _numeric(x) and not (key.endswith(_UNIT_SUFFIXES) or f"{key}_units" in doc
+                                  or key in units or key in ("iterations", "num_steps")):
+            missing.append(where + key)
+    return missing
+
+
 def test_report_writes_every_artifact(capsys, tmp_path):
     out_dir = tmp_path / "rep"
     rc, out, _ = run(capsys, "report", "hawkmoth", "--out", str(out_dir), "--samples", "16")
@@ -64,5 +93,141 @@ def test_report_writes_every_artifact(capsys, tmp_path):
     assert 0.3 < summary["lift_to_weight"] < 3.0
     assert "nominal lift" in out and "weight" in out
     assert not list(out_dir.glob(".*"))  # no temporary files left behind
+    for path in out_dir.glob("*.json"):
+        missing = _without_units(json.loads(path.read_text()))
+        assert not missing, f"{path.name}: no units for {missing}"
+    trim = json.loads((out_dir / "trim.json").read_text())
+    np.testing.assert_allclose(  # the Euler angles are those of the attitude it solved for
+        trim["attitude_euler_zyx_rad"]["pitch"],
+        -np.arcsin(np.clip(trim["attitude_wb"][2][0], -1, 1)), atol=1e-12)
     csv = (out_dir / "effectiveness.csv").read_text().splitlines()
     assert csv[0].startswith("output,unit,phi_amp [rad]") and len(csv) == 7
+
+
+_STARTUP = """
+import json, sys, time
+t = time.perf_counter()
+from flapjax.cli import main
+try:
+    main({argv!r})
+except SystemExit:
+    pass
+print(json.dumps({{"jax": "jax" in sys.modules, "matplotlib": "matplotlib" in sys.modules,
+                  "seconds": time.perf_counter() - t}}))
+"""
+
+
+@pytest.mark.parametrize("argv", [["--help"], ["vehicles"], ["vehicles", "--json"]])
+def test_help_and_vehicles_do_not_import_jax(argv):
+    import os
+    import subprocess
+    import sys
+
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(sys.path)}
+    proc = subprocess.run([sys.executable, "-c", _STARTUP.format(argv=argv)], env=env,
+                          capture_output=True, text=True, check=True)
+    doc = json.loads(proc.stdout.strip().splitlines()[-1])
+    print(f"flapjax {' '.join(argv)}: {doc['seconds']:.3f} s in process")  # reported, not asserted
+    assert not doc["jax"] and not doc["matplotlib"], doc
+
+
+def test_import_flapjax_is_lazy_and_turns_on_x64():
+    import os
+    import subprocess
+    import sys
+
+    src = ("import sys, flapjax; assert 'jax' not in sys.modules; flapjax.hover_trim; "
+           "import jax.numpy as jnp; print(jnp.ones(1).dtype)")
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(sys.path)}
+    env.pop("JAX_ENABLE_X64", None)
+    proc = subprocess.run([sys.executable, "-c", src], env=env, capture_output=True, text=True,
+                          check=True)
+    assert proc.stdout.strip() == "float64"
+
+
+@pytest.fixture()
+def a_file(tmp_path):
+    path = tmp_path / "a_file"
+    path.write_text("x")
+    return path
+
+
+@pytest.mark.parametrize("argv,needle", [
+    (["report", "--out", "{file}"], "--out {file}: is a file, not a folder"),
+    (["sweep", "--input", "alpha0", "--plot", "{file}/x.png"], "is a file, not a folder"),
+    (["sweep", "--input", "alpha0", "--plot", "/proc/x.png"], "--plot /proc/x.png: "),
+    (["sweep", "--input", "alpha0", "--plot", "/no/such/dir/x.png"],
+     "folder /no/such/dir does not exist"),
+    (["simulate", "hawkmoth", "--duration", "1e9"], "--duration 1e+09 s: the horizon is 2.6e+10"),
+    (["simulate", "samara", "--duration", "1e9"], "--duration 1e+09 s: the horizon is"),
+    (["simulate", "hawkmoth", "--duration", "-1"], "--duration must be a positive number"),
+    (["simulate", "samara", "--step", "100"], "--step 100 m: the lateral reference step is in metres"),
+    (["simulate", "hawkmoth", "--step", "0.1"], "--step 0.1 is the samara's lateral step"),
+    (["simulate", "hawkmoth", "--controller", "ndi"], "--controller ndi is the samara's"),
+    (["simulate", "samara", "--no-wing-inertia"], "--no-wing-inertia is for flappers"),
+    (["floquet", "samara"], "floquet is not defined for samara"),
+    (["trim", "--mass-g", "1e6"], "did not converge: phi_amp went to"),
+    (["effectiveness", "--samples", "0"], "--samples: must be a positive integer, got 0"),
+])
+def test_every_bad_input_is_one_line_naming_it_exit_2(capsys, a_file, argv, needle):
+    argv = [a.replace("{file}", str(a_file)) for a in argv]
+    try:
+        rc = main(argv)
+    except SystemExit as exit_:  # argparse's own errors
+        rc = exit_.code
+    out, err = capsys.readouterr()
+    assert rc == 2, (out, err)
+    assert needle.replace("{file}", str(a_file)) in err and len(err.strip().splitlines()) == 1, err
+    assert len(err.strip()) < 250, err
+
+
+def test_files_follow_the_umask_and_missing_folders_are_errors(tmp_path):
+    import os
+
+    from flapjax import report as rp
+
+    old = os.umask(0o022)
+    try:
+        path = rp.write_json(tmp_path / "x.json", {"a": 1})
+    finally:
+        os.umask(old)
+    assert (path.stat().st_mode & 0o777) == 0o644
+    with pytest.raises(FileNotFoundError, match="does not exist") as info:
+        rp.write_json(tmp_path / "missing" / "x.json", {})
+    assert info.value.filename == str(tmp_path / "missing" / "x.json")  # not a temporary name
+    assert not (tmp_path / "missing").exists()
+
+
+def test_progress_writes_one_summary_line_off_a_terminal():
+    import io
+
+    from flapjax.cli.progress import Progress
+
+    stream = io.StringIO()
+    with Progress(1000, "hawkmoth simulate", unit="ms", stream=stream) as bar:
+        bar.stage("hover trim")
+        bar.stage("integrating")
+        for k in range(1, 27):
+            bar.set(round(k / 26 * 1000))
+    assert bar.updates == 26
+    assert stream.getvalue().count("\n") == 1
+    assert stream.getvalue().startswith("hawkmoth simulate: 1000/1000 ms in ")
+    assert "(hover trim " in stream.getvalue() and ", integrating " in stream.getvalue()
+    with Progress(10, "tqdm style", stream=io.StringIO()) as bar:
+        bar.n = 4  # handlers written for tqdm assign n and refresh
+        bar.refresh()
+    assert bar.n == 4 and bar.updates == 1
+    stream = io.StringIO()
+    with pytest.raises(RuntimeError), Progress(10, "x", stream=stream):
+        raise RuntimeError  # the error has its own line
+    assert stream.getvalue() == ""
+
+
+def test_public_functions_survive_their_submodules_loading():
+    """The submodules flapjax/simulate.py and flapjax/vehicle.py load after the package here."""
+    import flapjax
+    import flapjax.simulate
+    import flapjax.vehicle
+
+    assert callable(flapjax.simulate) and callable(flapjax.vehicle)
+    assert flapjax.simulate.__name__ == "simulate" and flapjax.vehicle.__name__ == "get"

@@ -1,30 +1,27 @@
 """Analysis commands: ``trim`` and ``linearize``; the trim/stability section of ``report``.
 
 Tables in degrees, mN and mN·mm; ``--json`` prints SI documents.  A trim that
-fails prints its diagnosis (largest residual, inputs at their bounds) and
-exits with status 1.
+fails prints one line (the equation left unbalanced) and exits with status 2
+like every error; ``--json`` adds the full diagnosis (largest residual, inputs
+at their bounds).  The analysis modules are imported inside the commands
+(``flapjax --help`` does not load JAX).
 """
 
 from __future__ import annotations
 
 import json
-import sys
 from pathlib import Path
 
 import numpy as np
 
-from flapjax import report as rp
-from flapjax.analysis.linearize import linearize
-from flapjax.analysis.stability import stability_derivatives
-from flapjax.analysis.trim import failure_message, hover_trim
-from flapjax.cli.common import add_vehicle_arg, load_vehicle
-from flapjax.controls import display_unit
+from flapjax.cli.common import CLIError, add_vehicle_arg, load_vehicle, output_file, progress_bar
 
 
 def _add_trim_args(p):
     p.add_argument("--free", nargs="+", default=None, metavar="NAME",
                    help="free inputs (and pitch/roll); default: the preset's trim inputs")
-    p.add_argument("--mass-g", type=float, default=None, help="body mass in grams (default preset)")
+    p.add_argument("--mass-g", type=float, default=None, metavar="GRAMS",
+                   help="total mass in grams (default: the preset's)")
     p.add_argument("--ranges", action="store_true",
                    help="require the free inputs inside their published ranges")
 
@@ -39,30 +36,67 @@ def register(sub):
                                          "stability derivatives")
     add_vehicle_arg(p)
     _add_trim_args(p)
-    p.add_argument("--plot", type=Path, default=None, help="write an eigenvalue figure here")
+    p.add_argument("--plot", type=Path, default=None, metavar="FILE",
+                   help="write an eigenvalue figure here (the folder must exist)")
     p.set_defaults(func=cmd_linearize)
 
 
 def _trim(args, v):
+    from flapjax.analysis.trim import hover_trim
+
     if args.mass_g is not None:
         if not (np.isfinite(args.mass_g) and args.mass_g > 0):
             raise ValueError(f"--mass-g must be positive, got {args.mass_g}")
         v = v.replace(mass=np.asarray(args.mass_g * 1e-3))
-    r = hover_trim(v, free=args.free, n_samples=args.samples, throw=False,
-                           bounds="ranges" if args.ranges else "limits")
+    with progress_bar(1, f"{v.name} trim", "step") as bar:
+        bar.stage("hover trim (first run compiles)")
+        r = hover_trim(v, free=args.free, n_samples=args.samples, throw=False,
+                       bounds="ranges" if args.ranges else "limits")
+        bar.update()
+        if not bool(r.converged):
+            bar.close(summary=False)  # the failure is the one line
     return v, r
 
 
+def short_failure(args, v, r) -> str:
+    """One line: the first input beyond its limits (or the equation left unbalanced)."""
+    from flapjax.analysis.effectiveness import WRENCH_NAMES
+    from flapjax.controls import display_unit
+
+    beyond = [k for k, b in enumerate(np.asarray(r.outside_limits)) if b]
+    if beyond and r.free[beyond[0]] not in ("pitch", "roll"):
+        name = r.free[beyond[0]]
+        c = v.controls
+        unit, k = display_unit(c.units[c.index(name)])
+        lo, hi = (float(x) * k for x in np.asarray(c.limits)[c.index(name)])
+        why = (f"{name} went to {float(np.asarray(r.x)[beyond[0]]) * k:.3g} {unit}, beyond its "
+               f"limits {lo:g} to {hi:g} {unit}")
+        if len(beyond) > 1:
+            why += f" (and {len(beyond) - 1} more free inputs)"
+    else:
+        scaled = np.asarray(r.scaled_residual)
+        i = int(np.argmax(np.abs(scaled)))
+        why = (f"{WRENCH_NAMES[i]} is left unbalanced by {abs(scaled[i]):.2g} of the weight"
+               f"{'' if i < 3 else ' x wing length'}")
+    line = f"hover trim of {v.name} did not converge: {why}"
+    if args.mass_g is not None:
+        line += f"; at --mass-g {args.mass_g:g} the weight is {float(v.weight):.3g} N"
+    return line + " (--json for the full diagnosis)"
+
+
 def _fail(args, v, r, command):
-    msg = failure_message(r, v)
+    from flapjax.analysis.trim import failure_message
+
     if args.json:
-        print(json.dumps({**r.to_dict(), "error": msg}, indent=2))
-    print(f"flapjax {command}: {msg}", file=sys.stderr)
-    return 1
+        print(json.dumps({**trim_doc(v, r), "error": failure_message(r, v)}, indent=2))
+    raise CLIError(short_failure(args, v, r))
 
 
 def trim_text(v, r) -> str:
     """Human tables of a trim: free values, residual, world-frame force beside weight."""
+    from flapjax import report as rp
+    from flapjax.controls import display_unit
+
     rows = []
     for name, x, rng in zip(r.free, np.asarray(r.x), np.asarray(r.outside_range), strict=True):
         if name in ("pitch", "roll"):
@@ -82,6 +116,14 @@ def trim_text(v, r) -> str:
     ])
 
 
+def trim_doc(v, r) -> dict:
+    """The trim's SI document with the unit of each free variable."""
+    doc = r.to_dict()
+    doc["free_units"] = ["rad" if n in ("pitch", "roll") else v.controls.units[v.controls.index(n)]
+                         for n in r.free]
+    return doc
+
+
 def _gravity_b(v, r):
     return float(v.mass) * np.asarray(r.attitude_wb).T @ np.array([0.0, 0.0, -v.gravity])
 
@@ -91,13 +133,16 @@ def cmd_trim(args):
     if not bool(r.converged):
         return _fail(args, v, r, "trim")
     if args.json:
-        print(json.dumps(r.to_dict(), indent=2))
+        print(json.dumps(trim_doc(v, r), indent=2))
     else:
         print(trim_text(v, r))
     return 0
 
 
 def _linear_docs(v, r):
+    from flapjax.analysis.linearize import linearize
+    from flapjax.analysis.stability import stability_derivatives
+
     model = linearize(v, r)
     md = model.modes()
     sd = stability_derivatives(v, r)
@@ -105,14 +150,20 @@ def _linear_docs(v, r):
 
 
 def cmd_linearize(args):
+    from flapjax import report as rp
+
+    output_file(args.plot, "--plot")
     v, r = _trim(args, load_vehicle(args))
     if not bool(r.converged):
         return _fail(args, v, r, "linearize")
-    model, md, sd = _linear_docs(v, r)
+    with progress_bar(1, f"{v.name} linearize", "step") as bar:
+        bar.stage("linear model and stability derivatives")
+        model, md, sd = _linear_docs(v, r)
+        bar.update()
     if args.plot is not None:
-        rp.save_figure(eigenvalue_figure(md, f"{v.name}: hover modes"), args.plot)
+        rp.save_figure(eigenvalue_figure(md, _eig_title(v, r)), args.plot)
     if args.json:
-        print(json.dumps({"trim": r.to_dict(), "model": model.to_dict(), "modes": md.to_dict(),
+        print(json.dumps({"trim": trim_doc(v, r), "model": model.to_dict(), "modes": md.to_dict(),
                           "stability_derivatives": sd.to_dict()}, indent=2))
         return 0
     print(f"{v.name}: cycle-averaged model about hover trim "
@@ -131,22 +182,15 @@ def cmd_linearize(args):
 
 
 def eigenvalue_figure(md, title=""):
-    """Eigenvalues in the complex plane, longitudinal and lateral marked apart."""
-    plt = rp._plt()
-    fig, ax = plt.subplots(figsize=(6.0, 4.5))
-    for group, marker in (("longitudinal", "o"), ("lateral", "s")):
-        lam = np.array([m.eigenvalue for m in md if m.group == group])
-        if lam.size:
-            ax.plot(lam.real, lam.imag, marker, fillstyle="none", label=group)
-    ax.axvline(0.0, color="k", lw=0.8)
-    ax.axhline(0.0, color="k", lw=0.4)
-    ax.set_xscale("symlog", linthresh=1.0)
-    ax.set_xlabel("Re λ [1/s] (symlog)")
-    ax.set_ylabel("Im λ [rad/s]")
-    ax.grid(alpha=0.3)
-    ax.legend()
-    ax.set_title(title or "eigenvalues of the averaged hover model")
-    return fig
+    """The averaged model's eigenvalues (:func:`flapjax.figures.eigenvalue_figure`)."""
+    from flapjax.figures import eigenvalue_figure as draw
+
+    return draw(md, title)
+
+
+def _eig_title(v, r):
+    return (f"{v.name}: eigenvalues of the cycle-averaged model about hover trim "
+            f"({', '.join(r.free)} free)")
 
 
 def report_trim_section(vehicle, out_dir, n_samples):
@@ -154,23 +198,30 @@ def report_trim_section(vehicle, out_dir, n_samples):
 
     Returns ``(summary, files, text)``; raises ``TrimError`` if the trim fails.
     """
+    from flapjax import report as rp
+    from flapjax.analysis.trim import hover_trim
+
     out_dir = Path(out_dir)
     r = hover_trim(vehicle, n_samples=n_samples)
     model, md, sd = _linear_docs(vehicle, r)
     files = [
-        rp.write_json(out_dir / "trim.json", r.to_dict()),
+        rp.write_json(out_dir / "trim.json", trim_doc(vehicle, r)),
         rp.write_json(out_dir / "stability_derivatives.json", sd.to_dict()),
         rp.write_json(out_dir / "linear_model.json", {**model.to_dict(), "modes": md.to_dict()}),
-        rp.save_figure(eigenvalue_figure(md, f"{vehicle.name}: hover modes"),
+        rp.save_figure(eigenvalue_figure(md, _eig_title(vehicle, r)),
                        out_dir / "eigenvalues.png"),
     ]
     summary = {
         "trim_converged": True,
         "trim_free": dict(zip(r.free, np.asarray(r.x).tolist(), strict=True)),
+        "trim_free_units": dict(zip(r.free, trim_doc(vehicle, r)["free_units"], strict=True)),
         "trim_residual_max": float(np.max(np.abs(np.asarray(r.residual)))),
         "eigenvalues": [[float(m.eigenvalue.real), float(m.eigenvalue.imag)] for m in md],
         "hover_stable": md.stable,
         "stability_derivatives": sd.as_dict(),
+        "stability_derivatives_units": sd.units(),
+        "eigenvalues_units": "1/s, [real, imag]",
+        "trim_residual_max_units": "N or N*m (largest |component| of the body-axes residual)",
     }
     text = "\n".join([trim_text(vehicle, r), "", "hover modes:", md.table(), "",
                       "stability derivatives (SI):", sd.table()])

@@ -1,4 +1,8 @@
-"""Core commands: ``vehicles``, ``effectiveness``, ``sweep``, ``report``."""
+"""Core commands: ``vehicles``, ``effectiveness``, ``sweep``, ``report``.
+
+The analysis modules (and JAX with them) are imported inside the commands
+that use them, so that ``flapjax --help`` and ``flapjax vehicles`` start fast.
+"""
 
 from __future__ import annotations
 
@@ -7,14 +11,15 @@ from pathlib import Path
 
 import numpy as np
 
-from flapjax import report as rp
-from flapjax.analysis.effectiveness import control_effectiveness
-from flapjax.analysis.sweep import default_values, one_at_a_time, sweep, sweep_batch
-from flapjax.analysis.trim import TrimError
-from flapjax.cli import presets
-from flapjax.cli.analysis import report_trim_section
-from flapjax.cli.common import add_vehicle_arg, load_vehicle, progress_bar
-from flapjax.controls import display_unit
+from flapjax.cli.common import (
+    CLIError,
+    add_vehicle_arg,
+    load_vehicle,
+    output_dir,
+    output_file,
+    progress_bar,
+)
+from flapjax.text import table
 from flapjax.vehicles import registry
 
 
@@ -32,12 +37,14 @@ def register(sub):
     p.add_argument("--input", required=True, help="input name (see `flapjax effectiveness`)")
     p.add_argument("--values", type=float, nargs="+", default=None,
                    help="values in display units (degrees for angles); default: published range")
-    p.add_argument("--plot", type=Path, default=None, help="write a figure to this file")
+    p.add_argument("--plot", type=Path, default=None, metavar="FILE",
+                   help="write a figure to this file (PNG, PDF, SVG; the folder must exist)")
     p.set_defaults(func=cmd_sweep)
 
     p = sub.add_parser("report", help="effectiveness, sweeps, figures and lift vs weight")
     add_vehicle_arg(p)
-    p.add_argument("--out", type=Path, default=Path("report"), help="output folder")
+    p.add_argument("--out", type=Path, default=Path("report"), metavar="FOLDER",
+                   help="output folder (default ./report; created if missing, and said so)")
     p.set_defaults(func=cmd_report)
 
 
@@ -46,13 +53,19 @@ def cmd_vehicles(args):
     if args.json:
         print(json.dumps({"vehicles": [{"name": n, "title": t} for n, t in rows]}, indent=2))
     else:
-        print(rp.table(["vehicle", "description"], rows))
+        print(table(["vehicle", "description"], rows))
     return 0
 
 
 def cmd_effectiveness(args):
+    from flapjax import report as rp
+    from flapjax.analysis.effectiveness import control_effectiveness
+
     v = load_vehicle(args)
-    eff = control_effectiveness(v, n_samples=args.samples)
+    with progress_bar(1, f"{v.name} effectiveness", "step") as bar:
+        bar.stage("averages and their derivatives (first run compiles)")
+        eff = control_effectiveness(v, n_samples=args.samples)
+        bar.update()
     if args.json:
         print(json.dumps({"vehicle": v.name, "frame": v.body_axes, **eff.to_dict()}, indent=2))
         return 0
@@ -65,22 +78,40 @@ def cmd_effectiveness(args):
 
 
 def _sweep_values(v, name, values_display):
+    from flapjax.analysis.sweep import default_values
+    from flapjax.controls import display_unit
+
     j = v.controls.index(name)
     if values_display is None:
         return default_values(v, name)
     _, k = display_unit(v.controls.units[j])
-    return np.asarray(values_display, dtype=float) / k
+    values = np.asarray(values_display, dtype=float) / k
+    for shown, x in zip(values_display, values, strict=True):
+        u = np.array(v.controls.nominal)
+        u[j] = x
+        try:
+            v.controls.check(u)
+        except ValueError as err:
+            raise CLIError(f"--values {shown:g}: {err}") from None
+    return values
 
 
 def cmd_sweep(args):
+    output_file(args.plot, "--plot")
+    from flapjax import report as rp
+    from flapjax.analysis.sweep import sweep
+
     v = load_vehicle(args)
     name = args.input
     j = v.controls.index(name)
     values = _sweep_values(v, name, args.values)
-    w = sweep(v, name, values, n_samples=args.samples)
+    with progress_bar(1, f"{v.name} sweep", "step") as bar:
+        bar.stage(f"{len(values)} averages (first run compiles)")
+        w = sweep(v, name, values, n_samples=args.samples)
+        bar.update()
     unit = v.controls.units[j]
     if args.plot is not None:
-        rp.save_figure(rp.sweep_figure(name, unit, values, w, title=f"{v.name}: sweep of {name}"),
+        rp.save_figure(rp.sweep_figure(name, unit, values, w, title=_sweep_title(v, name)),
                        args.plot)
     if args.json:
         print(json.dumps({"vehicle": v.name, **rp.sweep_doc(name, unit, values, w)}, indent=2))
@@ -90,6 +121,11 @@ def cmd_sweep(args):
         if args.plot is not None:
             print(f"figure: {args.plot}")
     return 0
+
+
+def _sweep_title(v, what):
+    return (f"{v.name}: cycle-averaged wrench about the CoM against {what},\n"
+            f"the other inputs at nominal; {v.body_axes}")
 
 
 def lift_and_weight(v, wrench_b) -> dict:
@@ -104,46 +140,71 @@ def lift_and_weight(v, wrench_b) -> dict:
     }
 
 
-def cmd_report(args):
-    v = load_vehicle(args)
-    out = args.out
-    eff = control_effectiveness(v, n_samples=args.samples)
-    grids = [(n, default_values(v, n)) for n in v.controls.names]
-    total = sum(len(g) for _, g in grids)
-    sweeps = []
-    with progress_bar(total, f"{v.name} sweeps") as bar:
-        for name, values in grids:
-            w = sweep_batch(v, one_at_a_time(v, name, values), args.samples)
-            sweeps.append((name, v.controls.units[v.controls.index(name)], values, w))
-            bar.update(len(values))
-    lw = lift_and_weight(v, eff.wrench0)
-    files = {
+def _report_files(v, eff, sweeps, out, samples):
+    from flapjax import report as rp
+
+    return {
         "matrix_csv": rp.write_text(out / "effectiveness.csv", rp.effectiveness_csv(eff)),
         "matrix_json": rp.write_json(out / "effectiveness.json",
                                      {"vehicle": v.name, "frame": v.body_axes, **eff.to_dict()}),
-        "heatmap": rp.save_figure(rp.heatmap_figure(eff, f"{v.name}: control effectiveness"),
-                                  out / "effectiveness.png"),
+        "heatmap": rp.save_figure(rp.heatmap_figure(
+            eff, f"{v.name}: control effectiveness at nominal controls, {v.body_axes} "
+                 f"({samples} samples per wingbeat)"), out / "effectiveness.png"),
         "sweeps_figure": rp.save_figure(
-            rp.sweep_grid_figure(sweeps, f"{v.name}: one-at-a-time sweeps"), out / "sweeps.png"
+            rp.sweep_grid_figure(sweeps, _sweep_title(v, "each input over its published range")),
+            out / "sweeps.png"
         ),
         "sweeps_json": rp.write_json(
             out / "sweeps.json",
             {"vehicle": v.name, "sweeps": [rp.sweep_doc(*s) for s in sweeps]},
         ),
     }
-    try:
-        trim_doc, trim_files, trim_text = report_trim_section(v, out, args.samples)
-    except TrimError as err:
-        trim_doc, trim_files, trim_text = ({"trim_converged": False, "trim_error": str(err)}, [],
-                                           f"hover trim failed: {err}")
+
+
+def cmd_report(args):
+    out = output_dir(args.out, "--out")
+    from flapjax import report as rp
+    from flapjax.analysis.effectiveness import control_effectiveness
+    from flapjax.analysis.sweep import default_values, one_at_a_time, sweep_batch
+    from flapjax.analysis.trim import TrimError
+    from flapjax.cli.analysis import report_trim_section
+
+    v = load_vehicle(args)
+    grids = [(n, default_values(v, n)) for n in v.controls.names]
+    total = 3 + sum(len(g) for _, g in grids)  # effectiveness, each sweep point, figures, trim
+    with progress_bar(total, f"{v.name} report", "step") as bar:
+        bar.stage("control effectiveness")
+        eff = control_effectiveness(v, n_samples=args.samples)
+        bar.update()
+        bar.stage("sweeps")
+        sweeps = []
+        for name, values in grids:
+            w = sweep_batch(v, one_at_a_time(v, name, values), args.samples)
+            sweeps.append((name, v.controls.units[v.controls.index(name)], values, w))
+            bar.update(len(values))
+        bar.stage("files and figures")
+        files = _report_files(v, eff, sweeps, out, args.samples)
+        bar.update()
+        bar.stage("hover trim, linear model, stability derivatives")
+        try:
+            trim_doc, trim_files, trim_text = report_trim_section(v, out, args.samples)
+        except TrimError as err:
+            trim_doc, trim_files, trim_text = ({"trim_converged": False, "trim_error": str(err)},
+                                               [], f"hover trim failed: {err}")
+        bar.update()
+    lw = lift_and_weight(v, eff.wrench0)
     files.update({pth.stem: pth for pth in trim_files})
+    from flapjax.cli import presets
+
     own = presets.handler(v.name, "report")  # a preset's own section (the RoboBee's flights)
     extra_doc, extra_text = {}, ""
     if own is not None:
         extra_doc, extra_files, extra_text = own(v, out, args)
         files.update({pth.stem: pth for pth in extra_files})
-    summary = {"vehicle": v.name, "samples_per_beat": args.samples, **lw,
-               "wrench_nominal": eff.wrench0.tolist(), "trim": trim_doc, **extra_doc,
+    summary = {"vehicle": v.name, "samples_per_beat": args.samples, **lw, **extra_doc,
+               "wrench_nominal": eff.wrench0.tolist(),
+               "wrench_nominal_units": ["N", "N", "N", "N*m", "N*m", "N*m"],
+               "wrench_nominal_names": list(eff.outputs), "trim": trim_doc,
                "files": {k: str(p) for k, p in files.items()}}
     files["summary"] = rp.write_json(out / "summary.json", summary)
     if args.json:
@@ -154,7 +215,7 @@ def cmd_report(args):
     print(f"control effectiveness at nominal controls, wrench about the CoM in {v.body_axes}:")
     print(rp.effectiveness_table(eff))
     print()
-    print(rp.table(
+    print(table(
         ["quantity", "value", "unit"],
         [("nominal lift (vertical force at the hover attitude)", lw["lift_N"] * 1e3, "mN"),
          ("weight", lw["weight_N"] * 1e3, "mN"),

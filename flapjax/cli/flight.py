@@ -11,29 +11,37 @@ orbit beside the averaged model's eigenvalues, with wing inertia on and off.
 from __future__ import annotations
 
 import json
+import math
+from pathlib import Path
 
 import numpy as np
 
-from flapjax import report as rp
-from flapjax.analysis.periodic import ShootingError, compare_averaging, periodic_orbit
-from flapjax.analysis.trim import TrimError, hover_trim
 from flapjax.cli import presets
-from flapjax.cli.common import add_vehicle_arg, load_vehicle, progress_bar
-from flapjax.simulate import IntegrationError, as_model, lqr_controller, simulate, trim_state_vector
+from flapjax.cli.common import (
+    CLIError,
+    add_vehicle_arg,
+    load_vehicle,
+    output_file,
+    progress_bar,
+    require_section,
+)
 
 
 def register(sub):
     p = sub.add_parser("simulate", help="time-accurate free flight from hover (open loop or LQR)")
     add_vehicle_arg(p)
-    p.add_argument("--duration", type=float, default=None,
+    p.add_argument("--duration", type=float, default=None, metavar="SECONDS",
                    help="simulated time, s (default 1; samara 15)")
     p.add_argument("--controller", choices=("none", "lqr", "pid", "ndi"), default=None,
                    help="flappers: none (default) or lqr; robobee: pid (default), lqr or none; "
                         "samara: ndi (default)")
-    p.add_argument("--step", type=float, default=0.2,
-                   help="samara: lateral reference step in x at t = 1 s, m (default 0.2)")
-    p.add_argument("--no-wing-inertia", action="store_true", help="lump the wings at the hinges")
-    p.add_argument("--plot", default=None, help="write a figure of the trajectory")
+    p.add_argument("--step", type=float, default=None, metavar="METRES",
+                   help="samara only: lateral reference step in x at t = 1 s, in metres "
+                        "(default 0.2, at most 2)")
+    p.add_argument("--no-wing-inertia", action="store_true",
+                   help="flappers: lump the wings at the hinges")
+    p.add_argument("--plot", type=Path, default=None, metavar="FILE",
+                   help="write a figure of the trajectory (PNG, PDF, SVG; the folder must exist)")
     p.set_defaults(func=cmd_simulate)
 
     p = sub.add_parser("floquet", help="Floquet exponents of hover vs averaged eigenvalues")
@@ -42,48 +50,92 @@ def register(sub):
 
 
 def _errors_as_value_errors(fn):
+    from flapjax.status import ConvergenceError
+
     try:
         return fn()
-    except (IntegrationError, ShootingError, TrimError) as err:
+    except ConvergenceError as err:
         raise ValueError(str(err)) from None
 
 
+def progress_chunk(duration: float) -> float:
+    """Simulated seconds between progress reports: 1/50 of the run (at least one control interval
+    each, i.e. one wingbeat: ``simulate`` rounds up), so a 1 s hawkmoth run reports 26 times."""
+    return duration / 50
+
+
+def check_duration(duration) -> None:
+    if duration is not None and not (np.isfinite(duration) and duration > 0):
+        raise CLIError(f"--duration must be a positive number of seconds, got {duration:g}")
+
+
 def cmd_simulate(args):
+    check_duration(args.duration)
+    output_file(args.plot, "--plot")
     own = presets.handler(args.vehicle, "simulate")
     if own is not None:  # a preset that simulates in its own way (the samara's NDI loop)
         return own(args)
     args.duration = 1.0 if args.duration is None else args.duration
     args.controller = "none" if args.controller is None else args.controller
     if args.controller in ("ndi", "pid"):
-        raise ValueError(f"--controller {args.controller} is not available for {args.vehicle}; "
-                         "flappers take none or lqr (pid: robobee, ndi: samara)")
-    if not (np.isfinite(args.duration) and args.duration > 0):
-        raise ValueError(f"--duration must be positive, got {args.duration}")
+        raise CLIError(f"--controller {args.controller} is not available for {args.vehicle}; "
+                       "flappers take none or lqr (pid: robobee, ndi: samara)")
+    if args.step is not None:
+        raise CLIError(f"--step {args.step:g} is the samara's lateral step; {args.vehicle} "
+                       "simulates hover (--controller none or lqr) without a reference step")
+    from flapjax import report as rp
+    from flapjax.analysis.periodic import periodic_orbit
+    from flapjax.analysis.trim import hover_trim
+    from flapjax.simulate import (
+        HorizonTooLong,
+        as_model,
+        check_horizon,
+        lqr_controller,
+        simulate,
+        trim_state_vector,
+    )
+
     v = load_vehicle(args)
     wi = not args.no_wing_inertia
+    model = as_model(v, wing_inertia=wi)
+    period = float(model.period(v.controls.nominal))
+    try:  # before the trim: a horizon too long for memory fails at once
+        check_horizon(math.ceil(args.duration / period), period, 8 * model.size)
+    except HorizonTooLong as err:
+        raise CLIError(f"--duration {args.duration:g} s: {err}") from None
 
     def run():
-        trim = hover_trim(v, n_samples=args.samples)
-        with progress_bar(round(args.duration * 1000), f"{v.name} simulate") as bar:
+        chunk = progress_chunk(args.duration)
+        with progress_bar(round(args.duration * 1000), f"{v.name} simulate", "ms") as bar:
+            bar.stage("hover trim")
+            trim = hover_trim(v, n_samples=args.samples)
+
             def progress(done, total):
-                bar.n = round(min(done, total) * 1000)
-                bar.refresh()
+                if bar.n == 0:
+                    bar.stage("integrating")
+                bar.set(round(min(done, total) * 1000))
 
             if args.controller == "lqr":
+                bar.stage("periodic orbit and LQR gains")
                 orbit = periodic_orbit(v, trim.u, free=trim.free,
                                        attitude_wb=trim.attitude_wb, wing_inertia=wi)
                 ctrl = lqr_controller(v, trim, reference=orbit)
+                bar.stage("tracing and compiling, first wingbeats")
                 return simulate(v, orbit.y0, args.duration, controller=ctrl, wing_inertia=wi,
-                                progress=progress)
+                                progress=progress, chunk_time=chunk)
             y0 = trim_state_vector(as_model(v), trim.attitude_wb)
-            return simulate(v, y0, args.duration, u=trim.u, wing_inertia=wi, progress=progress)
+            bar.stage("tracing and compiling, first wingbeats")
+            return simulate(v, y0, args.duration, u=trim.u, wing_inertia=wi, progress=progress,
+                            chunk_time=chunk)
 
     tr = _errors_as_value_errors(run)
     if args.plot:
-        rp.save_figure(_figure(tr, v.name), args.plot)
+        rp.save_figure(_figure(tr, v.name, args.controller, wi), args.plot)
     if args.json:
         print(json.dumps({"vehicle": v.name, "controller": args.controller,
-                          "wing_inertia": wi, **tr.to_dict()}))
+                          "wing_inertia": wi, **tr.to_dict(),
+                          "control_names": list(v.controls.names),
+                          "controls_units": list(v.controls.units)}))
         return 0
     pos = tr.position_w
     euler = np.degrees(tr.euler_zyx)
@@ -99,31 +151,37 @@ def cmd_simulate(args):
     return 0
 
 
-def _figure(tr, name):
-    plt = rp._plt()
-    fig, axes = plt.subplots(2, 1, figsize=(7, 5), sharex=True)
-    for k, lab in enumerate("xyz"):
-        axes[0].plot(tr.t, tr.position_w[:, k] * 1e3, label=lab)
-    axes[0].set_ylabel("position (mm)")
-    axes[0].legend()
-    axes[1].plot(tr.t, -np.degrees(tr.euler_zyx[:, 1]), label="nose-up pitch")
-    axes[1].plot(tr.t, np.degrees(tr.euler_zyx[:, 2]), label="roll")
-    axes[1].set_ylabel("angle (deg)")
-    axes[1].set_xlabel("t (s)")
-    axes[1].legend()
-    fig.suptitle(f"{name}: free flight")
-    return fig
+def _figure(tr, name, controller, wing_inertia):
+    from flapjax.figures import trajectory_figure
+
+    how = "open loop at the hover-trim inputs" if controller == "none" else (
+        "sampled LQR of the averaged model, once per wingbeat")
+    return trajectory_figure(tr, f"{name}: {tr.t[-1]:g} s of free flight from hover\n{how}, "
+                                 f"wing inertia {'on' if wing_inertia else 'off'}")
 
 
 def cmd_floquet(args):
+    require_section(args.vehicle, "floquet")
+    from flapjax.analysis.periodic import compare_averaging
+    from flapjax.analysis.trim import hover_trim
+
     v = load_vehicle(args)
-    cmp = _errors_as_value_errors(lambda: compare_averaging(
-        v, hover_trim(v, n_samples=args.samples)))
+
+    def run():
+        with progress_bar(100, f"{v.name} floquet", "%") as bar:
+            bar.stage("hover trim")
+            trim = hover_trim(v, n_samples=args.samples)
+            bar.stage("two periodic orbits by shooting, wings lumped then with inertia")
+            return compare_averaging(v, trim, progress=lambda f: bar.set(round(100 * f)))
+
+    cmp = _errors_as_value_errors(run)
     if args.json:
         print(json.dumps({"vehicle": v.name, **cmp.to_dict()}, indent=2))
         return 0
     print(f"{v.name}: Floquet exponents of the hover orbit vs averaged eigenvalues (1/s)")
     print(cmp.table())
+    print(f"(exponents are defined up to multiples of i 2π/T = {2 * np.pi / cmp.orbit_rigid.period:.4g}"
+          "j 1/s; the principal branch is shown)")
     print(f"orbit closure ‖x(T) − x(0)‖: wings lumped {cmp.orbit_rigid.residual_norm:.2e}, "
           f"wing inertia {cmp.orbit_inertia.residual_norm:.2e}")
     return 0

@@ -6,7 +6,8 @@ starts at rest in hover with the wings on their steady state and flies the
 full model: open loop (``none``), the published cascade (``pid``, default) or
 the sampled LQR (``lqr``).  ``flapjax report robobee`` adds the forced
 response and the open- and closed-loop flights to the generic report
-(:data:`HANDLERS`).
+(:data:`HANDLERS`).  The vehicle's modules are imported inside the commands, so
+that registering them loads no JAX.
 """
 
 from __future__ import annotations
@@ -15,21 +16,18 @@ import json
 
 import numpy as np
 
-from flapjax import report as rp
-from flapjax.analysis.effectiveness import control_effectiveness
-from flapjax.analysis.trim import hover_trim
-from flapjax.cli.common import load_vehicle, progress_bar
-from flapjax.control.feedback import lqr_controller
-from flapjax.simulate import simulate
-from flapjax.vehicles.robobee.controller import cascaded_controller
-from flapjax.vehicles.robobee.flight import flight_figure, flight_summary
-from flapjax.vehicles.robobee.response import forced_response, response_figure
+from flapjax.cli.common import load_vehicle, output_file, progress_bar
+from flapjax.text import table
 
 CONTROLLERS = ("pid", "lqr", "none")
 
 
 def fly(vehicle, trim, controller, duration, effectiveness=None, progress=None):
     """Trajectory of ``duration`` s from hover under ``controller`` (``pid``, ``lqr``, ``none``)."""
+    from flapjax.control.feedback import lqr_controller
+    from flapjax.simulate import simulate
+    from flapjax.vehicles.robobee.controller import cascaded_controller
+
     if controller == "none":
         return simulate(vehicle, None, duration, u=trim.u, progress=progress)
     if controller == "pid":
@@ -40,11 +38,12 @@ def fly(vehicle, trim, controller, duration, effectiveness=None, progress=None):
 
 
 def _bar(duration, desc):
-    bar = progress_bar(round(duration * 1000), desc)
+    bar = progress_bar(round(duration * 1000), desc, "ms")
 
     def progress(done, total):
-        bar.n = round(min(done, total) * 1000)
-        bar.refresh()
+        if bar.n == 0:
+            bar.stage("integrating")
+        bar.set(round(min(done, total) * 1000))
 
     return bar, progress
 
@@ -57,32 +56,48 @@ def cmd_simulate(args):
     duration = 1.0 if args.duration is None else args.duration
     if not (np.isfinite(duration) and 0 < duration <= 60):
         raise ValueError(f"--duration must lie in (0, 60] s, got {duration}")
+    if args.step is not None:
+        raise ValueError(f"--step {args.step:g} is the samara's lateral step; robobee simulates "
+                         "hover without a reference step")
+    plot = None if args.plot is None else output_file(args.plot, "--plot")
+    from flapjax import report as rp
+    from flapjax.analysis.trim import hover_trim
+    from flapjax.vehicles.robobee.flight import flight_figure, flight_summary
+
     v = load_vehicle(args)
-    trim = hover_trim(v, n_samples=args.samples)
     bar, progress = _bar(duration, f"{v.name} simulate ({controller})")
     with bar:
+        bar.stage("hover trim through the wing states' steady state")
+        trim = hover_trim(v, n_samples=args.samples)
+        bar.stage("gains, tracing and compiling, first wingbeats")
         tr = fly(v, trim, controller, duration, progress=progress)
     summary = flight_summary(v, tr)
-    if args.plot:
-        rp.save_figure(flight_figure({controller: tr}, v.name), args.plot)
+    if plot is not None:
+        rp.save_figure(flight_figure({controller: tr}, v.name), plot)
     if args.json:
         print(json.dumps({"vehicle": v.name, "controller": controller, "summary": summary,
                           **tr.to_dict()}))
         return 0
     print(f"{v.name}: {duration:g} s from hover, controller {controller}, "
           f"{tr.num_steps} solver steps")
-    print(rp.table(["quantity", "value", "unit"],
+    print(table(["quantity", "value", "unit"],
                    [("max distance from start", summary["max_distance_m"] * 1e3, "mm"),
                     ("max tilt", summary["max_tilt_deg"], "deg"),
                     ("final distance", summary["final_distance_m"] * 1e3, "mm"),
                     ("intervals at an input limit", summary["saturated_intervals"], "-")]))
-    if args.plot:
-        print(f"figure: {args.plot}")
+    if plot is not None:
+        print(f"figure: {plot}")
     return 0
 
 
 def report_section(vehicle, out_dir, args):
     """Forced response and flights for ``flapjax report robobee``: ``(summary, files, text)``."""
+    from flapjax import report as rp
+    from flapjax.analysis.effectiveness import control_effectiveness
+    from flapjax.analysis.trim import hover_trim
+    from flapjax.vehicles.robobee.flight import flight_figure, flight_summary
+    from flapjax.vehicles.robobee.response import forced_response, response_figure
+
     freqs = np.linspace(40.0, 260.0, 23)
     resp = forced_response(vehicle, freqs)
     gain = np.array([float(vehicle.actuators[0].response(f)[0]) for f in freqs])

@@ -80,7 +80,7 @@ DEFAULTS = dict(
 PARAM_NAMES = HeldAngles.param_names + ("amplitude", "bias", "drive_frequency", "phase")
 INPUTS = ("phi0", "phi_p", "phi_r")
 BODY_AXES = "body axes (x forward, y left, z up along the stroke-plane normal)"
-TITLE = "RoboBee (Harvard): piezo stroke actuators, passive wing pitch"
+TITLE = "RoboBee (Harvard): piezo stroke actuators, passive wing pitch"  # as the registry's
 SECTIONS = ("effectiveness", "sweep", "trim", "linearize", "simulate")
 INFO = VehicleInfo(title=TITLE, body_axes=BODY_AXES, trim_inputs=INPUTS,
                    trim_equations=("Fz", "Mx", "My"), sections=SECTIONS)

@@ -5,7 +5,8 @@ adds the ``stability`` command; :data:`HANDLERS` serves ``flapjax simulate
 samara --controller ndi [--duration S] [--step M] [--plot FILE] [--json]``
 for the generic ``simulate`` command of :mod:`flapjax.cli.flight`: the full
 spinning model hovers at 1 m under the NDI/INDI controller and the lateral
-reference steps by ``--step`` metres in x at t = 1 s.
+reference steps by ``--step`` metres in x at t = 1 s.  The vehicle's modules are
+imported inside the commands, so that registering them loads no JAX.
 """
 
 from __future__ import annotations
@@ -15,16 +16,8 @@ from pathlib import Path
 
 import numpy as np
 
-from flapjax import report as rp
-from flapjax.cli.common import progress_bar
-from flapjax.vehicles.samara.closed_loop import (
-    SIM_ALTITUDE,
-    SIM_DEFAULT_DURATION,
-    SIM_T_STEP,
-    simulate_doc,
-    step_figure,
-)
-from flapjax.vehicles.samara.stability import default_maps, stability_doc, stability_figure
+from flapjax.cli.common import output_file, progress_bar
+from flapjax.text import table
 
 NAME = "samara"
 
@@ -32,16 +25,27 @@ def register(sub):
     p = sub.add_parser("stability", help="samara rotor coefficients, derivatives and stability")
     p.add_argument("vehicle", nargs="?", default="samara", help="preset name (only samara)")
     p.add_argument("--json", action="store_true", help="print a JSON document in SI units")
-    p.add_argument("--plot", type=Path, default=None, help="write the stability maps here")
+    p.add_argument("--plot", type=Path, default=None, metavar="FILE",
+                   help="write the stability maps here (the folder must exist)")
     p.set_defaults(func=cmd_stability)
 
 
 def cmd_stability(args):
     if args.vehicle != NAME:
         raise ValueError(f"stability is defined for the samara only, got vehicle {args.vehicle!r}")
-    v, base, doc = stability_doc()
+    output_file(args.plot, "--plot")
+    from flapjax import report as rp
+    from flapjax.vehicles.samara.stability import default_maps, stability_doc, stability_figure
+
+    with progress_bar(2, "samara stability", "step") as bar:
+        bar.stage("rotor, hover and the three models")
+        v, base, doc = stability_doc()
+        bar.update()
+        if args.plot is not None:
+            bar.stage("stability maps")
+            rp.save_figure(stability_figure(default_maps(base)), args.plot)
+        bar.update()
     if args.plot is not None:
-        rp.save_figure(stability_figure(default_maps(base)), args.plot)
         doc["figure"] = str(args.plot)
     if args.json:
         print(json.dumps(doc, indent=2))
@@ -50,13 +54,19 @@ def cmd_stability(args):
             ("C_Q (BEMT, inflow)", doc["C_Q"], doc["C_Q"] / doc["C_Q_published"]),
             ("C_T (no inflow)", doc["C_T_no_inflow"], doc["C_T_no_inflow"] / doc["C_T_published"]),
             ("C_Q (no inflow)", doc["C_Q_no_inflow"], doc["C_Q_no_inflow"] / doc["C_Q_published"])]
-    print(rp.table(["coefficient", "value (SI)", "/ published"], rows))
-    print(rp.table(["parameter", "value (SI)"], [(k, x) for k, x in base.items()]
+    print(table(["coefficient", "value (SI)", "/ published"], rows))
+    print(table(["parameter", "value (SI)"], [(k, x) for k, x in base.items()]
                    + [("b_z", doc["b_z"]), ("hover |Omega| rad/s", doc["hover_spin_rate"]),
                       ("hover thrust each N", doc["hover_thrust_each"])]))
-    for name in ("reduced", "drag_dominated", "full"):
-        print(f"stable ({name}): {doc['stable_' + name]}")
-    print(f"closed-form criterion (drag-dominated): {doc['passive_stability_closed_form']}")
+    print("passive attitude stability of the nominal design, one verdict per model:")
+    rows = [(name, "stable" if doc["stable_" + name] else "unstable",
+             f"{doc['max_real_' + name]:+.3g}") for name in doc["models"]]
+    rows.append(("closed form (Routh-Hurwitz, drag-dominated)",
+                 "stable" if doc["passive_stability_closed_form"] else "unstable", "-"))
+    print(table(["model", "verdict", "max Re λ (1/s)"], rows))
+    for name, what in doc["models"].items():
+        print(f"  {name}: {what}")
+    print(doc["why_the_verdicts_differ"])
     if args.plot is not None:
         print(f"figure: {args.plot}")
     return 0
@@ -67,14 +77,29 @@ def cmd_simulate(args):
     controller = "ndi" if args.controller is None else args.controller
     if controller != "ndi":
         raise ValueError(f"samara: --controller must be ndi, got {controller!r}")
-    duration = SIM_DEFAULT_DURATION if args.duration is None else float(args.duration)
-    with progress_bar(round(duration * 1000), "samara simulate") as bar:
-        def progress(done, total):
-            bar.n = round(min(done, total) * 1000)
-            bar.refresh()
+    if args.no_wing_inertia:
+        raise ValueError("--no-wing-inertia is for flappers; the samara's wings spin with the body")
+    args.step = 0.2 if args.step is None else float(args.step)
+    from flapjax import report as rp
+    from flapjax.simulate import HorizonTooLong
+    from flapjax.vehicles.samara.closed_loop import (
+        SIM_ALTITUDE,
+        SIM_DEFAULT_DURATION,
+        SIM_T_STEP,
+        simulate_doc,
+        step_figure,
+    )
 
-        run, m, doc = simulate_doc(duration, float(args.step), n_strips=args.strips,
-                                   progress=progress)
+    duration = SIM_DEFAULT_DURATION if args.duration is None else float(args.duration)
+    with progress_bar(round(duration * 1000), "samara simulate", "ms") as bar:
+        def progress(done, total):
+            bar.set(round(min(done, total) * 1000))
+
+        try:
+            run, m, doc = simulate_doc(duration, float(args.step), n_strips=args.strips,
+                                       progress=progress)
+        except HorizonTooLong as err:
+            raise ValueError(f"--duration {duration:g} s: {err}") from None
     if args.plot:
         rp._plt()
         rp.save_figure(step_figure(run), args.plot)
@@ -102,7 +127,7 @@ def cmd_simulate(args):
                                    f"{m['max_thrust_N'] * 1e3:.1f}", "mN"),
         ("steps at the thrust limit", f"{m['saturated_fraction'] * 100:.1f}", "%"),
     ]
-    print(rp.table(["quantity", "value", "unit"], rows))
+    print(table(["quantity", "value", "unit"], rows))
     if args.plot:
         print(f"figure: {args.plot}")
     return 0

@@ -17,7 +17,9 @@ import jax.numpy as jnp
 import numpy as np
 import scipy.linalg
 
+from flapjax.simulate import check_horizon
 from flapjax.vehicles.samara.controller import (
+    CONTROL_DT,
     ControllerMemory,
     NDIGains,
     _averaged_matrices,
@@ -285,6 +287,7 @@ def step_metrics(run, band=0.02):
 SIM_DEFAULT_DURATION = 15.0  # s
 SIM_ALTITUDE = 1.0  # m
 SIM_T_STEP = 1.0  # s
+SIM_MAX_STEP = 2.0  # m, the largest lateral step accepted
 SIM_SAVE_EVERY = 10  # control periods between saved samples in --json
 
 
@@ -297,11 +300,17 @@ def simulate_doc(duration=SIM_DEFAULT_DURATION, step=0.2, *, n_strips=None, prog
         raise ValueError(f"--duration must exceed the step time {SIM_T_STEP:g} s, got {duration}")
     if step == 0.0:
         raise ValueError("--step must be non-zero (m)")
+    if abs(step) > SIM_MAX_STEP:
+        raise ValueError(f"--step {step:g} m: the lateral reference step is in metres; at most "
+                         f"±{SIM_MAX_STEP:g} m keeps the near-hover model of the NDI/INDI design "
+                         f"valid (for {step:g} mm give --step {step * 1e-3:g})")
+    check_horizon(int(round(duration / CONTROL_DT)), CONTROL_DT, 16)
     v = samara_vehicle() if n_strips is None else samara_vehicle(n_strips=n_strips)
     prm = flight_parameters(v, J=spinning_inertia().diagonal())
     gains = NDIGains()
     run = lateral_step(prm, gains, altitude=SIM_ALTITUDE, step=(step, 0.0),
-                       t_step=SIM_T_STEP, t_final=duration, chunk_s=1.0, progress=progress)
+                       t_step=SIM_T_STEP, t_final=duration,
+                       chunk_s=min(1.0, duration / 20), progress=progress)
     metrics = step_metrics(run)
     k = slice(None, None, SIM_SAVE_EVERY)
     doc = {
@@ -323,26 +332,33 @@ def simulate_doc(duration=SIM_DEFAULT_DURATION, step=0.2, *, n_strips=None, prog
     return run, metrics, doc
 
 
-def step_figure(run, title="samara: lateral step, NDI/INDI on the full spinning model"):
-    """Position, altitude, tilt and propeller thrusts against time."""
-    import matplotlib.pyplot as plt
+def step_figure(run, title=None):
+    """Position, altitude error, tilt and propeller thrusts against time."""
+    from flapjax.figures import pyplot, styled
 
-    t, y, ref = run["t"], run["y"], run["reference"]
-    fig, axes = plt.subplots(4, 1, figsize=(7.0, 8.0), sharex=True)
-    for k, lab in enumerate("xy"):
-        axes[0].plot(t, y[:, k] * 1e3, label=lab)
-        axes[0].plot(t, ref[:, k] * 1e3, "k--", lw=0.8)
-    axes[0].set_ylabel("position (mm)")
-    axes[0].legend()
-    axes[1].plot(t, (y[:, 2] - ref[:, 2]) * 1e3)
-    axes[1].set_ylabel("altitude error (mm)")
-    axes[2].plot(t, np.degrees(tilt(run)))
-    axes[2].set_ylabel("tilt (deg)")
-    for k in range(2):
-        axes[3].plot(t, run["thrusts"][:, k] * 1e3, lw=0.5, label=f"t_p,{k + 1}")
-    axes[3].set_ylabel("thrust (mN)")
-    axes[3].set_xlabel("t (s)")
-    axes[3].legend()
-    fig.suptitle(title)
-    fig.tight_layout()
-    return fig
+    @styled
+    def draw():
+        plt = pyplot()
+        t, y, ref = run["t"], run["y"], run["reference"]
+        fig, axes = plt.subplots(4, 1, figsize=(6.4, 7.6), sharex=True)
+        for k, lab in enumerate("xy"):
+            axes[0].plot(t, y[:, k] * 1e3, color=f"C{k}", label=f"{lab}")
+            axes[0].plot(t, ref[:, k] * 1e3, "--", color=f"C{k}", lw=0.9,
+                         label=f"{lab} reference")
+        axes[0].set_ylabel("position, world axes (mm)")
+        axes[0].legend(ncols=2)
+        axes[1].plot(t, (y[:, 2] - ref[:, 2]) * 1e3)
+        axes[1].set_ylabel("altitude error (mm)")
+        axes[2].plot(t, np.degrees(tilt(run)))
+        axes[2].set_ylabel("tilt of the spin axis (deg)")
+        for k in range(2):
+            axes[3].plot(t, run["thrusts"][:, k] * 1e3, lw=0.6, label=f"propeller {k + 1}")
+        axes[3].set_ylabel("propeller thrust (mN)")
+        axes[3].set_xlabel("time (s)")
+        axes[3].legend(ncols=2)
+        step = float(np.max(np.abs(ref[-1, :2] - ref[0, :2])))
+        fig.suptitle(title or f"samara: {step * 1e3:g} mm lateral step at t = {SIM_T_STEP:g} s, "
+                              "NDI/INDI on the full spinning model")
+        return fig
+
+    return draw()
