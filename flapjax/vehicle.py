@@ -43,7 +43,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from flapjax.aero.blade_element import AeroModel
-from flapjax.controls import ControlSpace
+from flapjax.controls import ControlSpace, check_controls
 from flapjax.geometry.planform import Wing
 from flapjax.kinematics.base import AbstractKinematics
 from flapjax.metadata import VehicleInfo
@@ -177,6 +177,29 @@ class Vehicle(eqx.Module):
         if not (np.isfinite(f) and f > 0):
             raise ValueError(f"{self.name}: flapping frequency must be positive, got {f} Hz")
         return self
+
+    def check_controls(self, u, name: str | None = None) -> np.ndarray:
+        """Validate a concrete control vector ``(n,)`` or grid ``(m, n)``; return it as float64.
+
+        The control space's checks (:func:`flapjax.controls.check_controls`), then each
+        surface's kinematics family checks the parameters ``u`` gives each member
+        (``check_params``: e.g. the split cycle's ``|δ| < ω/2``), naming the member and row.
+        """
+        u = check_controls(self.controls, u, name)
+        rows = u.reshape(-1, u.shape[-1])
+        c = self.controls
+        sides = (("first member (left)", c.A_left, c.b_left),
+                 ("second member (right)", c.A_right, c.b_right))
+        for side, a, b in sides:
+            params = rows @ np.asarray(a).T + np.asarray(b)
+            for s in self.surfaces:
+                if side.startswith("second") and not s.paired:
+                    continue
+                for k, p in enumerate(params):
+                    row = "" if u.ndim == 1 else f", row {k}"
+                    s.kinematics.check_params(np.asarray(s.take(p)),
+                                              f"{self.name}.{s.name} {side}{row}")
+        return u
 
     def in_body_axes(self, R_nb, body_axes: str | None = None) -> Vehicle:
         """The same physical vehicle described in new body axes N, ``v_n = R_nb v_b``.

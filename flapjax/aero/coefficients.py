@@ -16,7 +16,8 @@ A cambered model (bat) uses the signed angle directly.
 
 Models: :class:`Dickinson1999`, :class:`UsherwoodHawkmoth`,
 :class:`SamaraFlatPlate`, :class:`CamberedThinPlate`; also :class:`ThinPlate`
-(``A sin 2α``, ``B − C cos 2α``), the RoboBee fit.
+(``A sin 2α``, ``B − C cos 2α``), the RoboBee fit, and :class:`ConstantCoefficients`
+(the split-cycle MAV's ``L = k_L φ̇²`` model).
 """
 
 from __future__ import annotations
@@ -115,6 +116,25 @@ class ThinPlate(AbstractCoefficients):
         return self.lift * jnp.sin(2 * alpha), self.drag0 - self.drag2 * jnp.cos(2 * alpha)
 
 
+class ConstantCoefficients(AbstractCoefficients):
+    """Lift and drag coefficients independent of the angle: ``C_L = lift · sign(sin 2α)``, ``C_D = drag``.
+
+    The sign makes lift flip with the flow across the chord, as the flat-plate
+    extension does, so a wing that feathers through 90° at reversal lifts in both
+    half-strokes.  On a wing at rest relative to the body each strip then gives
+    ``½ρ C_L c r² φ̇² Δr``: the quasi-steady model ``L = k_L φ̇²``, ``D = k_D φ̇²``
+    with ``k = ½ρ C I_A``, ``I_A = Σ c r² Δr`` (Doman et al.).  The sign jumps
+    where the flow is along or across the chord; the force is continuous only where
+    that happens at zero airspeed (the stroke reversals of a wing flipping there).
+    """
+
+    lift: float = 1.0
+    drag: float = 1.0
+
+    def __call__(self, alpha):
+        return self.lift * jnp.sign(jnp.sin(2.0 * alpha)), self.drag + 0.0 * alpha
+
+
 class CamberedThinPlate(AbstractCoefficients):
     """``C_L = A sin 2(α − α₀)``, ``C_D = B − C cos 2(α − α₀)``; α₀ the zero-lift angle (rad).
 
@@ -138,6 +158,7 @@ MODELS = {
     "samara_flat_plate": SamaraFlatPlate,
     "cambered_thin_plate": CamberedThinPlate,
     "thin_plate": ThinPlate,
+    "constant": ConstantCoefficients,
 }
 
 

@@ -13,7 +13,11 @@ of the traced function).  Two rules:
     every piece analytic, so the error again falls spectrally.
 
 ``method="auto"`` picks ``"gauss"`` where the family declares its reversal
-phases, ``"trapezoid"`` otherwise.
+phases, ``"trapezoid"`` otherwise.  Where the reversals move with the
+parameters (``warps_phase``: the split cycle) the rule is built in the
+family's reference phase and each member maps it to its own wingbeat phases
+and weights (:func:`member_rule`), so the split stays at the moving joins and
+the average stays differentiable in the parameters that move them.
 """
 
 from __future__ import annotations
@@ -28,7 +32,6 @@ import numpy as np
 from flapjax.aero.wrench import both_members, stroke_wrench, to_body
 from flapjax.analysis import dispatch
 from flapjax.analysis.steady_state import actuated_average
-from flapjax.controls import check_controls
 
 DEFAULT_SAMPLES = 128
 
@@ -92,10 +95,26 @@ def wing_motions(surface, params, phase):
     kinematics family allows it (``tabulate_phase``).
     """
     kin = surface.kinematics
+    if isinstance(phase, jax.core.Tracer):  # a parameter-dependent grid (warps_phase)
+        return jax.lax.optimization_barrier(kin.motion(phase, params))
     tables = jax.ensure_compile_time_eval() if kin.tabulate_phase else contextlib.nullcontext()
     with tables:
         motion = kin.motion(np.asarray(phase), params)
     return jax.lax.optimization_barrier(motion)
+
+
+def member_rule(surface, params, phase, weight):
+    """The rule ``(phase, weight)`` as one member samples it.
+
+    For a family that ``warps_phase`` the rule is given in its reference phase
+    and mapped to wingbeat phases, the weights scaled by ``ds/du``; the map
+    depends on ``params`` (traced), so the split follows moving reversals.
+    """
+    kin = surface.kinematics
+    if not kin.warps_phase:
+        return phase, weight
+    s, ds = kin.sample_phases(jnp.asarray(phase), params)
+    return s, jnp.asarray(weight) * ds
 
 
 def _average(vehicle, u, v_b, w_b, n_samples, method):
@@ -113,6 +132,7 @@ def _average(vehicle, u, v_b, w_b, n_samples, method):
 
 def side_average(surface, params, phase, weight, v_b=None, w_b=None):
     """Cycle-averaged wrench (B, about the CoM) of the first-member formula for one member."""
+    phase, weight = member_rule(surface, params, phase, weight)
     per_sample = jax.vmap(lambda m: stroke_wrench(surface, m, v_b, w_b), in_axes=-1)
     return to_body(surface, jnp.asarray(weight) @ per_sample(wing_motions(surface, params, phase)))
 
@@ -138,7 +158,7 @@ def concrete_controls(vehicle, u):
         return vehicle.controls.nominal
     if isinstance(u, jax.core.Tracer):
         return u
-    return check_controls(vehicle.controls, u)
+    return vehicle.check_controls(u)
 
 
 def checked_controls(vehicle, u):

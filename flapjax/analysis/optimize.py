@@ -36,7 +36,12 @@ import optax
 
 from flapjax.aero.blade_element import factorised_forces
 from flapjax.analysis import dispatch
-from flapjax.analysis.averaging import concrete_controls, rule_for, wing_motions
+from flapjax.analysis.averaging import (
+    concrete_controls,
+    member_rule,
+    rule_for,
+    wing_motions,
+)
 from flapjax.analysis.trim import (
     DEFAULT_TOL,
     TRIM_SAMPLES,
@@ -51,6 +56,7 @@ from flapjax.frames import PAIR_PHASE
 
 def _wing_power(surface, params, phase, weight):
     """Cycle-averaged aerodynamic power (W) of one member, body at rest."""
+    phase, weight = member_rule(surface, params, phase, weight)
     motion = wing_motions(surface, params, phase)
 
     def one(m):

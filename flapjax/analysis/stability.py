@@ -29,6 +29,7 @@ from flapjax.analysis.averaging import (
     DEFAULT_SAMPLES,
     averaged_wrench,
     checked_controls,
+    member_rule,
     rule_for,
 )
 from flapjax.analysis.effectiveness import WRENCH_UNITS
@@ -59,7 +60,9 @@ def _mean_tip_speed(vehicle, u, n_samples, method):
     """Mean wingtip speed ``R ⟨|φ̇|⟩`` (m/s) of the first wing."""
     phase, weight = rule_for(vehicle, n_samples, method)
     p_left, _ = vehicle.controls.wing_params(u)
-    _, rates, _ = vehicle.kinematics.angle_rates(jnp.asarray(phase), p_left)
+    first = vehicle.surfaces[0]
+    phase, weight = member_rule(first, first.take(p_left), phase, weight)
+    _, rates, _ = vehicle.kinematics.angle_rates(jnp.asarray(phase), first.take(p_left))
     return vehicle.wing.tip_radius * (jnp.asarray(weight) @ jnp.abs(rates[0]))
 
 

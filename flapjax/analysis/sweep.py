@@ -20,7 +20,6 @@ from jax.sharding import PartitionSpec
 from flapjax.analysis import dispatch
 from flapjax.analysis.averaging import DEFAULT_SAMPLES, averaged_wrench
 from flapjax.analysis.effectiveness import control_effectiveness
-from flapjax.controls import check_controls
 
 
 def _wrench_fn(vehicle, n_samples, method):
@@ -64,7 +63,7 @@ def check_grid(vehicle, us, name: str = "us") -> np.ndarray:
             f"control grid {name} is empty (shape {us.shape}); it must have shape (m, {n}) "
             "with at least one row"
         )
-    return check_controls(vehicle.controls, us, name)
+    return vehicle.check_controls(us, name)
 
 
 def sweep_batch(

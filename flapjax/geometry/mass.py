@@ -45,6 +45,15 @@ def ellipsoid_of_revolution(name, mass, length, position_x, *, radius=None, dens
     ), float(radius)
 
 
+def box(name, mass, size, position):
+    """Uniform cuboid with edge lengths ``size = (l_x, l_y, l_z)`` (m) along the body axes."""
+    lx, ly, lz = (float(x) for x in size)
+    if not all(np.isfinite(x) and x > 0 for x in (lx, ly, lz)):
+        raise ValueError(f"part {name!r}: box edges must be positive, got {size!r} m")
+    inertia = mass / 12.0 * np.diag([ly**2 + lz**2, lx**2 + lz**2, lx**2 + ly**2])
+    return Part(name, float(mass), np.asarray(position, dtype=float), inertia)
+
+
 def point_mass(name, mass, position):
     return Part(name, float(mass), np.asarray(position, dtype=float), np.zeros((3, 3)))
 

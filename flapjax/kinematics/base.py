@@ -17,7 +17,13 @@ table, and only the parameter-dependent arithmetic is traced.
 
 ``reversal_phases`` lists the phases in [0, 1) at which the stroke reverses for
 every parameter value; the cycle average splits its quadrature there, where
-quasi-steady forces (∝ |U| U) are not smooth.
+quasi-steady forces (∝ |U| U) are not smooth.  A family whose reversals move
+with its parameters (the split cycle) sets ``warps_phase``: its
+``reversal_phases`` are then fixed phases of a *reference* phase ``u``, and
+``sample_phases(u, params) -> (s, ds/du)`` maps a rule given in ``u`` to
+wingbeat phases and weight factors (piecewise smooth in ``u``, differentiable
+in the parameters), so the cycle average splits at the moving reversals.
+``check_params`` validates concrete parameters at the API boundary.
 """
 
 from __future__ import annotations
@@ -87,6 +93,8 @@ class AbstractKinematics(eqx.Module):
     # evaluate functions of the phase alone eagerly, as constant tables (see the module
     # docstring); a family whose angles come from an ODE solve turns this off
     tabulate_phase: ClassVar[bool] = True
+    # the quadrature is built in a reference phase and mapped by sample_phases (see above)
+    warps_phase: ClassVar[bool] = False
 
     @abc.abstractmethod
     def angles(self, phase, params):
@@ -95,6 +103,16 @@ class AbstractKinematics(eqx.Module):
     @abc.abstractmethod
     def frequency(self, params):
         """Flapping frequency (Hz)."""
+
+    def sample_phases(self, ref_phase, params):
+        """Wingbeat phases and weight factors ``(s, ds/du)`` of reference phases ``u``.
+
+        The identity for a family whose reversals do not move (``warps_phase`` False).
+        """
+        return ref_phase, 1.0
+
+    def check_params(self, params, where: str = "kinematics") -> None:
+        """Raise ``ValueError`` for concrete parameters the family cannot represent (none here)."""
 
     def period(self, params):
         return 1.0 / self.frequency(params)

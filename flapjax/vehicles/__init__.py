@@ -2,12 +2,14 @@
 
 ``flapjax.vehicles.get(name, **overrides)`` (also ``flapjax.vehicle``) builds a
 registered preset; importing this package registers the built-in ones
-(:mod:`~flapjax.vehicles.hawkmoth`, :mod:`~flapjax.vehicles.samara`).
+(:mod:`~flapjax.vehicles.hawkmoth`, :mod:`~flapjax.vehicles.samara`,
+:mod:`~flapjax.vehicles.split_cycle_mav`).
 """
 
 from __future__ import annotations
 
-from flapjax.vehicles import hawkmoth, samara
+from flapjax.vehicles import hawkmoth, samara, split_cycle_mav
 from flapjax.vehicles.registry import Preset, get, names, preset, presets, register
 
-__all__ = ["Preset", "get", "hawkmoth", "names", "preset", "presets", "register", "samara"]
+__all__ = ["Preset", "get", "hawkmoth", "names", "preset", "presets", "register", "samara",
+           "split_cycle_mav"]

@@ -1,0 +1,307 @@
+"""The split-cycle MAV: kinematics, preset, kinked cycle averages and control effectiveness.
+
+Analytic cycle averages of the simple model (``L = k_L φ̇²``, ``D = k_D φ̇²``, one
+wing, body at rest, ``φ = A cos 2πu + η`` on each half-stroke, half-stroke rates
+``ω_f = ω − δ`` and ``ω_a = ω + σ = ω(ω − δ)/(ω − 2δ)``; ``⟨g⟩ = Σ_half (ω/ω_p) ∫ g du``)::
+
+    ⟨φ̇²⟩ = P = A² ω (ω_f + ω_a)/4,         ⟨φ̇|φ̇|⟩ = N = A² ω (ω_a − ω_f)/4,
+    ⟨φ̇² (cos φ, sin φ)⟩ = P Q (cos η, sin η),   ⟨φ̇|φ̇| (cos φ, sin φ)⟩ = N Q (cos η, sin η),
+
+with ``Q = 2 J₁(A)/A`` (Poisson's integral ``∫₀^π cos(A cos x) sin²x dx = π J₁(A)/A``).
+A strip at ``r`` on the span ``e = (sin φ, cos φ, 0)`` moves along ``(cos φ, −sin φ, 0)``;
+lift is vertical, drag opposes the motion, so in the stroke plane, about the hinge,
+with ``k = ½ρ C Σ c r² Δr`` and ``k' = ½ρ C Σ c r³ Δr``::
+
+    F = (−k_D N Q cos η,  k_D N Q sin η,  k_L P)
+    M = ( k_L' P Q cos η, −k_L' P Q sin η, k_D' N)
+
+and about the CoM ``M + h × F``.  At hover (δ = η = 0, ω = ω₀): ``P = A²ω₀²/2``,
+``∂P/∂ω = A²ω₀`` (so ``∂L/∂ω = k_L A² ω₀``), ``∂P/∂δ = 0``, ``N = 0``, ``∂N/∂ω = 0``,
+``∂N/∂δ = A²ω₀/2``.  The right wing is the mirror image (Fy, Mx, Mz change sign).
+"""
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+from conftest import central_jacobian
+from scipy.special import j1
+
+import flapjax
+from flapjax.analysis.averaging import averaged_wrench
+from flapjax.kinematics.split_cycle import SplitCycleKinematics, join_phase
+from flapjax.vehicles.split_cycle_mav import DEFAULTS, R_BP, hover_omega, simple_coefficients
+
+MIRROR = np.array([1.0, -1.0, 1.0, -1.0, 1.0, -1.0])
+KIN = SplitCycleKinematics()
+
+
+def _params(omega, delta, eta, amplitude=0.9, eta_next=None, alpha0=25 * np.pi / 180):
+    return jnp.array([amplitude, omega, delta, eta, eta if eta_next is None else eta_next, alpha0])
+
+
+def spec_stroke(t, omega, delta, eta, amplitude=0.9):
+    """SPEC §2.2 as written, for ``0 ≤ t < 2π/ω``."""
+    sigma, xi = delta * omega / (omega - 2 * delta), -2 * np.pi * delta / (omega - 2 * delta)
+    first = amplitude * jnp.cos((omega - delta) * t) + eta
+    second = amplitude * jnp.cos((omega + sigma) * t + xi) + eta
+    return jnp.where(t < np.pi / (omega - delta), first, second)
+
+
+def _random_cases(n=12, seed=3):
+    rng = np.random.default_rng(seed)
+    omega = rng.uniform(100.0, 400.0, n)
+    return list(zip(omega, rng.uniform(-0.49, 0.49, n) * omega, rng.uniform(-0.3, 0.3, n),
+                    strict=True))
+
+
+# --- kinematics --------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("omega, delta, eta", _random_cases())
+def test_stroke_is_the_spec_formula_with_exact_rates(omega, delta, eta):
+    p = _params(omega, delta, eta)
+    t = np.linspace(0.0, 2 * np.pi / omega, 41)[:-1] + 1e-4 / omega
+    a, da, dda = KIN.angle_rates(jnp.asarray(t * omega / (2 * np.pi)), p)
+    np.testing.assert_allclose(a[0], spec_stroke(t, omega, delta, eta), atol=1e-13)
+    d1 = jax.vmap(jax.grad(lambda s: spec_stroke(s, omega, delta, eta)))(jnp.asarray(t))
+    d2 = jax.vmap(jax.grad(jax.grad(lambda s: spec_stroke(s, omega, delta, eta))))(jnp.asarray(t))
+    np.testing.assert_allclose(da[0], d1, atol=1e-10 * omega)
+    np.testing.assert_allclose(dda[0], d2, atol=1e-8 * omega**2)
+
+
+@pytest.mark.parametrize("omega, delta, eta", _random_cases())
+def test_continuous_angle_and_rate_at_both_joins(omega, delta, eta):
+    """Each half's own formula (SPEC) evaluated at the join, both sides: angle and rate agree,
+    the acceleration jumps by the ratio of the squared half-stroke rates."""
+    p = _params(omega, delta, eta)
+    sigma, xi = delta * omega / (omega - 2 * delta), -2 * np.pi * delta / (omega - 2 * delta)
+    first = lambda t: 0.9 * jnp.cos((omega - delta) * t) + eta
+    second = lambda t: 0.9 * jnp.cos((omega + sigma) * t + xi) + eta
+    for t_join, before, after in ((np.pi / (omega - delta), first, second),
+                                  (2 * np.pi / omega, second, lambda t: first(t - 2 * np.pi / omega))):
+        for f in (lambda g: g, jax.grad):
+            assert float(f(before)(t_join)) == pytest.approx(float(f(after)(t_join)), abs=1e-12 * omega)
+        acc = jax.grad(jax.grad(before))(t_join), jax.grad(jax.grad(after))(t_join)
+        assert abs(float(acc[0])) != pytest.approx(abs(float(acc[1])), rel=1e-3)
+    # the library at the joins, approached from both sides (φ̇ = 0 there, so φ moves as ε²)
+    for s in (float(join_phase(p)), 1.0):
+        eps = 1e-9
+        (a0, r0, _), (a1, r1, _) = (KIN.angle_rates(jnp.asarray(s + e), p) for e in (-eps, eps))
+        assert abs(float(a1[0] - a0[0])) < 1e-12
+        assert abs(float(r1[0] - r0[0])) < 1e-6 * omega
+        assert abs(float(r0[0])) < 1e-6 * omega
+
+
+def test_pitch_flips_with_the_stroke_through_a_smooth_transition():
+    p = _params(300.0, 60.0, 0.1)
+    s = np.linspace(0.0, 1.0, 401)[:-1] + 1e-3
+    a, da, _ = KIN.angle_rates(jnp.asarray(s), p)
+    feather_mid = np.pi / 2 - 25 * np.pi / 180
+    # leading edge leads: the feathering angle has the opposite sign of the stroke rate
+    moving = np.abs(np.asarray(da[0])) > 0.2 * 0.9 * 300.0
+    assert np.all(np.sign(np.asarray(a[2]))[moving] == -np.sign(np.asarray(da[0]))[moving])
+    mid = KIN.sample_phases(jnp.array([0.25, 0.75]), p)[0]  # mid-strokes: ∓(90° − α₀)
+    np.testing.assert_allclose(KIN.angles(mid, p)[2], [feather_mid, -feather_mid], rtol=1e-14)
+    # a sharper flip stays longer at ±(90° − α₀)
+    sharp = SplitCycleKinematics(flip_sharpness=20.0).angles(jnp.asarray(s), p)[2]
+    assert np.mean(np.abs(np.asarray(sharp)) > 0.99 * feather_mid) > np.mean(
+        np.abs(np.asarray(a[2])) > 0.99 * feather_mid)
+
+
+def test_bias_blend_joins_consecutive_cycles_smoothly():
+    kin = SplitCycleKinematics(blend_bias=True)
+    p, p_next = _params(300.0, 40.0, 0.1, eta_next=-0.05), _params(300.0, 40.0, -0.05)
+    end = kin.angle_rates(jnp.asarray(1.0 - 1e-10), p)
+    start = kin.angle_rates(jnp.asarray(1e-10), p_next)
+    assert float(end[0][0]) == pytest.approx(float(start[0][0]), abs=1e-12)
+    assert float(end[1][0]) == pytest.approx(float(start[1][0]), abs=1e-5)
+    # blend start (u = 3/4): continuous angle and rate; equal biases give the constant form
+    s_34 = float(kin.sample_phases(jnp.asarray(0.75), p)[0])
+    a, b = (kin.angle_rates(jnp.asarray(s_34 + e), p) for e in (-1e-10, 1e-10))
+    dt = 2e-10 / float(kin.frequency(p))
+    assert abs(float(b[0][0] - a[0][0] - a[1][0] * dt)) < 1e-13
+    assert abs(float(a[1][0] - b[1][0])) < 1e-5
+    s = jnp.linspace(0.0, 1.0, 50)
+    const = _params(300.0, 40.0, 0.1)
+    np.testing.assert_allclose(kin.angles(s, const), KIN.angles(s, const), atol=1e-15)
+
+
+@pytest.mark.parametrize("delta_frac", [0.5, 0.7, -0.5])
+def test_split_beyond_half_the_frequency_is_rejected(delta_frac):
+    with pytest.raises(ValueError, match=r"delta = .* must satisfy \|delta\| < omega/2"):
+        KIN.check_params(np.asarray(_params(300.0, delta_frac * 300.0, 0.0)))
+
+
+def test_sample_phases_map_the_reference_joins_and_weigh_the_halves():
+    omega, delta = 300.0, 90.0
+    s, ds = KIN.sample_phases(jnp.array([0.0, 0.25, 0.5, 0.75, 1.0]), _params(omega, delta, 0.0))
+    s_join = omega / (2 * (omega - delta))
+    np.testing.assert_allclose(s, [0.0, 0.5 * s_join, s_join, 0.5 * (1 + s_join), 1.0], atol=1e-15)
+    # the two halves' weights integrate to one period
+    k_f, k_a = omega / (omega - delta), (omega - 2 * delta) / (omega - delta)
+    assert 0.5 * k_f + 0.5 * k_a == pytest.approx(1.0, abs=1e-15)
+    np.testing.assert_allclose(np.asarray(ds)[[1, 3]], [k_f, k_a], rtol=1e-14)
+
+
+# --- the preset --------------------------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def simple():
+    return flapjax.vehicle("split_cycle_mav", model="simple")
+
+
+@pytest.fixture(scope="module")
+def full():
+    return flapjax.vehicle("split_cycle_mav", model="blade_element")
+
+
+def test_unknown_model_is_rejected():
+    with pytest.raises(ValueError, match="unknown model 'cfd'.*simple, blade_element"):
+        flapjax.vehicle("split_cycle_mav", model="cfd")
+
+
+def test_geometry_in_our_axes(simple):
+    assert np.linalg.det(R_BP) == pytest.approx(1.0)
+    np.testing.assert_allclose(simple.hinge_b, [0.0, 0.015, 0.05], atol=1e-15)
+    wing = simple.wing
+    assert float(wing.moment(2, 1)) == pytest.approx(DEFAULTS["area_moment"], rel=1e-13)
+    assert float(jnp.sum(wing.width)) == pytest.approx(DEFAULTS["wing_length"], rel=1e-13)
+    assert float(wing.moment(3, 1)) == pytest.approx(
+        DEFAULTS["area_moment"] * 0.75 * DEFAULTS["wing_length"], rel=1e-13)  # c R⁴/4
+    assert float(simple.mass) == pytest.approx(0.025)
+    # body 10 cm tall (z), 3 cm wide (y), 1 cm deep (x)
+    jxx, jyy, jzz = np.diag(np.asarray(simple.inertia_b))
+    assert jxx == pytest.approx(0.025 * (0.03**2 + 0.1**2) / 12) and jzz < jyy < jxx
+
+
+def test_hover_frequency_comes_from_the_trim(simple, full):
+    """Simple model: ``2 k_L ⟨φ̇²⟩ = k_L A² ω₀² = m g`` exactly; both balance the weight."""
+    c_l, _ = simple_coefficients(25.0)
+    k_l = 0.5 * 1.225 * c_l * DEFAULTS["area_moment"]
+    omega0 = np.sqrt(0.025 * 9.81 / (k_l * 0.9**2))
+    assert hover_omega("simple") == pytest.approx(omega0, rel=1e-10)
+    assert 40.0 < hover_omega("blade_element") / (2 * np.pi) < 55.0
+    for v in (simple, full):
+        w = np.asarray(averaged_wrench(v))
+        assert w[2] == pytest.approx(float(v.weight), rel=1e-9)
+        assert np.max(np.abs(w[[0, 1, 3, 4, 5]])) < 1e-12
+
+
+def test_out_of_range_split_through_the_vehicle_is_rejected(simple):
+    omega0 = hover_omega("simple")
+    u = np.zeros(6)
+    u[0], u[1] = -0.5 * omega0, 0.3 * omega0  # ω = ω₀/2, δ = 0.3 ω₀ > ω/2
+    with pytest.raises(ValueError, match=r"second member \(right\).*delta = .* \|delta\| < omega/2"):
+        averaged_wrench(simple, u)
+
+
+# --- analytic averages of the simple model -----------------------------------------------------
+
+
+def _constants(v):
+    c_l, c_d = simple_coefficients(25.0)
+    s21, s31 = float(v.wing.moment(2, 1)), float(v.wing.moment(3, 1))
+    half_rho = 0.5 * float(v.surface.aero.rho)
+    return dict(kl=half_rho * c_l * s21, kd=half_rho * c_d * s21, kl3=half_rho * c_l * s31,
+                kd3=half_rho * c_d * s31, h=np.asarray(v.hinge_b), A=0.9, Q=2 * j1(0.9) / 0.9)
+
+
+def analytic_wing(k, omega, delta, eta):
+    """The left-wing formula's average wrench (6,) in B about the CoM."""
+    A, Q = k["A"], k["Q"]
+    w_f, w_a = omega - delta, omega * (omega - delta) / (omega - 2 * delta)
+    P, N = A**2 * omega * (w_f + w_a) / 4, A**2 * omega * (w_a - w_f) / 4
+    f = np.array([-k["kd"] * N * Q * np.cos(eta), k["kd"] * N * Q * np.sin(eta), k["kl"] * P])
+    m = np.array([k["kl3"] * P * Q * np.cos(eta), -k["kl3"] * P * Q * np.sin(eta), k["kd3"] * N])
+    return np.concatenate([f, m + np.cross(k["h"], f)])
+
+
+def analytic_average(v, u):
+    k, omega0 = _constants(v), hover_omega("simple")
+    right = analytic_wing(k, omega0 + u[0], u[1], u[2])
+    left = analytic_wing(k, omega0 + u[3], u[4], u[5])
+    return left + MIRROR * right
+
+
+def analytic_effectiveness(v):
+    """∂⟨W⟩/∂u at hover from the derivatives in the module docstring."""
+    k, w0 = _constants(v), hover_omega("simple")
+    A, Q, h = k["A"], k["Q"], k["h"]
+    d_f = {"omega": [0, 0, k["kl"] * A**2 * w0], "delta": [-k["kd"] * Q * A**2 * w0 / 2, 0, 0],
+           "eta": [0, 0, 0]}
+    d_m = {"omega": [k["kl3"] * A**2 * w0 * Q, 0, 0], "delta": [0, 0, k["kd3"] * A**2 * w0 / 2],
+           "eta": [0, -k["kl3"] * Q * A**2 * w0**2 / 2, 0]}
+    col = {q: np.concatenate([d_f[q], np.asarray(d_m[q]) + np.cross(h, d_f[q])]) for q in d_f}
+    left = np.stack([col["omega"], col["delta"], col["eta"]], axis=1)
+    return np.concatenate([MIRROR[:, None] * left, left], axis=1)
+
+
+def test_simple_model_averages_equal_the_analytic_ones(simple):
+    omega0 = hover_omega("simple")
+    rng = np.random.default_rng(7)
+    for _ in range(3):
+        u = np.concatenate([rng.uniform(-0.3, 0.3, 2) * omega0, rng.uniform(-0.17, 0.17, 1),
+                            rng.uniform(-0.3, 0.3, 2) * omega0, rng.uniform(-0.17, 0.17, 1)])
+        np.testing.assert_allclose(averaged_wrench(simple, u, 64), analytic_average(simple, u),
+                                   rtol=0, atol=1e-12 * float(simple.weight))
+
+
+def test_simple_model_effectiveness_equals_the_analytic_derivatives(simple):
+    eff = flapjax.control_effectiveness(simple, n_samples=64)
+    exact = analytic_effectiveness(simple)
+    scale = np.max(np.abs(exact), axis=0, keepdims=True)  # per input: its largest entry
+    np.testing.assert_allclose(eff.matrix, exact, rtol=1e-8, atol=1e-10 * scale.max())
+    nonzero = np.abs(exact) > 1e-12 * scale
+    np.testing.assert_allclose(eff.matrix[nonzero], exact[nonzero], rtol=1e-8)
+    assert np.all(np.abs(eff.matrix[~nonzero]) < 1e-12 * np.broadcast_to(scale, exact.shape)[~nonzero])
+    # zero pattern: no side force; lift and roll only from frequency; fore-aft force, yaw only
+    # from the split; pitch from split and bias
+    expected = np.array([[0, 1, 0, 0, 1, 0], [0, 0, 0, 0, 0, 0], [1, 0, 0, 1, 0, 0],
+                         [1, 0, 0, 1, 0, 0], [0, 1, 1, 0, 1, 1], [0, 1, 0, 0, 1, 0]], bool)
+    np.testing.assert_array_equal(nonzero, expected)
+
+
+# --- kinked averages: convergence and derivatives through the moving joins ----------------------
+
+
+U_OFF = np.array([0.1, -0.15, 0.05, -0.05, 0.2, -0.1])  # × (ω₀, ω₀, 1, ω₀, ω₀, 1)
+
+
+def _u_off():
+    w0 = hover_omega("blade_element")
+    return U_OFF * np.array([w0, w0, 1.0, w0, w0, 1.0])
+
+
+def test_kinked_average_converges_spectrally(full):
+    """Gauss on each half-stroke (joins moving with δ) against the composite trapezoid rule.
+
+    Measured (largest component / weight, against 320 samples): Gauss 8: 5.2e-3,
+    16: 4.2e-4, 32: 2.8e-6, 48: 2.9e-8, 64: 1.6e-10, 96: 4.1e-15; trapezoid 64: 1.1e-3,
+    128: 2.7e-4 (second order).
+    """
+    u = _u_off()
+    ref = np.asarray(averaged_wrench(full, u, 128))
+    scale = float(full.weight)
+    err = lambda n, m="auto": np.max(np.abs(np.asarray(averaged_wrench(full, u, n, method=m))
+                                            - ref)) / scale
+    gauss = {n: err(n) for n in (32, 64, 96)}
+    trap = {n: err(n, "trapezoid") for n in (32, 64)}
+    assert gauss[96] < 1e-13
+    assert gauss[64] < 1e-9 < gauss[32] < 1e-5  # spectral
+    assert trap[64] > 1e6 * gauss[64]
+    assert 3.0 < trap[32] / trap[64] < 6.0  # second order: the joins are nodes, the weights jump
+
+
+def test_effectiveness_through_moving_joins_matches_central_differences(full):
+    u = _u_off()
+    eff = flapjax.control_effectiveness(full, u, n_samples=96).matrix
+    w0 = hover_omega("blade_element")
+    h = np.array([1e-5 * w0, 1e-5 * w0, 1e-6, 1e-5 * w0, 1e-5 * w0, 1e-6])
+    fd = central_jacobian(lambda x: averaged_wrench(full, x, 96), u, h)
+    scale = np.max(np.abs(fd), axis=0, keepdims=True)
+    assert np.all(np.abs(eff - fd) <= 1e-7 * scale), np.max(np.abs(eff - fd) / scale)
+    # jacfwd of the average agrees to round-off
+    jac = jax.jacfwd(lambda x: averaged_wrench(full, x, 96))(jnp.asarray(u))
+    np.testing.assert_allclose(eff, jac, rtol=0, atol=1e-12 * scale.max())
