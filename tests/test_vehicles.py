@@ -11,14 +11,14 @@ from flapjax.vehicles import hawkmoth, registry, samara
 
 
 def test_builtin_presets_in_order():
-    assert flapjax.vehicles.names() == ("hawkmoth", "samara")
+    assert flapjax.vehicles.names() == ("hawkmoth", "samara", "split_cycle_mav")
     assert registry.preset("samara").cli == "flapjax.vehicles.samara.cli"
     assert registry.preset("hawkmoth").cli is None
     assert registry.preset("samara").reference == {"spin_rate": samara.PUBLISHED["hover_spin_rate"]}
 
 
 def test_unknown_name_lists_the_valid_ones():
-    with pytest.raises(ValueError, match="unknown vehicle 'moth'; valid vehicles: hawkmoth, samara"):
+    with pytest.raises(ValueError, match="unknown vehicle 'moth'; valid vehicles: hawkmoth, samara, split_cycle_mav"):
         flapjax.vehicle("moth")
 
 
