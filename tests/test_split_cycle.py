@@ -305,3 +305,92 @@ def test_effectiveness_through_moving_joins_matches_central_differences(full):
     # jacfwd of the average agrees to round-off
     jac = jax.jacfwd(lambda x: averaged_wrench(full, x, 96))(jnp.asarray(u))
     np.testing.assert_allclose(eff, jac, rtol=0, atol=1e-12 * scale.max())
+
+
+# --- motor and four-bar linkage ----------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def bar():
+    from flapjax.actuators.four_bar import design
+
+    return design(0.9, 10e-3, 5e-3)
+
+
+def test_linkage_swings_the_wing_by_the_stroke_amplitude_without_quick_return(bar):
+    lo, hi = bar.range()
+    assert (lo, hi) == (pytest.approx(-0.9, abs=1e-12), pytest.approx(0.9, abs=1e-12))
+    # closure holds with the coupler angle it implies
+    crank = jnp.linspace(0.0, 2 * np.pi, 101)
+    phi_r = bar.rocker_angle(crank)
+    ex = bar.l0 + bar.l3 * jnp.cos(phi_r) - bar.l1 * jnp.cos(crank)
+    ey = bar.l3 * jnp.sin(phi_r) - bar.l1 * jnp.sin(crank)
+    np.testing.assert_allclose(jnp.hypot(ex, ey), bar.l2, rtol=1e-13)
+    # the reversals sit at crank angles π apart: equal half-turns at constant crank speed
+    (t_lo, _), (t_hi, _) = bar.extremes()
+    assert abs(np.cos(t_hi - t_lo) + 1.0) < 1e-12
+    for x in (t_lo, t_hi):
+        assert abs(float(bar.ratio(jnp.asarray(x))[0])) < 1e-12
+    dense = bar.stroke(jnp.linspace(-np.pi, np.pi, 20001))
+    assert float(jnp.max(dense)) <= 0.9 + 1e-12 and float(jnp.min(dense)) >= -0.9 - 1e-12
+
+
+def test_inverse_kinematics_round_trips_over_the_whole_stroke(bar):
+    from flapjax.actuators.four_bar import unwrap
+
+    phi = jnp.linspace(-0.9, 0.9, 2001)
+    for sign in (1.0, -1.0):  # both half-strokes: the two roots
+        crank = bar.crank_angle(phi, sign * jnp.ones_like(phi))
+        np.testing.assert_allclose(bar.stroke(crank), phi, rtol=0, atol=1e-12)
+        assert np.all(np.sign(np.asarray(bar.ratio(crank)[0]))[1:-1] == sign)
+        # tan(θ/2) solves the SPEC's quadratic (D + R_x) t² − 2 R_y t + (D − R_x) = 0
+        rx, ry = bar.l0 + bar.l3 * jnp.cos(phi + bar.mount), bar.l3 * jnp.sin(phi + bar.mount)
+        d = (rx**2 + ry**2 + bar.l1**2 - bar.l2**2) / (2 * bar.l1)
+        sn, cs = jnp.sin(crank / 2), jnp.cos(crank / 2)  # the quadratic times cos²(θ/2)
+        np.testing.assert_allclose((d + rx) * sn**2 - 2 * ry * sn * cs + (d - rx) * cs**2, 0.0,
+                                   atol=1e-15)
+    # branch tracking + unwrapping recover a crank turning through three revolutions
+    crank = jnp.linspace(0.0, 6 * np.pi, 3001)
+    back = unwrap(bar.crank_angle(bar.stroke(crank), bar.ratio(crank)[0]))
+    np.testing.assert_allclose(back, crank, rtol=0, atol=1e-9)
+
+
+def test_a_linkage_that_cannot_close_and_a_bad_voltage_are_rejected():
+    from flapjax.actuators.four_bar import FourBar
+    from flapjax.actuators.motor import check_voltage
+
+    with pytest.raises(ValueError, match=r"cannot close.*Grashof.*l0, l1, l2, l3 = \[0.01, 0.006"):
+        FourBar(l0=0.01, l1=0.006, l2=0.003, l3=0.005)
+    for bad in (0.0, -5.0):
+        with pytest.raises(ValueError, match="voltage limit must be positive"):
+            check_voltage(bad)
+
+
+def test_wing_load_acts_back_on_the_motor(full):
+    """The voltage the inner loop asks grows with the wing's drag and inertia."""
+    from flapjax.actuators.motor import WingLoad
+    from flapjax.vehicles.split_cycle_mav.drive import crank_reference, drive, wing_load
+
+    act, load = drive(), wing_load(full)
+    ref = crank_reference(full, np.zeros(6))
+    t = jnp.linspace(0.0, 1.0 / 47.0, 16)
+    def peak(ld):
+        return float(jnp.max(jnp.abs(jax.vmap(
+            lambda s: act.voltage(ref(s)[0], ref(s)[1], ref(s), ld))(t))))
+    free = WingLoad(inertia=0.0, moment=lambda phi, rate: 0.0 * rate)
+    inertia_only = WingLoad(inertia=load.inertia, moment=free.moment)
+    # on the reference the loop asks back-EMF + R_a × (load torque)/(Γ K_T)
+    emf = act.motor.emf_constant * act.motor.gear_ratio * float(ref(t[0])[1])
+    assert peak(free) == pytest.approx(emf, rel=1e-12)
+    assert peak(free) < peak(inertia_only) < peak(load)
+
+
+@pytest.mark.slow
+def test_supply_voltage_ordering(full):
+    """Published ordering: 5 V cannot keep the wingbeat (nor hover lift), 12 V tracks as unlimited."""
+    from flapjax.vehicles.split_cycle_mav.drive import voltage_study
+
+    study = voltage_study(full, (5.0, 12.0), n_cycles=3, samples_per_cycle=100)
+    assert study[5.0]["lift_ratio"] < 0.9 and study[5.0]["saturated_fraction"] > 0.9
+    assert study[12.0]["saturated_fraction"] == 0.0
+    assert study[12.0]["stroke_error_rad"] < 1e-6 and abs(study[12.0]["lift_ratio"] - 1) < 1e-6
