@@ -20,6 +20,8 @@ and about the CoM ``M + h × F``.  At hover (δ = η = 0, ω = ω₀): ``P = A²
 ``∂N/∂δ = A²ω₀/2``.  The right wing is the mirror image (Fy, Mx, Mz change sign).
 """
 
+import json
+
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -30,7 +32,13 @@ from scipy.special import j1
 import flapjax
 from flapjax.analysis.averaging import averaged_wrench
 from flapjax.kinematics.split_cycle import SplitCycleKinematics, join_phase
-from flapjax.vehicles.split_cycle_mav import DEFAULTS, R_BP, hover_omega, simple_coefficients
+from flapjax.vehicles.split_cycle_mav import (
+    DEFAULTS,
+    INPUTS,
+    R_BP,
+    hover_omega,
+    simple_coefficients,
+)
 
 MIRROR = np.array([1.0, -1.0, 1.0, -1.0, 1.0, -1.0])
 KIN = SplitCycleKinematics()
@@ -183,8 +191,8 @@ def test_hover_frequency_comes_from_the_trim(simple, full):
     omega0 = np.sqrt(0.025 * 9.81 / (k_l * 0.9**2))
     assert hover_omega("simple") == pytest.approx(omega0, rel=1e-10)
     assert 40.0 < hover_omega("blade_element") / (2 * np.pi) < 55.0
-    for v in (simple, full):
-        w = np.asarray(averaged_wrench(v))
+    for v, n in ((simple, 64), (full, 96)):  # the sample counts the other tests use
+        w = np.asarray(averaged_wrench(v, None, n))
         assert w[2] == pytest.approx(float(v.weight), rel=1e-9)
         assert np.max(np.abs(w[[0, 1, 3, 4, 5]])) < 1e-12
 
@@ -282,7 +290,7 @@ def test_kinked_average_converges_spectrally(full):
     128: 2.7e-4 (second order).
     """
     u = _u_off()
-    ref = np.asarray(averaged_wrench(full, u, 128))
+    ref = np.asarray(averaged_wrench(full, u, 160))
     scale = float(full.weight)
     err = lambda n, m="auto": np.max(np.abs(np.asarray(averaged_wrench(full, u, n, method=m))
                                             - ref)) / scale
@@ -339,10 +347,11 @@ def test_inverse_kinematics_round_trips_over_the_whole_stroke(bar):
     from flapjax.actuators.four_bar import unwrap
 
     phi = jnp.linspace(-0.9, 0.9, 2001)
+    crank_angle, stroke, ratio = (jax.jit(f) for f in (bar.crank_angle, bar.stroke, bar.ratio))
     for sign in (1.0, -1.0):  # both half-strokes: the two roots
-        crank = bar.crank_angle(phi, sign * jnp.ones_like(phi))
-        np.testing.assert_allclose(bar.stroke(crank), phi, rtol=0, atol=1e-12)
-        assert np.all(np.sign(np.asarray(bar.ratio(crank)[0]))[1:-1] == sign)
+        crank = crank_angle(phi, sign * jnp.ones_like(phi))
+        np.testing.assert_allclose(stroke(crank), phi, rtol=0, atol=1e-12)
+        assert np.all(np.sign(np.asarray(ratio(crank)[0]))[1:-1] == sign)
         # tan(θ/2) solves the SPEC's quadratic (D + R_x) t² − 2 R_y t + (D − R_x) = 0
         rx, ry = bar.l0 + bar.l3 * jnp.cos(phi + bar.mount), bar.l3 * jnp.sin(phi + bar.mount)
         d = (rx**2 + ry**2 + bar.l1**2 - bar.l2**2) / (2 * bar.l1)
@@ -351,7 +360,7 @@ def test_inverse_kinematics_round_trips_over_the_whole_stroke(bar):
                                    atol=1e-15)
     # branch tracking + unwrapping recover a crank turning through three revolutions
     crank = jnp.linspace(0.0, 6 * np.pi, 3001)
-    back = unwrap(bar.crank_angle(bar.stroke(crank), bar.ratio(crank)[0]))
+    back = unwrap(crank_angle(stroke(crank), ratio(crank)[0]))
     np.testing.assert_allclose(back, crank, rtol=0, atol=1e-9)
 
 
@@ -394,3 +403,18 @@ def test_supply_voltage_ordering(full):
     assert study[5.0]["lift_ratio"] < 0.9 and study[5.0]["saturated_fraction"] > 0.9
     assert study[12.0]["saturated_fraction"] == 0.0
     assert study[12.0]["stroke_error_rad"] < 1e-6 and abs(study[12.0]["lift_ratio"] - 1) < 1e-6
+
+
+def test_generic_commands_serve_the_preset(capsys, full):
+    from flapjax.cli import main
+
+    assert main(["effectiveness", "split_cycle_mav", "--samples", "32", "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["inputs"] == list(INPUTS) and np.array(doc["matrix"]).shape == (6, 6)
+    np.testing.assert_allclose(doc["wrench0"][2], float(full.weight), rtol=1e-4)  # 32 samples
+    assert main(["sweep", "split_cycle_mav", "--input", "delta_l", "--values", "-1000", "0", "1000",
+                 "--samples", "32", "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    np.testing.assert_allclose(doc["values"], np.deg2rad([-1000, 0, 1000]))
+    fx = np.array(doc["wrench"])[:, 0]
+    assert fx[0] > 0 > fx[2]  # a faster aft-going first half (δ < 0) pushes the vehicle forward

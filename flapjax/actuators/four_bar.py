@@ -112,23 +112,37 @@ class FourBar(eqx.Module):
 
         The rocker reverses where crank and coupler are in line, the rocker tip at
         ``l2 + l1`` (extended) or ``l2 − l1`` (folded) from O along the crank; each
-        gives ``cos θ_l`` in closed form, and the sign of ``θ_l`` is that of the branch
-        (``dφ/dθ_l = 0`` there).  NumPy, set-up time.
+        gives ``cos θ_l`` in closed form, and of ``±θ_l`` the one whose assembly
+        (this branch) puts the tip there.  NumPy, set-up time.
         """
         l0, l1, l2, l3 = (float(x) for x in (self.l0, self.l1, self.l2, self.l3))
-        ext = np.arccos(np.clip(((l1 + l2) ** 2 + l0**2 - l3**2) / (2 * (l1 + l2) * l0), -1, 1))
-        fold = np.arccos(np.clip((l3**2 - l0**2 - (l2 - l1) ** 2) / (2 * (l2 - l1) * l0), -1, 1))
         found = []
-        for x in (ext, -ext, fold, -fold):
-            if abs(float(self.ratio(jnp.asarray(x))[0])) < 1e-7:
-                found.append((float(x), float(self.stroke(jnp.asarray(x)))))
-        found = sorted(set(found), key=lambda e: e[1])
-        return found[0], found[-1]
+        for d, k in ((l2 + l1, 1.0), (l2 - l1, -1.0)):
+            x = np.arccos(np.clip(k * (d * d + l0**2 - l3**2) / (2 * d * l0), -1.0, 1.0))
+            for crank in (x, -x):
+                phi_r = _rocker_np(l0, l1, l2, l3, self.branch, crank)
+                tip = np.hypot(l0 + l3 * np.cos(phi_r), l3 * np.sin(phi_r))
+                if abs(tip - d) < 1e-9 * l0:
+                    found.append((float(crank), float(np.angle(np.exp(1j * (phi_r - float(self.mount)))))))
+                    break
+        if len(found) != 2:
+            raise ValueError(f"four-bar l0, l1, l2, l3 = {[l0, l1, l2, l3]} m: stroke reversals "
+                             "not found (the linkage does not close as a crank-rocker)")
+        found.sort(key=lambda e: e[1])
+        return found[0], found[1]
 
     def range(self):
         """``(φ_min, φ_max)`` of the stroke over a crank turn."""
         (_, lo), (_, hi) = self.extremes()
         return lo, hi
+
+
+def _rocker_np(l0, l1, l2, l3, branch, crank):
+    """:meth:`FourBar.rocker_angle` in NumPy (set-up time)."""
+    px, py = l1 * np.cos(crank) - l0, l1 * np.sin(crank)
+    rho = np.hypot(px, py)
+    return np.arctan2(py, px) + branch * np.arccos(
+        np.clip((rho * rho + l3**2 - l2**2) / (2 * l3 * rho), -1.0, 1.0))
 
 
 def _wrap(x):
@@ -177,7 +191,7 @@ def design(amplitude: float, l0: float, l3: float) -> FourBar:
     if half_swing(hi)[0] < amplitude:
         raise ValueError(f"no crank-rocker with l0, l3 = {l0}, {l3} m swings ±{amplitude} rad "
                          f"(largest: ±{half_swing(hi)[0]:.6g} rad)")
-    for _ in range(100):
+    for _ in range(64):
         mid = 0.5 * (lo + hi)
         lo, hi = (mid, hi) if half_swing(mid)[0] < amplitude else (lo, mid)
     l1 = 0.5 * (lo + hi)

@@ -62,12 +62,16 @@ def reversal_phases(vehicle):
     """Phases in [0, 1) where the surfaces' strokes reverse, or ``None`` where not known.
 
     Not known when a surface's kinematics family declares none or an actuator
-    drives a stroke (its reversals move with the actuator's phase lag).
+    drives a stroke (its reversals move with the actuator's phase lag).  With
+    actuators the rule is used on the wingbeat phase as it stands (the actuator
+    states are sampled there), so a family whose breaks are given in a
+    reference phase (``warps_phase``) gets none either: the uniform rule.
     """
     phases = set()
     for k, surface in enumerate(vehicle.surfaces):
         driven = any(a.surface == k and a.coordinate == "stroke" for a in vehicle.actuators)
-        if driven or not surface.kinematics.reversal_phases:
+        warped = bool(vehicle.actuators) and surface.kinematics.warps_phase
+        if driven or warped or not surface.kinematics.reversal_phases:
             return None
         phases.update(surface.kinematics.reversal_phases)
     return tuple(sorted(phases))

@@ -43,6 +43,30 @@ the vehicle (:func:`flapjax.hover_trim`, free ``d_omega_r, d_omega_l``,
 equations ``Fz, Mx``; the other four components vanish by symmetry and are
 checked) and puts ``ω₀`` into the control map, so the nominal control vector
 (all zero) is the hover trim.
+
+Control effectiveness at hover, simple model (``×``: non-zero; derived in
+``tests/test_split_cycle.py`` and checked entry by entry to 1e-8)::
+
+          d_omega_r delta_r eta_r d_omega_l delta_l eta_l
+    Fx        ·        ×      ·       ·        ×      ·
+    Fy        ·        ·      ·       ·        ·      ·
+    Fz        ×        ·      ·       ×        ·      ·
+    Mx        ×        ·      ·       ×        ·      ·
+    My        ·        ×      ×       ·        ×      ×
+    Mz        ·        ×      ·       ·        ×      ·
+
+Why: lift ``k_L ⟨φ̇²⟩`` depends on ω alone at first order (``∂⟨φ̇²⟩/∂δ = 0`` at δ = 0:
+one half speeds up as much as the other slows), so Fz and the roll moment of
+the lift (lever ``h_y`` plus the wing's own span) see only Δω.  The split makes
+one half-stroke's drag win (``⟨φ̇|φ̇|⟩ = A²ω δ/2``): a fore-aft force, a pitch
+moment of that force at the hinge height and a yaw moment, opposite on the two
+wings.  The bias moves the lift fore or aft (pitch) and, at hover, nothing else
+to first order; the drag's lateral parts cancel within each wing, so no input
+makes a side force (the vehicle has five controllable axes).  The blade-element
+model fills in small entries the simple one lacks — e.g. ``∂Fx/∂η`` and
+``∂Mz/∂η``, from the rotational force, which differs between the flip into and
+out of each half-stroke, and ``∂Fy/∂Δω`` — and its lift depends on the angle of
+attack through the flip.
 """
 
 from __future__ import annotations
