@@ -193,7 +193,8 @@ class Vehicle(eqx.Module):
         for side, a, b in sides:
             params = rows @ np.asarray(a).T + np.asarray(b)
             for s in self.surfaces:
-                if side.startswith("second") and not s.paired:
+                no_check = type(s.kinematics).check_params is AbstractKinematics.check_params
+                if no_check or (side.startswith("second") and not s.paired):
                     continue
                 for k, p in enumerate(params):
                     row = "" if u.ndim == 1 else f", row {k}"
