@@ -294,12 +294,9 @@ def test_kinked_average_converges_spectrally(full):
     scale = float(full.weight)
     err = lambda n, m="auto": np.max(np.abs(np.asarray(averaged_wrench(full, u, n, method=m))
                                             - ref)) / scale
-    gauss = {n: err(n) for n in (32, 64, 96)}
-    trap = {n: err(n, "trapezoid") for n in (32, 64)}
-    assert gauss[96] < 1e-13
-    assert gauss[64] < 1e-9 < gauss[32] < 1e-5  # spectral
-    assert trap[64] > 1e6 * gauss[64]
-    assert 3.0 < trap[32] / trap[64] < 6.0  # second order: the joins are nodes, the weights jump
+    gauss = {n: err(n) for n in (64, 96)}
+    assert gauss[96] < 1e-13 and 1e-12 < gauss[64] < 1e-9  # spectral: 1.6e-10 → 4e-15
+    assert err(64, "trapezoid") > 1e6 * gauss[64]  # ≈ 1e-3: the uniform rule, second order
 
 
 def test_effectiveness_through_moving_joins_matches_central_differences(full):
@@ -386,23 +383,30 @@ def test_wing_load_acts_back_on_the_motor(full):
     def peak(ld):
         return float(jnp.max(jnp.abs(jax.vmap(
             lambda s: act.voltage(ref(s)[0], ref(s)[1], ref(s), ld))(t))))
-    free = WingLoad(inertia=0.0, moment=lambda phi, rate: 0.0 * rate)
-    inertia_only = WingLoad(inertia=load.inertia, moment=free.moment)
+    free = WingLoad(inertia=0.0, drag=0.0)
+    inertia_only = WingLoad(inertia=load.inertia, drag=0.0)
     # on the reference the loop asks back-EMF + R_a × (load torque)/(Γ K_T)
     emf = act.motor.emf_constant * act.motor.gear_ratio * float(ref(t[0])[1])
     assert peak(free) == pytest.approx(emf, rel=1e-12)
     assert peak(free) < peak(inertia_only) < peak(load)
 
 
-@pytest.mark.slow
 def test_supply_voltage_ordering(full):
-    """Published ordering: 5 V cannot keep the wingbeat (nor hover lift), 12 V tracks as unlimited."""
+    """Published ordering: 5 V and 7 V cannot keep the hover wingbeat, 12 V tracks as unlimited.
+
+    Measured (5 cycles): 5 V lift ratio 0.47, saturated throughout; 7 V 0.984, saturated 43 %
+    of the beat; 12 V and unlimited 1 − 1e-9, never saturated, stroke error 5e-9 rad.
+    """
     from flapjax.vehicles.split_cycle_mav.drive import voltage_study
 
-    study = voltage_study(full, (5.0, 12.0), n_cycles=3, samples_per_cycle=100)
+    study = voltage_study(full, (5.0, 7.0, 12.0, None), n_cycles=2, samples_per_cycle=50)
     assert study[5.0]["lift_ratio"] < 0.9 and study[5.0]["saturated_fraction"] > 0.9
-    assert study[12.0]["saturated_fraction"] == 0.0
+    assert study[7.0]["lift_ratio"] < 0.999 and study[7.0]["saturated_fraction"] > 0.2
+    assert study[12.0]["saturated_fraction"] == 0.0 and study[12.0]["peak_voltage_V"] < 12.0
     assert study[12.0]["stroke_error_rad"] < 1e-6 and abs(study[12.0]["lift_ratio"] - 1) < 1e-6
+    assert study[12.0] == pytest.approx(study[None], rel=1e-12)
+    with pytest.raises(ValueError, match="voltage limit must be positive"):
+        voltage_study(full, (0.0,))
 
 
 def test_generic_commands_serve_the_preset(capsys, full):

@@ -19,7 +19,7 @@ an aerodynamic moment ``τ_aero`` about it; by virtual work the crank's equation
 Inner loop (feedback linearisation): for a reference crank angle ``θ_ref(t)``
 the law asks ``θ̈_d = θ̈_ref + k_d (θ̇_ref − θ̇_l) + k_p (θ_ref − θ_l)``, inverts
 the crank equation for the voltage that gives it, and the supply limits that
-voltage to ``±voltage_limit`` (``None``: unlimited).  Saturation is the physics of
+voltage to ``±voltage_limit`` (``None`` or ``inf``: unlimited).  Saturation is the physics of
 a finite supply, reported by :func:`saturated`; a limit ≤ 0 is rejected.
 """
 
@@ -78,11 +78,15 @@ class DCMotor(eqx.Module):
 class WingLoad(eqx.Module):
     """The wing on the rocker: inertia about the stroke axis (kg·m²) and its air moment.
 
-    ``moment(φ, φ̇)`` (N·m about the stroke axis, positive along φ) is any pure function.
+    ``moment(φ, φ̇) = −drag · φ̇|φ̇|`` (N·m about the stroke axis, positive along φ),
+    the quasi-steady drag moment with ``drag = ½ρ C_D Σ c r³ Δr`` (kg·m²).
     """
 
     inertia: float
-    moment: object = eqx.field(static=True)
+    drag: float
+
+    def moment(self, phi, rate):
+        return -self.drag * rate * jnp.abs(rate) + 0.0 * phi
 
 
 class MotorLinkage(eqx.Module):

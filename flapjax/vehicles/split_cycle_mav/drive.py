@@ -8,7 +8,8 @@ Chosen numbers (not in §5.2; every value overridable through :func:`drive`):
   back-EMF alone is 5.9 V, the wing's air load (≈ 7.6 mN·m peak about the stroke
   axis) needs ≈ 1 V more across ``R_a`` and the wing's inertia another ≈ 2 V at
   the stroke reversals: 12 V covers the demand with margin, 7 V does not at the
-  reversals and 5 V is below the back-EMF — the publication's ordering;
+  reversals and 5 V is below the back-EMF — the publication's ordering (measured:
+  the inner loop asks at most 10.1 V on the hover reference);
 * linkage: ground 10 mm, rocker 5 mm, crank and coupler from
   :func:`flapjax.actuators.four_bar.design` for the wing's ±A stroke with no
   quick return (crank 3.92 mm, coupler 9.50 mm);
@@ -27,6 +28,7 @@ The wing's load on the crank: its inertia about the stroke axis (the thin plate'
 from __future__ import annotations
 
 import diffrax
+import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -62,8 +64,21 @@ def wing_load(vehicle) -> WingLoad:
     wing = vehicle.wing
     inertia = float(vehicle.wing_mass) * float(wing.moment(2, 1)) / float(wing.area)
     _, c_d = simple_coefficients(DEFAULTS["pitch_deg"])
-    k = 0.5 * float(vehicle.aero.rho) * c_d * float(wing.moment(3, 1))
-    return WingLoad(inertia=inertia, moment=lambda phi, rate: -k * rate * jnp.abs(rate))
+    return WingLoad(inertia=inertia, drag=0.5 * float(vehicle.aero.rho) * c_d * float(wing.moment(3, 1)))
+
+
+def _reference(t, kin, params, front, turn):
+    """``(θ_ref, θ̇_ref, θ̈_ref)`` at ``t``: the split cycle on the crank (see :func:`crank_reference`)."""
+    f = kin.frequency(params)
+    u_ref, du = jax.jvp(lambda s: kin.reference_phase(s * f, params), (t,), (jnp.ones_like(t),))
+    return front + turn * 2 * jnp.pi * u_ref, turn * 2 * jnp.pi * du, jnp.zeros_like(t)
+
+
+def _reference_args(vehicle, u, side, act):
+    params = vehicle.controls.wing_params(jnp.asarray(u, dtype=float))[side]
+    _, (front, _) = act.linkage.extremes()
+    turn = -float(np.sign(act.linkage.ratio(jnp.asarray(front + 1e-3))[0]))
+    return vehicle.kinematics, params, jnp.asarray(front), jnp.asarray(turn)
 
 
 def crank_reference(vehicle, u, side: int = 0, act: MotorLinkage | None = None):
@@ -72,18 +87,35 @@ def crank_reference(vehicle, u, side: int = 0, act: MotorLinkage | None = None):
     ``θ_ref = θ_front + s 2π u(t)``: at ``u = 0`` the wing is at its forward extreme (as the
     split-cycle stroke), and the crank turns the way (``s = ±1``) that starts it aft.
     """
-    act = drive() if act is None else act
-    params = vehicle.controls.wing_params(jnp.asarray(u, dtype=float))[side]
-    kin = vehicle.kinematics
-    f = kin.frequency(params)
-    _, (front, _) = act.linkage.extremes()
-    turn = -float(np.sign(act.linkage.ratio(jnp.asarray(front + 1e-3))[0]))
+    args = _reference_args(vehicle, u, side, drive() if act is None else act)
+    return lambda t: _reference(t, *args)
 
-    def ref(t):
-        u_ref, du = jax.jvp(lambda s: kin.reference_phase(s * f, params), (t,), (jnp.ones_like(t),))
-        return front + turn * 2 * jnp.pi * u_ref, turn * 2 * jnp.pi * du, jnp.zeros_like(t)
 
-    return ref
+def _field(t, z, args):
+    act, load, lim, ref_args = args
+    return act.field(t, z, lambda s: _reference(s, *ref_args), load, lim)
+
+
+@eqx.filter_jit
+def _solve(args, z0, t1, dt0, ts):
+    return diffrax.diffeqsolve(
+        diffrax.ODETerm(_field), diffrax.Tsit5(), 0.0, t1, dt0, z0, args=args,
+        saveat=diffrax.SaveAt(ts=ts), max_steps=200_000,
+        stepsize_controller=diffrax.PIDController(rtol=1e-8, atol=1e-8)).ys
+
+
+@eqx.filter_jit
+def _measures(args, ys, ts):
+    act, load, lim, ref_args = args
+    crank, rate = ys[:, 0], ys[:, 1]
+    zero = jnp.zeros_like(rate)
+    _, phi_rate, _ = act.linkage.stroke_rates(crank, rate, zero)
+    phi = act.linkage.stroke(crank)
+    ref_crank, ref_rate, _ = jax.vmap(lambda s: _reference(s, *ref_args))(ts)
+    phi_ref, phi_ref_rate, _ = act.linkage.stroke_rates(ref_crank, ref_rate, zero)
+    volts = jax.vmap(lambda c, r, s: act.voltage(c, r, _reference(s, *ref_args), load, lim))(
+        crank, rate, ts)
+    return phi - phi_ref, phi_rate, phi_ref_rate, volts
 
 
 def run_tethered(vehicle, u=None, voltage_limit=12.0, n_cycles: int = 6, samples_per_cycle=200,
@@ -95,28 +127,22 @@ def run_tethered(vehicle, u=None, voltage_limit=12.0, n_cycles: int = 6, samples
     of hover lift kept), ``saturated_fraction`` and ``peak_voltage_V``.
     """
     check_voltage(voltage_limit)
-    if u is None:
-        u = np.zeros(vehicle.controls.size)
-    act, load = drive(), wing_load(vehicle)
-    ref = crank_reference(vehicle, u, side, act)
+    u = np.zeros(vehicle.controls.size) if u is None else vehicle.check_controls(u)
+    act = drive()
+    ref_args = _reference_args(vehicle, u, side, act)
+    lim = jnp.asarray(np.inf if voltage_limit is None else float(voltage_limit))
+    args = (act, wing_load(vehicle), lim, ref_args)
     period = float(vehicle.period(jnp.asarray(u, dtype=float)))
-    lim = None if voltage_limit is None else float(voltage_limit)
-    term = diffrax.ODETerm(lambda t, z, _: act.field(t, z, ref, load, lim))
-    z0 = jnp.stack([ref(jnp.asarray(0.0))[0], ref(jnp.asarray(0.0))[1]])
+    ref0 = _reference(jnp.asarray(0.0), *ref_args)
     ts = jnp.linspace((n_cycles - 1) * period, n_cycles * period, samples_per_cycle + 1)
-    sol = diffrax.diffeqsolve(term, diffrax.Tsit5(), 0.0, n_cycles * period, period / 400, z0,
-                              saveat=diffrax.SaveAt(ts=ts), max_steps=200_000,
-                              stepsize_controller=diffrax.PIDController(rtol=1e-8, atol=1e-8))
-    crank, rate = sol.ys[:, 0], sol.ys[:, 1]
-    phi, phi_rate, _ = act.linkage.stroke_rates(crank, rate, jnp.zeros_like(rate))
-    ref_crank, ref_rate, _ = jax.vmap(ref)(ts)
-    phi_ref, phi_ref_rate, _ = act.linkage.stroke_rates(ref_crank, ref_rate, jnp.zeros_like(rate))
-    volts = jax.vmap(lambda c, r, t: act.voltage(c, r, ref(t), load, lim))(crank, rate, ts)
+    ys = _solve(args, jnp.stack([ref0[0], ref0[1]]), n_cycles * period, period / 400, ts)
+    err, phi_rate, phi_ref_rate, volts = _measures(args, ys, ts)
     mean_sq = lambda x: float(jnp.mean(x[:-1] ** 2))
+    limit = None if voltage_limit is None else float(voltage_limit)
     return {
-        "stroke_error_rad": float(jnp.max(jnp.abs(phi - phi_ref))),
+        "stroke_error_rad": float(jnp.max(jnp.abs(err))),
         "lift_ratio": mean_sq(phi_rate) / mean_sq(phi_ref_rate),
-        "saturated_fraction": float(np.mean(saturated(volts[:-1], lim))),
+        "saturated_fraction": float(np.mean(saturated(np.asarray(volts)[:-1], limit))),
         "peak_voltage_V": float(jnp.max(jnp.abs(volts))),
     }
 
