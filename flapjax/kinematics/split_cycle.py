@@ -96,7 +96,7 @@ class SplitCycleKinematics(AbstractKinematics):
             raise ValueError(f"{where}: parameters must have shape ({len(names)},) "
                              f"({', '.join(names)}), got {p.shape}")
         if not np.all(np.isfinite(p)):
-            raise ValueError(f"{where}: parameters must be finite, got {dict(zip(names, p))}")
+            raise ValueError(f"{where}: parameters must be finite, got {dict(zip(names, p, strict=True))}")
         amplitude, omega, delta = p[0], p[1], p[2]
         if not amplitude > 0:
             raise ValueError(f"{where}: amplitude must be positive, got {amplitude!r} rad")
