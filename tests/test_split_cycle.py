@@ -104,7 +104,7 @@ def test_continuous_angle_and_rate_at_both_joins(omega, delta, eta):
 def test_pitch_flips_with_the_stroke_through_a_smooth_transition():
     p = _params(300.0, 60.0, 0.1)
     s = np.linspace(0.0, 1.0, 401)[:-1] + 1e-3
-    a, da, _ = KIN.angle_rates(jnp.asarray(s), p)
+    a, da, _ = jax.jit(KIN.angle_rates)(jnp.asarray(s), p)
     feather_mid = np.pi / 2 - 25 * np.pi / 180
     # leading edge leads: the feathering angle has the opposite sign of the stroke rate
     moving = np.abs(np.asarray(da[0])) > 0.2 * 0.9 * 300.0
@@ -112,7 +112,7 @@ def test_pitch_flips_with_the_stroke_through_a_smooth_transition():
     mid = KIN.sample_phases(jnp.array([0.25, 0.75]), p)[0]  # mid-strokes: ∓(90° − α₀)
     np.testing.assert_allclose(KIN.angles(mid, p)[2], [feather_mid, -feather_mid], rtol=1e-14)
     # a sharper flip stays longer at ±(90° − α₀)
-    sharp = SplitCycleKinematics(flip_sharpness=20.0).angles(jnp.asarray(s), p)[2]
+    sharp = jax.jit(SplitCycleKinematics(flip_sharpness=20.0).angles)(jnp.asarray(s), p)[2]
     assert np.mean(np.abs(np.asarray(sharp)) > 0.99 * feather_mid) > np.mean(
         np.abs(np.asarray(a[2])) > 0.99 * feather_mid)
 
@@ -380,15 +380,18 @@ def test_wing_load_acts_back_on_the_motor(full):
     act, load = drive(), wing_load(full)
     ref = crank_reference(full, np.zeros(6))
     t = jnp.linspace(0.0, 1.0 / 47.0, 16)
-    def peak(ld):
-        return float(jnp.max(jnp.abs(jax.vmap(
-            lambda s: act.voltage(ref(s)[0], ref(s)[1], ref(s), ld))(t))))
-    free = WingLoad(inertia=0.0, drag=0.0)
-    inertia_only = WingLoad(inertia=load.inertia, drag=0.0)
-    # on the reference the loop asks back-EMF + R_a × (load torque)/(Γ K_T)
+
+    @jax.jit
+    def peak(inertia, drag):
+        ld = WingLoad(inertia=inertia, drag=drag)
+        return jnp.max(jnp.abs(jax.vmap(lambda s: act.voltage(ref(s)[0], ref(s)[1], ref(s), ld))(t)))
+
+    free, inertia_only, both = (float(peak(jnp.asarray(i), jnp.asarray(d))) for i, d in
+                                ((0.0, 0.0), (load.inertia, 0.0), (load.inertia, load.drag)))
+    # on the reference with no load the loop asks the back-EMF alone
     emf = act.motor.emf_constant * act.motor.gear_ratio * float(ref(t[0])[1])
-    assert peak(free) == pytest.approx(emf, rel=1e-12)
-    assert peak(free) < peak(inertia_only) < peak(load)
+    assert free == pytest.approx(emf, rel=1e-12)
+    assert free < inertia_only < both
 
 
 def test_supply_voltage_ordering(full):
@@ -412,10 +415,10 @@ def test_supply_voltage_ordering(full):
 def test_generic_commands_serve_the_preset(capsys, full):
     from flapjax.cli import main
 
-    assert main(["effectiveness", "split_cycle_mav", "--samples", "32", "--json"]) == 0
+    assert main(["effectiveness", "split_cycle_mav", "--samples", "96", "--json"]) == 0
     doc = json.loads(capsys.readouterr().out)
     assert doc["inputs"] == list(INPUTS) and np.array(doc["matrix"]).shape == (6, 6)
-    np.testing.assert_allclose(doc["wrench0"][2], float(full.weight), rtol=1e-4)  # 32 samples
+    np.testing.assert_allclose(doc["wrench0"][2], float(full.weight), rtol=1e-12)
     assert main(["sweep", "split_cycle_mav", "--input", "delta_l", "--values", "-1000", "0", "1000",
                  "--samples", "32", "--json"]) == 0
     doc = json.loads(capsys.readouterr().out)
