@@ -15,6 +15,7 @@ EXPECTED = {
     "free_flight_and_floquet.ipynb": ["hover trim converged: True", "orbit closes to"],
     "samara.ipynb": ["C_T / published", "hover trim converged: True", "settled: True"],
     "robobee.ipynb": ["pitch amplitude", "hover trim converged: True", "pid: max distance"],
+    "split_cycle_mav.ipynb": ["hover frequency from trim", "non-zero pattern", "round trip"],
 }
 
 
