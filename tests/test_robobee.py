@@ -185,7 +185,7 @@ def test_gains_are_tuned_on_the_sampled_linear_model(bee, trim, effectiveness):
     lin = flapjax.linearize(bee, trim)
     assert max(np.linalg.eigvals(lin.A).real) > 1.0  # 1/s
     ctrl = robobee.cascaded_controller(bee, trim, effectiveness=effectiveness)
-    delay = robobee.controller.settling_time(bee)
+    delay = robobee.settling_time(bee)
     radius = np.max(np.abs(cascaded.sampled_closed_loop(ctrl, lin, delay)))
     assert radius < 0.98
     tuned, best = cascaded.tune_attitude_bandwidth(ctrl, lin, delay=delay)

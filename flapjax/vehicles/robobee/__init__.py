@@ -24,9 +24,10 @@ PRESET = register(Preset(name="robobee", builder="flapjax.vehicles.robobee.prese
 
 #: public name → the submodule that defines it
 _LAZY = {
-    **{n: "preset" for n in ("BODY_AXES", "DEFAULTS", "INPUTS", "stroke_peak", "vehicle")},
-    **{n: "controller" for n in ("cascaded_controller", "settling_time")},
-    "forced_response": "response",
+    **{n: "flapjax.vehicles.robobee.preset"
+       for n in ("BODY_AXES", "DEFAULTS", "INPUTS", "stroke_peak", "vehicle")},
+    **{n: "flapjax.vehicles.robobee.controller" for n in ("cascaded_controller", "settling_time")},
+    "forced_response": "flapjax.vehicles.robobee.response",
 }
 
 __all__ = ["PRESET", "SECTIONS", "TITLE", *_LAZY]
@@ -35,4 +36,4 @@ __all__ = ["PRESET", "SECTIONS", "TITLE", *_LAZY]
 def __getattr__(name):
     if name not in _LAZY:
         raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    return getattr(importlib.import_module(f"flapjax.vehicles.robobee.{_LAZY[name]}"), name)
+    return getattr(importlib.import_module(_LAZY[name]), name)
