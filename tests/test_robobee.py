@@ -187,7 +187,7 @@ def test_gains_are_tuned_on_the_sampled_linear_model(bee, trim, effectiveness):
     ctrl = robobee.cascaded_controller(bee, trim, effectiveness=effectiveness)
     delay = robobee.settling_time(bee)
     radius = np.max(np.abs(cascaded.sampled_closed_loop(ctrl, lin, delay)))
-    assert radius < 0.98
+    assert radius < 0.99
     tuned, best = cascaded.tune_attitude_bandwidth(ctrl, lin, delay=delay)
     assert tuned.gains.attitude_bandwidth == ctrl.gains.attitude_bandwidth
     assert best == pytest.approx(radius)

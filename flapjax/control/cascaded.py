@@ -45,13 +45,13 @@ WRENCH_ROWS = ("Fz", "Mx", "My")
 class CascadedGains(eqx.Module):
     """Bandwidths (rad/s), damping ratios, integral gain (1/s³) and filter rate λ (rad/s)."""
 
-    attitude_bandwidth: float = 50.0
+    attitude_bandwidth: float = 40.0
     attitude_damping: float = 0.7
-    lateral_bandwidth: float = 12.5
+    lateral_bandwidth: float = 10.0
     lateral_damping: float = 0.8
-    altitude_bandwidth: float = 12.5
+    altitude_bandwidth: float = 10.0
     altitude_damping: float = 0.8
-    altitude_integral: float = 0.2 * 12.5**3
+    altitude_integral: float = 0.2 * 10.0**3
     filter_rate: float = 150.0
 
 

@@ -6,16 +6,18 @@ PD → tilt, attitude PD with the high-pass-filtered Euler-angle rate →
 torques, mapped onto ``(φ₀, φ_p, φ_r)`` through the inverse of the
 effectiveness rows ``(Fz, Mx, My)`` at the trim).  The source gives no gains;
 the defaults (:class:`~flapjax.control.cascaded.CascadedGains`: attitude
-bandwidth 50 rad/s, lateral and altitude 12.5 rad/s, damping ratios 0.7 / 0.8,
+bandwidth 40 rad/s, lateral and altitude 10 rad/s, damping ratios 0.7 / 0.8,
 filter rate 150 rad/s) were tuned on the preset's cycle-averaged model
-linearised at its trim: :func:`~flapjax.control.cascaded.tune_attitude_bandwidth`
-picks, over 10 … 150 rad/s, the attitude bandwidth minimising the spectral
-radius of the loop sampled once per wingbeat, with the commands reaching the
-averaged wrench after the stroke actuator's settling time ``1/(ζ ω_n)``
-(4.4 ms; :func:`settling_time`), which the averaged model lacks.  Spectral
-radius 0.972 at 50 rad/s; unstable below 25 and above 50 rad/s.  Without
-that delay the optimum would be 70 rad/s, and the full model, whose actuators
-do take that time to settle, breaks up at 70 rad/s (it holds at 60).  Pass
+linearised at its trim (16-sample trapezoid rule):
+:func:`~flapjax.control.cascaded.tune_attitude_bandwidth` picks, over
+10 … 150 rad/s, the attitude bandwidth minimising the spectral radius of the
+loop sampled once per wingbeat, with the commands reaching the averaged wrench
+after the stroke actuator's settling time ``1/(ζ ω_n)`` (4.4 ms;
+:func:`settling_time`), which the averaged model lacks.  Spectral radius 0.979
+at 40 rad/s; the sampled loop is unstable at 10 rad/s and from 45 rad/s on.
+Without that delay the optimum would be 60 rad/s (0.947); the full model, whose
+actuators do take that time to settle, already drifts off at 55 rad/s (9° of
+tilt in 2 s) and holds best near 40 (3.4 mm, 3.7° in 2 s).  Pass
 ``linear_model`` to retune for another vehicle.
 
 The LQR alternative is the generic :func:`flapjax.lqr_controller`.
