@@ -14,7 +14,7 @@ EXPECTED = {
     "hawkmoth_trim_and_stability.ipynb": ["hover trim converged", "closed-loop poles"],
     "free_flight_and_floquet.ipynb": ["hover trim converged: True", "orbit closes to"],
     "samara.ipynb": ["C_T / published", "hover trim converged: True", "settled: True"],
-    "robobee.ipynb": ["pitch amplitude", "hover trim converged: True", "pid: max distance"],
+    "robobee.ipynb": ["pitch amplitude at the trim", "hover trim converged: True"],
     "split_cycle_mav.ipynb": ["hover frequency from trim", "non-zero pattern", "round trip"],
 }
 

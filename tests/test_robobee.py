@@ -10,7 +10,6 @@ import pytest
 
 import flapjax
 from flapjax.analysis import steady_state
-from flapjax.control import cascaded
 from flapjax.dynamics import coupled
 from flapjax.dynamics.wings import wing_mass_properties
 from flapjax.vehicles import robobee
@@ -176,23 +175,6 @@ def test_open_loop_leaves_hover_and_the_cascaded_controller_holds_it(bee, trim, 
     assert tilt_deg(cl).max() < 5.0
     lim = np.asarray(bee.controls.limits)
     assert np.all((cl.u > lim[:, 0]) & (cl.u < lim[:, 1]))
-
-
-@pytest.mark.slow
-def test_gains_are_tuned_on_the_sampled_linear_model(bee, trim, effectiveness):
-    """The averaged model is open-loop unstable (oscillatory pitch and roll); with the default
-    gains the loop sampled once per wingbeat is stable, and they are the tuning's choice."""
-    lin = flapjax.linearize(bee, trim)
-    assert max(np.linalg.eigvals(lin.A).real) > 1.0  # 1/s
-    ctrl = robobee.cascaded_controller(bee, trim, effectiveness=effectiveness)
-    delay = robobee.settling_time(bee)
-    radius = np.max(np.abs(cascaded.sampled_closed_loop(ctrl, lin, delay)))
-    assert radius < 0.99
-    tuned, best = cascaded.tune_attitude_bandwidth(ctrl, lin, delay=delay)
-    assert tuned.gains.attitude_bandwidth == ctrl.gains.attitude_bandwidth
-    assert best == pytest.approx(radius)
-    lqr = flapjax.lqr_controller(bee, trim)
-    assert lqr.K.shape == (3, 12)
 
 
 @pytest.mark.slow

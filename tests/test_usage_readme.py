@@ -1,6 +1,6 @@
 """The README's Python snippets run as written, in order, in one namespace.
 
-Named to run after the simulate and periodic-orbit tests, whose compiled
+Named to run after the simulate, periodic-orbit and RoboBee tests, whose compiled
 functions the snippets reuse (the cost is then mostly the trims and averages).
 """
 
@@ -32,6 +32,7 @@ def test_readme_python_snippets_run_as_written():
         exec(compile(code, f"README.md python snippet {k + 1}", "exec"), namespace)
     assert namespace["big"].shape == (4, 6)
     assert namespace["traj"].converged and namespace["orbit"].converged
+    assert namespace["flight"].converged and namespace["trim"].converged
 
 
 def test_readme_quotes_the_error_the_command_prints(capsys):

@@ -78,8 +78,8 @@ def cmd_simulate(args):
     args.duration = 1.0 if args.duration is None else args.duration
     args.controller = "none" if args.controller is None else args.controller
     if args.controller in ("ndi", "pid"):
-        raise CLIError(f"--controller {args.controller} is not available for {args.vehicle}; "
-                       "flappers take none or lqr (pid: robobee, ndi: samara)")
+        owner = {"ndi": "samara", "pid": "robobee"}[args.controller]
+        raise CLIError(f"--controller {args.controller} is the {owner}'s; flappers take none or lqr")
     if args.step is not None:
         raise CLIError(f"--step {args.step:g} is the samara's lateral step; {args.vehicle} "
                        "simulates hover (--controller none or lqr) without a reference step")
