@@ -37,14 +37,14 @@ def flight_figure(flights: dict, name: str):
     for controller, tr in flights.items():
         label = LABELS.get(controller, controller)
         pos = np.asarray(tr.position_w)
-        axes[0].plot(tr.t, np.linalg.norm(pos - pos[0], axis=1) * 1e3, label=label)
-        axes[1].plot(tr.t, tilt_deg(tr), label=label)
+        axes[0].plot(tr.t, np.linalg.norm(pos - pos[0], axis=1) * 1e3, lw=0.8, label=label)
+        axes[1].plot(tr.t, tilt_deg(tr), lw=0.6, label=label)
     axes[0].set_ylabel("distance from the start (mm)")
     axes[1].set_ylabel("tilt of body z from vertical (deg)")
     for ax in axes:
         ax.set_xlabel("time t (s)")
-        ax.set_yscale("symlog", linthresh=1.0)
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8)
-    fig.suptitle(f"{name}: flight from hover at the trim (full model, wing states integrated)")
+    fig.suptitle(f"{name}: flight from hover at the trim (full model, wing states integrated; "
+                 "the tilt includes the in-wingbeat oscillation)")
     return fig
