@@ -18,6 +18,7 @@ Usage: ``python benchmarks/robobee.py [--duration 1.0]``.
 from __future__ import annotations
 
 import argparse
+import functools
 import time
 
 import equinox as eqx
@@ -33,6 +34,7 @@ from flapjax.dynamics import coupled, flight_dynamics
 from flapjax.vehicles import robobee
 
 QUAD = dict(n_samples=16, method="trapezoid")
+print = functools.partial(print, flush=True)  # each result as soon as it is measured
 
 
 def timed(fn, repeat=3):
@@ -44,7 +46,7 @@ def timed(fn, repeat=3):
     return best, out
 
 
-def scipy_average(bee, u, rates, wrench, rtol=1e-10):
+def scipy_average(bee, u, rates, wrench, rtol=1e-8):
     """SciPy steady state (root on the RK45 flow map) and the trapezoid cycle average."""
     period = float(bee.period(jnp.asarray(u)))
     f = lambda t, z: np.asarray(rates(bee, t, jnp.asarray(z), jnp.asarray(u)))
@@ -78,6 +80,10 @@ def main(argv=None):
     t_eff_first = time.perf_counter() - t0
     t_eff, eff = timed(lambda: flapjax.control_effectiveness(bee, u, **QUAD).matrix)
 
+    print(f"periodic steady state, flapjax (Newton shooting, jacfwd): {t_ss * 1e3:8.1f} ms "
+          f"(first call incl. compile {t_ss_first:.1f} s)")
+    print(f"effectiveness 6 x 3, flapjax jacfwd through the steady state: {t_eff * 1e3:8.1f} ms "
+          f"(first call {t_eff_first:.1f} s)")
     rates = eqx.filter_jit(coupled.tethered_rates)
     wrench = eqx.filter_jit(coupled.tethered_wrench)
     scipy_average(bee, u, rates, wrench)  # warm-up of the jitted fields
@@ -127,12 +133,8 @@ def main(argv=None):
     gap = float(np.linalg.norm(y_sp[:3] - tr.final[:3]))
 
     print(f"robobee at its hover trim, {QUAD['n_samples']}-sample trapezoid average")
-    print(f"periodic steady state, flapjax (Newton shooting, jacfwd): {t_ss * 1e3:8.1f} ms "
-          f"(first call incl. compile {t_ss_first:.1f} s)")
     print(f"cycle average, SciPy root + solve_ivp on the jitted field: {t_sp_avg * 1e3:8.1f} ms "
           f"(differs from flapjax by {gap_avg:.1e} of the largest component)")
-    print(f"effectiveness 6 x 3, flapjax jacfwd through the steady state: {t_eff * 1e3:8.1f} ms "
-          f"(first call {t_eff_first:.1f} s)")
     print(f"effectiveness by SciPy central differences: {t_sp_eff * 1e3:8.1f} ms; "
           f"max row-relative difference {gap_eff:.1e}")
     print(f"speed-up (effectiveness): {t_sp_eff / t_eff:.1f}x")
