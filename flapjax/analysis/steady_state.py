@@ -115,6 +115,10 @@ def solve_steady_state(vehicle, u, v_b=None, w_b=None, *, tol=STEADY_TOL,
     return SteadyState(z0, res * scale, vehicle.period(u), status, err)
 
 
+# one compiled solve per vehicle structure (eager calls otherwise dispatch op by op: ~10 s)
+_solve_jitted = eqx.filter_jit(solve_steady_state)
+
+
 def states_at(vehicle, z0, u, phase, v_b=None, w_b=None):
     """Steady states (len(phase), n_z) on the concrete ``phase`` grid (cycles)."""
     phase = np.mod(np.asarray(phase, dtype=float), 1.0)
@@ -156,7 +160,7 @@ def periodic_steady_state(vehicle, u=None, *, v_b=None, w_b=None, tol: float = S
     if not vehicle.actuators:
         raise ValueError(f"{vehicle.name}: no actuators, so no actuator states to solve for")
     u = vehicle.controls.nominal if u is None else jnp.asarray(u, dtype=float)
-    ss = solve_steady_state(vehicle, u, v_b, w_b, tol=tol, newton_steps=newton_steps)
+    ss = _solve_jitted(vehicle, u, v_b, w_b, tol=tol, newton_steps=newton_steps)
     if not throw:
         return ss
     if isinstance(ss.scaled_residual, jax.core.Tracer):
