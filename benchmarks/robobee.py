@@ -124,7 +124,7 @@ def main(argv=None):
         for k in range(n):
             uk, mem = law(ctrl, jnp.asarray(yk), mem)
             uk = jnp.asarray(uk)
-            sol = solve_ivp(lambda t, x: np.asarray(field(dyn, t, jnp.asarray(x), uk)),
+            sol = solve_ivp(lambda t, x, uk=uk: np.asarray(field(dyn, t, jnp.asarray(x), uk)),
                             (k * dt, (k + 1) * dt), yk, rtol=1e-7, atol=1e-9)
             yk = sol.y[:, -1]
         return yk

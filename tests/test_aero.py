@@ -210,7 +210,7 @@ def test_rotational_damping_integrates_the_pressure_over_the_chord(pitch_axis):
     n = 20000
     xi = (pitch_axis - (np.arange(n) + 0.5) / n)  # chord points from the axis, towards the LE
     fn, my = 0.0, 0.0
-    for c, dr, r in zip(np.asarray(wing.chord), np.asarray(wing.width), np.asarray(wing.r)):
+    for c, dr in zip(np.asarray(wing.chord), np.asarray(wing.width), strict=True):
         v = -w_y * xi * c
         p = -0.5 * 1.225 * 4.0 * np.abs(v) * v * c * dr / n
         fn, my = fn + p.sum(), my - (xi * c * p).sum()

@@ -7,6 +7,7 @@ import equinox as eqx
 import jax.numpy as jnp
 import numpy as np
 import pytest
+from conftest import central_jacobian
 
 import flapjax
 from flapjax.analysis import steady_state
@@ -14,8 +15,6 @@ from flapjax.dynamics import coupled
 from flapjax.dynamics.wings import wing_mass_properties
 from flapjax.vehicles import robobee
 from flapjax.vehicles.robobee.flight import tilt_deg
-
-from conftest import central_jacobian
 
 DEG = np.pi / 180.0
 QUAD = dict(n_samples=16, method="trapezoid")  # one compile shared by every check here
