@@ -108,3 +108,26 @@ def test_samara_stability_maps_share_one_labelled_colour_scale():
     bars = [ax for ax in fig.axes if "reduced model" in ax.get_ylabel()]
     assert len(bars) == 1  # one colour scale for both panels
     assert all("nominal: unstable" in ax.get_title() for ax in fig.axes if ax.get_title())
+
+
+def test_robobee_figures_are_labelled(tmp_path):
+    from flapjax.simulate import Trajectory
+    from flapjax.vehicles.robobee.flight import flight_figure, tilt_deg
+    from flapjax.vehicles.robobee.response import response_figure
+
+    t = np.linspace(0, 0.5, 51)
+    y = np.zeros((51, 13))
+    y[:, 3], y[:, 4] = np.cos(0.5 * t), np.sin(0.5 * t)  # rolling at 1 rad/s about x
+    tr = Trajectory(t, y, np.zeros((51, 3)), tuple(f"s{i}" for i in range(13)))
+    np.testing.assert_allclose(tilt_deg(tr), np.degrees(t), atol=1e-9)
+    fig = flight_figure({"none": tr, "pid": tr}, "robobee")
+    _check(fig)
+    assert [t.get_text() for t in fig.axes[0].get_legend().get_texts()] == ["open loop",
+                                                                          "cascaded PID"]
+    fig.savefig(tmp_path / "flight.png")
+    f = np.array([60.0, 120.0, 180.0])
+    resp = {k: np.array([0.3, 0.6, 0.4]) for k in ("stroke_amplitude", "pitch_amplitude",
+                                                   "pitch_peak")}
+    fig = response_figure(f, resp, np.array([0.3, 0.6, 0.4]))
+    _check(fig)
+    fig.savefig(tmp_path / "response.png")

@@ -4,15 +4,15 @@ from __future__ import annotations
 
 import numpy as np
 
-from flapjax.frames import quat_to_rotmat
+from flapjax.figures import pyplot, styled
 
 LABELS = {"none": "open loop", "pid": "cascaded PID", "lqr": "LQR"}
 
 
 def tilt_deg(traj) -> np.ndarray:
     """Angle (deg) between the body z axis and the vertical at each saved state."""
-    zz = np.array([quat_to_rotmat(q)[2, 2] for q in np.asarray(traj.quat_wb)])
-    return np.degrees(np.arccos(np.clip(zz, -1.0, 1.0)))
+    w, x, y, z = np.asarray(traj.quat_wb).T  # unit, scalar first: R_zz = w² − x² − y² + z²
+    return np.degrees(np.arccos(np.clip(w * w - x * x - y * y + z * z, -1.0, 1.0)))
 
 
 def flight_summary(vehicle, traj) -> dict:
@@ -29,11 +29,10 @@ def flight_summary(vehicle, traj) -> dict:
             "converged": bool(traj.converged)}
 
 
+@styled
 def flight_figure(flights: dict, name: str):
     """Position (mm) and tilt (deg) against time for each flight (``{controller: trajectory}``)."""
-    import matplotlib.pyplot as plt
-
-    fig, axes = plt.subplots(1, 2, figsize=(9.0, 3.6), constrained_layout=True)
+    fig, axes = pyplot().subplots(1, 2, figsize=(9.0, 3.6))
     for controller, tr in flights.items():
         label = LABELS.get(controller, controller)
         pos = np.asarray(tr.position_w)

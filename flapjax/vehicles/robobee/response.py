@@ -19,6 +19,7 @@ import numpy as np
 
 from flapjax.analysis import steady_state
 from flapjax.dynamics import coupled
+from flapjax.figures import pyplot, styled
 from flapjax.vehicles.robobee.preset import PARAM_NAMES
 
 N_PHASE = 64
@@ -65,11 +66,10 @@ def forced_response(vehicle, frequencies, u=None):
     return {k: np.asarray(x) for k, x in out.items()}
 
 
+@styled
 def response_figure(freqs, response, stroke_analytic=None, title="robobee: forced response"):
     """Stroke and pitch amplitude (deg) against drive frequency (Hz), the filter's |H|A dashed."""
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(figsize=(6.4, 4.0), constrained_layout=True)
+    fig, ax = pyplot().subplots(figsize=(6.4, 4.0))
     deg = 180.0 / np.pi
     ax.plot(freqs, response["stroke_amplitude"] * deg, "o-", ms=3, label="stroke φ (first harmonic)")
     ax.plot(freqs, response["pitch_amplitude"] * deg, "s-", ms=3, label="passive pitch ψ (first harmonic)")
