@@ -121,9 +121,14 @@ class NumpyHawkmoth:
         return left + right * np.array([1, -1, 1, -1, 1, -1])
 
     def effectiveness(self, u, h):
-        cols = []
-        for j in range(u.size):
-            e = np.zeros_like(u)
-            e[j] = h[j]
-            cols.append((self.averaged_wrench(u + e) - self.averaged_wrench(u - e)) / (2 * h[j]))
-        return np.stack(cols, axis=1)
+        return central_differences(self.averaged_wrench, u, h)
+
+
+def central_differences(f, u, h):
+    """Jacobian of ``f`` at ``u`` by central differences, step ``h[j]`` per column."""
+    cols = []
+    for j in range(u.size):
+        e = np.zeros_like(u)
+        e[j] = h[j]
+        cols.append((f(u + e) - f(u - e)) / (2 * h[j]))
+    return np.stack(cols, axis=1)

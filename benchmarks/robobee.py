@@ -19,6 +19,8 @@ from __future__ import annotations
 
 import argparse
 import functools
+import os
+import sys
 import time
 
 import equinox as eqx
@@ -28,7 +30,11 @@ import numpy as np
 from scipy.integrate import solve_ivp
 from scipy.optimize import root
 
-import flapjax
+sys.path.insert(0, os.path.dirname(__file__))
+
+from numpy_baseline import central_differences  # noqa: E402
+
+import flapjax  # noqa: E402
 from flapjax.analysis import steady_state
 from flapjax.dynamics import coupled, flight_dynamics
 from flapjax.vehicles import robobee
@@ -92,13 +98,8 @@ def main(argv=None):
     gap_avg = float(np.max(np.abs(w_sp - w_fj)) / np.max(np.abs(w_fj)))
 
     def scipy_effectiveness(h=1e-5):
-        cols = []
-        for j in range(u.size):
-            e = np.zeros(u.size)
-            e[j] = h
-            cols.append((scipy_average(bee, u + e, rates, wrench)[0]
-                         - scipy_average(bee, u - e, rates, wrench)[0]) / (2 * h))
-        return np.stack(cols, axis=1)
+        return central_differences(lambda x: scipy_average(bee, x, rates, wrench)[0], u,
+                                   np.full(u.size, h))
 
     t_sp_eff, fd = timed(scipy_effectiveness, repeat=1)
     row = np.abs(fd).max(axis=1, keepdims=True) + 1e-30

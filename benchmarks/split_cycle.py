@@ -22,6 +22,7 @@ import numpy as np
 sys.path.insert(0, os.path.dirname(__file__))
 
 import jax  # noqa: E402
+from numpy_baseline import central_differences  # noqa: E402
 from timing import best_of  # noqa: E402
 
 import flapjax  # noqa: E402
@@ -90,12 +91,7 @@ class NumpySplitCycle:
         return self.wing(self.a_l @ u + self.b_l) + mirror * self.wing(self.a_r @ u + self.b_r)
 
     def effectiveness(self, u, h):
-        cols = []
-        for j in range(u.size):
-            e = np.zeros_like(u)
-            e[j] = h[j]
-            cols.append((self.averaged_wrench(u + e) - self.averaged_wrench(u - e)) / (2 * h[j]))
-        return np.stack(cols, 1)
+        return central_differences(self.averaged_wrench, u, h)
 
 
 def main():

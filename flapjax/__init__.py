@@ -23,29 +23,11 @@ import os
 import sys
 import types
 
+from flapjax import config as _config  # os and sys only: importing it loads no JAX
 
-def _enable_x64() -> None:
-    if "jax" in sys.modules:
-        sys.modules["jax"].config.update("jax_enable_x64", True)
-    else:
-        os.environ["JAX_ENABLE_X64"] = "1"
-
-
-def _enable_cache() -> None:
-    """JAX's persistent compilation cache in ``$FLAPJAX_CACHE_DIR``, if set."""
-    cache = os.environ.get("FLAPJAX_CACHE_DIR")
-    if not cache:
-        return
-    if "jax" in sys.modules:
-        sys.modules["jax"].config.update("jax_compilation_cache_dir", cache)
-        sys.modules["jax"].config.update("jax_persistent_cache_min_compile_time_secs", 1.0)
-    else:
-        os.environ.setdefault("JAX_COMPILATION_CACHE_DIR", cache)
-        os.environ.setdefault("JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS", "1.0")
-
-
-_enable_x64()
-_enable_cache()
+_config.enable_x64()
+if os.environ.get("FLAPJAX_CACHE_DIR"):
+    _config.enable_compilation_cache(os.environ["FLAPJAX_CACHE_DIR"])
 
 #: public name → the module that defines it (``None``: the name is that module)
 _PUBLIC = {

@@ -129,10 +129,15 @@ def damping_factors(pitch_axis):
     return (lead**3 - trail**3) / 3.0, (lead**4 + trail**4) / 4.0
 
 
+def damping_pressure(aero: AeroModel, omega_y):
+    """``½ ρ C_rd Ω_y|Ω_y|``: the pitch-rate damping pressure per unit (chord distance)²."""
+    return 0.5 * aero.rho * aero.rotational_damping * omega_y * jnp.abs(omega_y)
+
+
 def rotational_damping(wing: Wing, aero: AeroModel, omega_y):
     """Per strip ``(f_n, M_y)`` of the pitch-rate damping pressure (module docstring)."""
     k2, k3 = damping_factors(wing.pitch_axis)
-    q = 0.5 * aero.rho * aero.rotational_damping * omega_y * jnp.abs(omega_y)
+    q = damping_pressure(aero, omega_y)
     c, dr = wing.chord, wing.width
     return q * k2 * c**3 * dr, -q * k3 * c**4 * dr
 
@@ -214,7 +219,7 @@ def factorised_forces(wing: Wing, aero: AeroModel, m: WingMotion):
         my = my - d_cp * s(1, 3) * psi
     if _damped(aero):
         k2, k3 = damping_factors(wing.pitch_axis)
-        q = 0.5 * aero.rho * aero.rotational_damping * omega[1] * jnp.abs(omega[1])
+        q = damping_pressure(aero, omega[1])  # one Ω_y for every strip: the span sums factor
         fz = fz + q * k2 * s(0, 3)
         mx = mx + q * k2 * s(1, 3)
         my = my - q * k3 * s(0, 4)

@@ -16,6 +16,7 @@ import importlib
 import os
 import sys
 
+from flapjax import config
 from flapjax.cli.common import Parser
 
 # flapjax.cli.presets adds the commands of the presets' own sections (Preset.cli)
@@ -36,12 +37,7 @@ def _enable_compilation_cache() -> None:
         os.makedirs(cache, exist_ok=True)
     except OSError:
         return
-    if "jax" in sys.modules:
-        sys.modules["jax"].config.update("jax_compilation_cache_dir", cache)
-        sys.modules["jax"].config.update("jax_persistent_cache_min_compile_time_secs", 0.0)
-    else:
-        os.environ.setdefault("JAX_COMPILATION_CACHE_DIR", cache)
-        os.environ.setdefault("JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS", "0")
+    config.enable_compilation_cache(cache, 0.0)
 
 
 def build_parser() -> Parser:

@@ -102,3 +102,14 @@ def progress_bar(total, desc, unit="pt"):
     from flapjax.cli.progress import Progress
 
     return Progress(total, desc, unit=unit)
+
+
+def time_progress(bar):
+    """``simulate``'s ``progress(done, total)`` (s) moving ``bar`` in ms of simulated time,
+    its stage turning to "integrating" at the first report."""
+    def progress(done, total):
+        if bar.n == 0:
+            bar.stage("integrating")
+        bar.set(round(min(done, total) * 1000))
+
+    return progress

@@ -24,6 +24,7 @@ from flapjax.cli.common import (
     output_file,
     progress_bar,
     require_section,
+    time_progress,
 )
 
 
@@ -110,11 +111,7 @@ def cmd_simulate(args):
             bar.stage("hover trim")
             trim = hover_trim(v, n_samples=args.samples)
 
-            def progress(done, total):
-                if bar.n == 0:
-                    bar.stage("integrating")
-                bar.set(round(min(done, total) * 1000))
-
+            progress = time_progress(bar)
             if args.controller == "lqr":
                 bar.stage("periodic orbit and LQR gains")
                 orbit = periodic_orbit(v, trim.u, free=trim.free,

@@ -34,9 +34,8 @@ import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
-import scipy.linalg
 
-from flapjax.control.feedback import twelve_state
+from flapjax.control.feedback import twelve_state, zoh
 from flapjax.frames import euler_zyx_to_rotmat
 
 WRENCH_ROWS = ("Fz", "Mx", "My")
@@ -140,15 +139,6 @@ def cascaded_hover(vehicle, trim, effectiveness, *, gains=None, position_ref=(0.
     )
 
 
-def _zoh(a, b, t):
-    """``(e^{A t}, ∫₀ᵗ e^{A s} ds B)`` by Van Loan's block exponential."""
-    n, m = b.shape
-    blk = np.zeros((n + m, n + m))
-    blk[:n, :n], blk[:n, n:] = a, b
-    ex = scipy.linalg.expm(blk * t)
-    return ex[:n, :n], ex[:n, n:]
-
-
 def sampled_closed_loop(controller: CascadedHover, model, delay: float = 0.0) -> np.ndarray:
     """Multipliers of the sampled loop: the law (linearised by ``jacfwd``) on the ZOH-discretised
     averaged ``model`` (:class:`~flapjax.analysis.linearize.LinearModel`) about its trim.
@@ -162,8 +152,8 @@ def sampled_closed_loop(controller: CascadedHover, model, delay: float = 0.0) ->
     if not 0.0 <= delay < dt:
         raise ValueError(f"delay must lie in [0, dt = {dt:.4g}) s, got {delay!r}")
     n, m = model.n_states, model.n_inputs
-    a_late, b_new = _zoh(model.A, model.B, dt - delay)
-    a_early, b_old = _zoh(model.A, model.B, delay)
+    a_late, b_new = zoh(model.A, model.B, dt - delay)
+    a_early, b_old = zoh(model.A, model.B, delay)
     a_d, b_old = a_late @ a_early, a_late @ b_old
     x0 = jnp.asarray(model.x_trim, dtype=float)
     c0 = controller.initial_memory()[:3].at[1:3].set(x0[3:5])

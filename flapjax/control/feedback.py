@@ -48,27 +48,32 @@ class StateFeedback(eqx.Module):
         return self.u_trim - self.K @ dx, memory
 
 
+def zoh(a, b, t):
+    """``(e^{A t}, ∫₀ᵗ e^{A s} ds B)``: the zero-order-hold discretisation, by Van Loan's block
+    exponential."""
+    n, m = b.shape
+    blk = np.zeros((n + m, n + m))
+    blk[:n, :n], blk[:n, n:] = a, b
+    ex = scipy.linalg.expm(blk * t)
+    return ex[:n, :n], ex[:n, n:]
+
+
 def discrete_lqr(model, dt, Q=None, R=None, *, inputs=None):
     """Sampled-data LQR: ``δu_k = −K δx_k`` held for ``dt`` (s) on the averaged linear ``model``.
 
-    ZOH discretisation ``A_d = e^{A dt}``, ``B_d = ∫₀^dt e^{As} ds B`` (Van Loan's
-    block exponential) and the discrete Riccati equation with ``Q dt``, ``R dt``;
+    ZOH discretisation (:func:`zoh`) and the discrete Riccati equation with ``Q dt``, ``R dt``;
     weights default to Bryson's rule on the model's scales, as in
     :func:`flapjax.analysis.linearize.lqr`.  Returns ``(K, closed-loop multipliers)``.
     """
     idx = list(range(model.n_inputs)) if inputs is None else [model.input_index(n) for n in inputs]
-    n, m = model.n_states, len(idx)
     q, r = bryson_weights(model.state_scale, model.input_scale[idx], Q, R)
-    blk = np.zeros((n + m, n + m))
-    blk[:n, :n], blk[:n, n:] = model.A, model.B[:, idx]
-    e = scipy.linalg.expm(blk * dt)
-    a_d, b_d = e[:n, :n], e[:n, n:]
+    a_d, b_d = zoh(model.A, model.B[:, idx], dt)
     try:
         s = scipy.linalg.solve_discrete_are(a_d, b_d, q * dt, r * dt)
     except (np.linalg.LinAlgError, ValueError) as err:
         raise ValueError(f"sampled LQR: no stabilising Riccati solution ({err})") from None
     k_sub = np.linalg.solve(r * dt + b_d.T @ s @ b_d, b_d.T @ s @ a_d)
-    k = np.zeros((model.n_inputs, n))
+    k = np.zeros((model.n_inputs, model.n_states))
     k[idx] = k_sub
     mult = np.linalg.eigvals(a_d - b_d @ k_sub)
     if not np.all(np.abs(mult) < 1.0):

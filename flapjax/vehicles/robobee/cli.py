@@ -16,7 +16,7 @@ import json
 
 import numpy as np
 
-from flapjax.cli.common import load_vehicle, output_file, progress_bar
+from flapjax.cli.common import load_vehicle, output_file, progress_bar, time_progress
 from flapjax.text import table
 
 CONTROLLERS = ("pid", "lqr", "none")
@@ -39,13 +39,7 @@ def fly(vehicle, trim, controller, duration, effectiveness=None, progress=None):
 
 def _bar(duration, desc):
     bar = progress_bar(round(duration * 1000), desc, "ms")
-
-    def progress(done, total):
-        if bar.n == 0:
-            bar.stage("integrating")
-        bar.set(round(min(done, total) * 1000))
-
-    return bar, progress
+    return bar, time_progress(bar)
 
 
 def cmd_simulate(args):
