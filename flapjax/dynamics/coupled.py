@@ -40,7 +40,7 @@ from __future__ import annotations
 import jax
 import jax.numpy as jnp
 
-from flapjax.actuators import Load
+from flapjax.actuators import COORDINATES, Load
 from flapjax.aero.wrench import both_members, stroke_wrench, to_body
 from flapjax.dynamics.wings import wing_mass_properties
 from flapjax.frames import PAIR_PHASE, pair_pseudovector, pair_vector
@@ -126,7 +126,7 @@ def added_mass_inertia(surface, index):
     for the other coordinates, whose accelerations the force does not see
     directly, or without added mass).
     """
-    if not surface.aero.added_mass or index != 2:
+    if not surface.aero.added_mass or COORDINATES[index] != "pitch":
         return 0.0
     wing = surface.planform
     x_h = (wing.pitch_axis - 0.5) * wing.chord
@@ -204,7 +204,7 @@ def _one_per_member(vehicle, slots) -> bool:
     whose slope :func:`hinge_equation` includes: each row then decouples (see below)."""
     seen = [(a.surface, m) for a, m, _, _ in slots if a.inertial]
     return len(seen) == len(set(seen)) and not any(
-        vehicle.surfaces[a.surface].aero.added_mass and a.index != 2
+        vehicle.surfaces[a.surface].aero.added_mass and a.coordinate != "pitch"
         for a, _, _, _ in slots if a.inertial)
 
 
