@@ -7,9 +7,12 @@ import pytest
 
 import flapjax
 from flapjax.aero.wrench import wrench
+from flapjax.dynamics.rigid_body import rigid_state
+from flapjax.dynamics.vehicle import FlightDynamics
 from flapjax.kinematics.revolving import RevolvingKinematics
 from flapjax.vehicles import samara
 from flapjax.vehicles.samara import dynamics as dyn
+from flapjax.vehicles.samara import spinning
 
 
 @pytest.fixture(scope="module")
@@ -330,3 +333,64 @@ def test_inflow_failure_is_reported(samara8):
     quiet = MomentumInflow(n_blades=good.n_blades, iterations=1, throw=False)
     w = flapjax.averaged_wrench(v.replace(aero=eqx.tree_at(lambda a: a.inflow, v.aero, quiet)), u)
     assert np.all(np.isfinite(np.asarray(w)))
+
+
+# --- the samara on the generic free-flight dynamics (vehicles/samara/spinning.py) ---
+
+
+@pytest.fixture(scope="module")
+def spun():
+    """The samara on the generic dynamics, blade held on the spinning body; 8 strips, published fit."""
+    return spinning.spinning_vehicle(n_strips=8, closure_power=0)
+
+
+def test_hover_of_the_spinning_body_is_the_revolving_trim(spun, samara8):
+    """Upright spin with v̇_z = ω̇_z = 0 on the vector field = the non-spinning hover trim."""
+    hover = spinning.spinning_hover(spun)
+    ct, cq = samara.rotor_coefficients(True, samara8)  # the trim equals this closed form (above)
+    om, tp = samara.closed_form_hover(float(samara8.mass), ct, cq, float(samara8.thrusters.r_m))
+    print(f"spinning-frame hover {hover.omega_z:.9f} rad/s, {hover.thrust * 1e3:.6f} mN; "
+          f"revolving blade {om:.9f} rad/s; residual {hover.residual:.2e}")
+    assert hover.converged and hover.residual < 1e-12
+    assert hover.omega_z < 0  # spin about −z, as the tip propellers drive it
+    assert abs(-hover.omega_z / om - 1) < 1e-9
+    assert abs(hover.thrust / tp - 1) < 1e-9
+
+
+def test_torque_free_spin_conserves_momentum_while_the_axis_wobbles(spun):
+    """No air, no gravity: world momentum constant; z is the intermediate axis, so the spin wobbles."""
+    y0 = spinning.hover_state(-25.0).at[10].set(0.01)
+    u = jnp.zeros(2)
+    tr = flapjax.simulate(spun, y0, 0.5, u=u, control_dt=0.01, saves_per_interval=1,
+                          aerodynamics=False, gravity=False, rtol=1e-10, atol=1e-12)
+    dyn = FlightDynamics(spun, aerodynamics=False, gravity=False)
+    p0, h0 = dyn.momentum_world(0.0, jnp.asarray(tr.y[0]), u)
+    p1, h1 = dyn.momentum_world(float(tr.t[-1]), jnp.asarray(tr.y[-1]), u)
+    print(f"|Δh|/|h| = {float(jnp.linalg.norm(h1 - h0) / jnp.linalg.norm(h0)):.2e}, "
+          f"ω_x {tr.y[0, 10]:.3f} → {np.abs(tr.y[:, 10]).max():.3f} rad/s")
+    assert float(jnp.linalg.norm(p1 - p0)) < 1e-12
+    assert float(jnp.linalg.norm(h1 - h0) / jnp.linalg.norm(h0)) < 1e-7
+    assert np.abs(tr.y[:, 10]).max() > 5 * abs(tr.y[0, 10])
+
+
+def test_propellers_ride_on_the_held_blade(spun):
+    """Held blade (φ = 0): propeller 1 at +y pushes +x at every instant, as in the full model's C."""
+    u = jnp.array([0.05, 0.01])
+    for t in (0.0, 0.37):
+        w = np.asarray(spun.thrusters.wrench(spun, t, u))
+        np.testing.assert_allclose(w[:3], [0.01, 0.0, 0.0], atol=1e-15)
+
+
+def test_state_maps_to_the_full_model_layout():
+    q = jnp.array([np.cos(0.2), 0.0, 0.0, np.sin(0.2)])  # 0.4 rad about z
+    y = rigid_state([1.0, 2.0, 3.0], q, [1.0, 0.0, 0.0], [0, 0, -20.0])
+    full = np.asarray(spinning.full_state(y))
+    np.testing.assert_allclose(full[3:6], [np.cos(0.4), np.sin(0.4), 0.0], atol=1e-15)
+    np.testing.assert_allclose(full[[0, 1, 2, 12]], [1.0, 2.0, 3.0, -20.0])
+    np.testing.assert_allclose(np.asarray(spinning.thrust_controls(jnp.array([0.06, 0.04]))),
+                               [0.05, 0.02])
+
+
+def test_bad_mass_model_name():
+    with pytest.raises(ValueError, match="wings"):
+        samara.component_model({**samara.DEFAULTS}, wings="shell")

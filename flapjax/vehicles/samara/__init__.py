@@ -6,7 +6,10 @@ Modules, lowest first (each imports only those before it):
   propellers, the component mass model and :func:`vehicle`;
 * :mod:`~flapjax.vehicles.samara.rotor` — rotor coefficients and stability
   derivatives from blade-element momentum theory, hover, figures of merit;
-* :mod:`~flapjax.vehicles.samara.dynamics` — the full model of the spinning vehicle;
+* :mod:`~flapjax.vehicles.samara.dynamics` — the publication's full model of the spinning
+  vehicle (lumped rotor coefficients and derivatives);
+* :mod:`~flapjax.vehicles.samara.spinning` — the same vehicle on the generic free-flight
+  dynamics: a blade held on the spinning body, blade elements at every instant;
 * :mod:`~flapjax.vehicles.samara.reduced` — the reduced near-hover model and the
   closed-form (Routh–Hurwitz) passive-stability criterion;
 * :mod:`~flapjax.vehicles.samara.stability` — stability maps, their figure, the
@@ -67,6 +70,9 @@ _LAZY = {
     **dict.fromkeys((
         "default_maps", "stability_doc", "stability_figure", "stability_map"),
         "flapjax.vehicles.samara.stability"),
+    **dict.fromkeys((
+        "SpinningHover", "full_state", "spinning_hover", "spinning_vehicle", "thrust_controls"),
+        "flapjax.vehicles.samara.spinning"),
 }
 
 __all__ = sorted(["PRESET", "REFERENCE", "SECTIONS", "TITLE", *_LAZY])

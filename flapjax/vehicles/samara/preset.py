@@ -101,9 +101,11 @@ INFO = VehicleInfo(title=TITLE, trim_inputs=TRIM_FREE, trim_equations=TRIM_EQUAT
 
 
 class TipPropellers(AbstractThruster):
-    """Two level propellers at ``r_m`` on the blades' span axes (B, non-spinning).
+    """Two level propellers at ``r_m`` on the blades' span axes, riding on the blades.
 
-    At spin phase ``φ = 2π f t`` blade 1 (the first wing) spans
+    At blade 1's stroke angle ``φ`` (``2π f t`` for the revolving blade of the
+    non-spinning frame, 0 for the blade held in the spinning frame of
+    :mod:`~flapjax.vehicles.samara.spinning`) blade 1 spans
     ``ŝ = (sin φ, cos φ, 0)`` and moves along ``d̂ = (cos φ, −sin φ, 0)``;
     propeller 1 sits at ``h + r_m ŝ`` pushing along ``d̂`` with ``t_p,1``,
     propeller 2 at ``h − r_m ŝ`` along ``−d̂`` with ``t_p,2`` (``h`` the hub,
@@ -123,7 +125,8 @@ class TipPropellers(AbstractThruster):
         """Instantaneous (6,) wrench in B about the CoM at time ``t`` (s)."""
         t1, t2 = self.thrusts(vehicle, u)
         p_left, _ = vehicle.controls.wing_params(u)
-        phi = 2.0 * jnp.pi * vehicle.kinematics.frequency(p_left) * t
+        kin = vehicle.kinematics
+        phi = kin.angles(kin.frequency(p_left) * t, p_left)[0]  # the propellers ride on blade 1
         d = jnp.stack([jnp.cos(phi), -jnp.sin(phi), 0.0 * phi])
         force = (t1 - t2) * d
         spin = jnp.stack([0.0 * phi, 0.0 * phi, -self.r_m * (t1 + t2)])
@@ -189,11 +192,15 @@ def _wing_part(name, p, sign, n=64):
     return massprops.Part(name, p["wing_mass"], com, inertia)
 
 
-def component_model(p):
+def component_model(p, wings: str = "plates"):
     """Parts in the spinning frame at phase 0 (blade 1 along +y), rotor plane z = 0.
 
-    Returns ``(mass, com, inertia about the CoM)``.
+    ``wings="plates"``: each wing a plate along its span axis; ``"hub"``: a point
+    mass at the hub (the convention of the free-flight dynamics, which adds the
+    distributed wings itself).  Returns ``(mass, com, inertia about the CoM)``.
     """
+    if wings not in ("plates", "hub"):
+        raise ValueError(f"samara: wings must be 'plates' or 'hub', got {wings!r}")
     rad, h = p["body_radius"], p["body_height"]
     body = massprops.Part(
         "body", p["body_mass"], np.array([0.0, 0.0, -p["body_offset"]]),
@@ -202,8 +209,9 @@ def component_model(p):
     )
     parts = [
         body,
-        _wing_part("wing 1", p, +1.0),
-        _wing_part("wing 2", p, -1.0),
+        *((_wing_part("wing 1", p, +1.0), _wing_part("wing 2", p, -1.0)) if wings == "plates"
+          else (massprops.point_mass(f"wing {k}", p["wing_mass"], [0.0, 0.0, 0.0])
+                for k in (1, 2))),
         massprops.point_mass("motor 1", p["motor_mass"], [0.0, p["r_m"], 0.0]),
         massprops.point_mass("motor 2", p["motor_mass"], [0.0, -p["r_m"], 0.0]),
     ]
