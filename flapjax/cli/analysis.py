@@ -14,7 +14,14 @@ from pathlib import Path
 
 import numpy as np
 
-from flapjax.cli.common import CLIError, add_vehicle_arg, load_vehicle, output_file, progress_bar
+from flapjax.cli.common import (
+    CLIError,
+    add_plot_arg,
+    add_vehicle_arg,
+    load_vehicle,
+    output_file,
+    progress_bar,
+)
 
 
 def _add_trim_args(p):
@@ -36,8 +43,7 @@ def register(sub):
                                          "stability derivatives")
     add_vehicle_arg(p)
     _add_trim_args(p)
-    p.add_argument("--plot", type=Path, default=None, metavar="FILE",
-                   help="write an eigenvalue figure here (the folder must exist)")
+    add_plot_arg(p, "an eigenvalue figure")
     p.set_defaults(func=cmd_linearize)
 
 

@@ -35,6 +35,12 @@ def positive_int(text):
     return n
 
 
+def add_plot_arg(p, what: str = "a figure"):
+    """``--plot FILE``: write ``what`` to FILE (the format from its suffix; the folder must exist)."""
+    p.add_argument("--plot", type=Path, default=None, metavar="FILE",
+                   help=f"write {what} to this file (PNG, PDF, SVG; the folder must exist)")
+
+
 def add_vehicle_arg(p, default="hawkmoth"):
     p.add_argument("vehicle", nargs="?", default=default, help=f"preset name (default {default})")
     p.add_argument("--strips", type=positive_int, default=None,

@@ -13,6 +13,7 @@ import numpy as np
 
 from flapjax.cli.common import (
     CLIError,
+    add_plot_arg,
     add_vehicle_arg,
     load_vehicle,
     output_dir,
@@ -37,8 +38,7 @@ def register(sub):
     p.add_argument("--input", required=True, help="input name (see `flapjax effectiveness`)")
     p.add_argument("--values", type=float, nargs="+", default=None,
                    help="values in display units (degrees for angles); default: published range")
-    p.add_argument("--plot", type=Path, default=None, metavar="FILE",
-                   help="write a figure to this file (PNG, PDF, SVG; the folder must exist)")
+    add_plot_arg(p, "a figure of the sweep")
     p.set_defaults(func=cmd_sweep)
 
     p = sub.add_parser("report", help="effectiveness, sweeps, figures and lift vs weight")

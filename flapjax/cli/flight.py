@@ -12,13 +12,13 @@ from __future__ import annotations
 
 import json
 import math
-from pathlib import Path
 
 import numpy as np
 
 from flapjax.cli import presets
 from flapjax.cli.common import (
     CLIError,
+    add_plot_arg,
     add_vehicle_arg,
     load_vehicle,
     output_file,
@@ -41,8 +41,7 @@ def register(sub):
                         "(default 0.2, at most 2)")
     p.add_argument("--no-wing-inertia", action="store_true",
                    help="flappers: lump the wings at the hinges")
-    p.add_argument("--plot", type=Path, default=None, metavar="FILE",
-                   help="write a figure of the trajectory (PNG, PDF, SVG; the folder must exist)")
+    add_plot_arg(p, "a figure of the trajectory")
     p.set_defaults(func=cmd_simulate)
 
     p = sub.add_parser("floquet", help="Floquet exponents of hover vs averaged eigenvalues")

@@ -12,11 +12,10 @@ imported inside the commands, so that registering them loads no JAX.
 from __future__ import annotations
 
 import json
-from pathlib import Path
 
 import numpy as np
 
-from flapjax.cli.common import output_file, progress_bar
+from flapjax.cli.common import add_plot_arg, output_file, progress_bar
 from flapjax.text import table
 
 NAME = "samara"
@@ -25,8 +24,7 @@ def register(sub):
     p = sub.add_parser("stability", help="samara rotor coefficients, derivatives and stability")
     p.add_argument("vehicle", nargs="?", default="samara", help="preset name (only samara)")
     p.add_argument("--json", action="store_true", help="print a JSON document in SI units")
-    p.add_argument("--plot", type=Path, default=None, metavar="FILE",
-                   help="write the stability maps here (the folder must exist)")
+    add_plot_arg(p, "the stability maps")
     p.set_defaults(func=cmd_stability)
 
 

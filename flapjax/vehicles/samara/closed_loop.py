@@ -2,7 +2,7 @@
 
 :func:`lateral_step` runs the controller of :mod:`flapjax.vehicles.samara.controller`
 on the full spinning model (:mod:`flapjax.vehicles.samara.dynamics`), held
-thrusts over each control period and RK4 between samples;
+thrusts over each control period, classical RK4 steps (diffrax) between samples;
 :func:`floquet_exponents` linearises that sampled loop over one revolution;
 :func:`reduced_lateral_step` and :func:`averaged_closed_loop_eigenvalues` close
 the lateral loop on the averaged model.  :func:`simulate_doc` is the run that
@@ -17,6 +17,7 @@ import jax.numpy as jnp
 import numpy as np
 import scipy.linalg
 
+from flapjax.dynamics.stepping import held_step
 from flapjax.simulate import check_horizon
 from flapjax.vehicles.samara.controller import (
     CONTROL_DT,
@@ -38,18 +39,8 @@ from flapjax.vehicles.samara.preset import vehicle as samara_vehicle
 
 
 def _step(prm, y, thrusts, dt, substeps=2):
-    """Classical RK4 over one control period (``substeps`` steps), thrusts held."""
-    h = dt / substeps
-
-    def rk4(y, _):
-        f = lambda z: vector_field(0.0, z, (prm, thrusts))
-        k1 = f(y)
-        k2 = f(y + 0.5 * h * k1)
-        k3 = f(y + 0.5 * h * k2)
-        k4 = f(y + h * k3)
-        return y + h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4), None
-
-    y1, _ = jax.lax.scan(rk4, y, None, length=substeps)
+    """One control period (``substeps`` classical RK4 steps), thrusts held; quaternion renormalised."""
+    y1 = held_step(vector_field, y, (prm, thrusts), dt, substeps)
     return y1.at[6:10].set(y1[6:10] / jnp.linalg.norm(y1[6:10]))
 
 
@@ -167,12 +158,8 @@ def _reduced_loop(prm, gains, refs):
     def body(carry, p_d):
         x, mem = carry
         f = lateral_force(prm, gains, _design_state(x), prm.hover_spin, mem, p_d)
-        g = lambda z: averaged_plant(prm, z, f)
-        k1 = g(x)
-        k2 = g(x + 0.5 * dt * k1)
-        k3 = g(x + 0.5 * dt * k2)
-        k4 = g(x + dt * k3)
-        return (x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4), mem.push(f)), (x, f)
+        x1 = held_step(lambda t, z, force: averaged_plant(prm, z, force), x, f, dt)
+        return (x1, mem.push(f)), (x, f)
 
     _, out = jax.lax.scan(body, (jnp.zeros(8), ControllerMemory.zeros()), refs)
     return out
@@ -180,7 +167,7 @@ def _reduced_loop(prm, gains, refs):
 
 def reduced_lateral_step(prm: FlightParameters, gains: NDIGains | None = None, *,
                          step=(0.2, 0.0), t_step=1.0, t_final=10.0):
-    """The lateral loop on the averaged model (:func:`averaged_plant`; RK4, force held).
+    """The lateral loop on the averaged model (:func:`averaged_plant`; one RK4 step, force held).
 
     Same result layout as :func:`lateral_step` (``y`` columns 0–1: position,
     3–4: velocity; thrusts are the peaks of the modulated pair) plus ``xi``.

@@ -1,0 +1,47 @@
+"""Fixed-step integration of sampled loops on diffrax: :func:`held_step`, :class:`ClassicalRK4`.
+
+A sampled-data loop holds its inputs over each control period; :func:`held_step`
+advances the state by one period in a few fixed steps, inside ``lax.scan``,
+and is forward-mode differentiable, so ``jax.jacfwd`` of a loop over one
+period gives its monodromy matrix.  (Adaptive free flight is
+:func:`flapjax.simulate.simulate`.)
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import ClassVar
+
+import diffrax
+import numpy as np
+
+
+class ClassicalRK4(diffrax.AbstractERK):
+    """The classical fourth-order Runge–Kutta method, for fixed steps (no error estimate)."""
+
+    tableau: ClassVar[diffrax.ButcherTableau] = diffrax.ButcherTableau(
+        c=np.array([0.5, 0.5, 1.0]),
+        b_sol=np.array([1.0, 2.0, 2.0, 1.0]) / 6.0,
+        b_error=np.zeros(4),
+        a_lower=(np.array([0.5]), np.array([0.0, 0.5]), np.array([0.0, 0.0, 1.0])),
+    )
+    interpolation_cls: ClassVar[Callable] = (
+        diffrax.ThirdOrderHermitePolynomialInterpolation.from_k)
+
+    def order(self, terms):
+        return 4
+
+
+def held_step(field, y0, args, dt, substeps: int = 1, solver=None):
+    """``y(dt)`` from ``y0`` under ``field(t, y, args)`` with ``args`` held: ``substeps`` fixed steps.
+
+    For sampled loops that integrate one control period at a time inside
+    ``lax.scan`` (default solver :class:`ClassicalRK4`); forward-mode
+    differentiable (``jax.jacfwd`` of a loop gives its monodromy matrix).
+    """
+    sol = diffrax.diffeqsolve(
+        diffrax.ODETerm(field), solver or ClassicalRK4(), 0.0, dt, dt / substeps, y0, args=args,
+        stepsize_controller=diffrax.ConstantStepSize(), saveat=diffrax.SaveAt(t1=True),
+        max_steps=int(substeps), adjoint=diffrax.ForwardMode(),
+    )
+    return sol.ys[-1]
