@@ -31,6 +31,7 @@ LAYERS = (
     ("flapjax.figures",),  # the one figure style; presets draw their own figures with it
     ("flapjax.vehicles",),
     ("flapjax.report",),
+    ("flapjax.study",),  # studies rebuild vehicles through the preset registry
     # a preset's command-line section lives with its vehicle but sits on the CLI's layer
     ("flapjax.cli", "flapjax.vehicles.samara.cli", "flapjax.vehicles.robobee.cli"),
     ("flapjax",),  # the package's __init__: the public API on top of everything

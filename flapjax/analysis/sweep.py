@@ -33,17 +33,26 @@ def _effectiveness_fn(vehicle, n_samples, method):
 _MAKERS = {"wrench": _wrench_fn, "effectiveness": _effectiveness_fn}
 
 
-def _map_rows(vehicle, us, quantity, n_samples, method, chunk, devices):
-    """``quantity`` of every row of ``us`` in chunks; over ``devices`` when there are several."""
-    fn = _MAKERS[quantity](vehicle, n_samples, method)
+def map_sharded(fn, xs, chunk: int, devices=(), axis: str = "batch"):
+    """``fn`` of every row of the pytree ``xs`` (leading axis), ``chunk`` rows per vectorised step.
+
+    With several ``devices`` the rows are split over a one-axis
+    :class:`jax.sharding.Mesh` named ``axis`` by ``jax.shard_map`` (the row count
+    must be a multiple of the device count) and each device maps its share.
+    """
     if len(devices) < 2:
-        return jax.lax.map(fn, us, batch_size=chunk)
-    mesh = jax.make_mesh((len(devices),), ("batch",), devices=devices,
+        return jax.lax.map(fn, xs, batch_size=chunk)
+    mesh = jax.make_mesh((len(devices),), (axis,), devices=devices,
                          axis_types=(jax.sharding.AxisType.Auto,))
     return jax.shard_map(
         lambda x: jax.lax.map(fn, x, batch_size=chunk),
-        mesh=mesh, in_specs=PartitionSpec("batch"), out_specs=PartitionSpec("batch"),
-    )(us)
+        mesh=mesh, in_specs=PartitionSpec(axis), out_specs=PartitionSpec(axis),
+    )(xs)
+
+
+def _map_rows(vehicle, us, quantity, n_samples, method, chunk, devices):
+    """``quantity`` of every row of ``us`` in chunks; over ``devices`` when there are several."""
+    return map_sharded(_MAKERS[quantity](vehicle, n_samples, method), us, chunk, devices)
 
 
 def check_grid(vehicle, us, name: str = "us") -> np.ndarray:
