@@ -20,7 +20,8 @@ from flapjax import config
 from flapjax.cli.common import Parser
 
 # flapjax.cli.presets adds the commands of the presets' own sections (Preset.cli)
-COMMAND_MODULES = ("flapjax.cli.core", "flapjax.cli.analysis", "flapjax.cli.presets", "flapjax.cli.flight")
+COMMAND_MODULES = ("flapjax.cli.core", "flapjax.cli.analysis", "flapjax.cli.presets", "flapjax.cli.flight",
+                   "flapjax.cli.study")
 
 
 def _enable_compilation_cache() -> None:

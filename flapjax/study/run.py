@@ -203,7 +203,7 @@ def _to_store(plan, out: Path, resume: bool, progress):
         if not resume:
             raise ValueError(f"{out} exists; pass resume=True (--resume) to continue it, or "
                              "remove it to start again")
-        doc = store.check_existing(out, plan.fingerprint(), plan.requested_chunk)
+        doc = store.check_existing(out, plan.doc(), plan.requested_chunk)
         plan.chunk = int(doc["chunk"])
     elif jax.process_index() == 0:
         if not out.parent.is_dir():

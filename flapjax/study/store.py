@@ -56,18 +56,21 @@ def meta(path) -> dict | None:
     return dict(doc) if doc is not None else None
 
 
-def check_existing(path, fingerprint: dict, chunk: int | None) -> dict:
-    """Read-only: the stored metadata if the store at ``path`` was written for this study."""
+def check_existing(path, new: dict, chunk: int | None) -> dict:
+    """Read-only: the stored metadata if the store at ``path`` was written for the study ``new``.
+
+    ``new``: the metadata this call would write; the first of design, vehicle
+    and analysis whose fingerprint differs is named, with both descriptions.
+    """
     doc = meta(path)
     if doc is None or doc.get("format") != FORMAT:
         raise ValueError(f"{path} exists but is not a flapjax study store; choose another --out")
-    stored = doc["fingerprint"]
     for part in ("design", "vehicle", "analysis"):
-        if stored.get(part) != fingerprint[part]:
-            what = doc["description"].get(part)
+        if doc["fingerprint"].get(part) != new["fingerprint"][part]:
             raise ValueError(
-                f"cannot resume {path}: it was written for another {part} "
-                f"(stored: {_short(what)}; fingerprint {stored.get(part)} ≠ {fingerprint[part]})")
+                f"cannot resume {path}: it was written for another {part} (stored: "
+                f"{_short(doc['description'].get(part))}; this call: "
+                f"{_short(new['description'][part])})")
     if chunk is not None and int(chunk) != int(doc["chunk"]):
         raise ValueError(f"cannot resume {path}: it was written in chunks of {doc['chunk']} "
                          f"points, not {chunk}; leave chunk unset to continue")

@@ -1,0 +1,189 @@
+"""Studies: designs, parameter batches through the preset, the zarr store, resume, processes, CLI."""
+
+import hashlib
+import os
+import signal
+import socket
+import subprocess
+import sys
+import textwrap
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import flapjax
+from flapjax.cli import main
+from flapjax.study.design import parse_axis
+
+ROOT = Path(__file__).resolve().parents[1]
+N = 16  # quadrature samples: small, the study machinery is under test
+ENV = {**os.environ, "PYTHONPATH": f"{ROOT}{os.pathsep}{os.environ.get('PYTHONPATH', '')}",
+       "FLAPJAX_CACHE_DIR": os.environ.get("FLAPJAX_CACHE_DIR", "/tmp/flapjax-test-cache")}
+KILLED = textwrap.dedent("""
+    import sys, time
+    import numpy as np
+    import flapjax
+    v = flapjax.vehicle("hawkmoth")
+    d = flapjax.grid(phi_amp=np.linspace(0.8, 1.1, 12), alpha0=np.linspace(-0.2, 0.2, 5))
+    flapjax.study(v, d, "wrench", out=sys.argv[1], chunk=4, n_samples=16,
+                  progress=lambda done, total: time.sleep(0.25))
+""")
+
+
+def _design():
+    return flapjax.grid(phi_amp=np.linspace(0.8, 1.1, 12), alpha0=np.linspace(-0.2, 0.2, 5))
+
+
+def _digest(path: Path) -> str:
+    h = hashlib.sha256()
+    for f in sorted(p for p in path.rglob("*") if p.is_file()):
+        h.update(str(f.relative_to(path)).encode())
+        h.update(f.read_bytes())
+    return h.hexdigest()
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@pytest.fixture(scope="module")
+def reference(hawkmoth):
+    """The uninterrupted study of the killed one, in memory."""
+    return flapjax.study(hawkmoth, _design(), "wrench", chunk=4, n_samples=N, progress=False)
+
+
+def _committed(path: Path) -> int:
+    folder = path / "_study" / "committed" / "c"
+    return len(list(folder.iterdir())) if folder.is_dir() else 0
+
+
+def test_killed_study_resumes_to_the_uninterrupted_result(tmp_path, hawkmoth, reference):
+    out = tmp_path / "killed.zarr"
+    proc = subprocess.Popen([sys.executable, "-c", KILLED, str(out)], env=ENV,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    deadline = time.monotonic() + 60
+    while _committed(out) < 2 and proc.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    done = _committed(out)
+    n_chunks = 15
+    assert 2 <= done < n_chunks, proc.stderr.read().decode()[-2000:]
+    partial = flapjax.open_study(out)
+    assert partial.attrs["points_done"] == 4 * done
+    calls = []
+    ds = flapjax.study(hawkmoth, _design(), "wrench", out=out, resume=True, n_samples=N,
+                       progress=lambda d, t: calls.append(d))
+    assert len(calls) == n_chunks - done  # each missing chunk once, no committed one again
+    for name in ("Fx", "Fy", "Fz", "Mx", "My", "Mz"):
+        np.testing.assert_array_equal(ds[name].values, reference[name].values)
+    assert ds.attrs["points_done"] == 60
+    before = _digest(out)
+    again = []
+    flapjax.study(hawkmoth, _design(), "wrench", out=out, resume=True, n_samples=N,
+                  progress=lambda d, t: again.append(d))
+    assert again == [] and _digest(out) == before
+
+
+def test_two_processes_equal_one(tmp_path, hawkmoth):
+    out = tmp_path / "two.zarr"
+    port = _free_port()
+    argv = ["-m", "flapjax.cli", "study", "hawkmoth", "--grid", "phi_amp=0.8:1.1:7",
+            "mass=0.0013:0.0016:3", "--samples", str(N), "--chunk", "3", "--out", str(out),
+            "--num-processes", "2", "--coordinator", f"127.0.0.1:{port}", "--json"]
+    procs = [subprocess.Popen([sys.executable, *argv, "--process-id", str(i)], env=ENV,
+                              stdout=subprocess.PIPE, stderr=subprocess.PIPE) for i in (0, 1)]
+    outs = [p.communicate(timeout=120) for p in procs]
+    assert [p.returncode for p in procs] == [0, 0], outs[0][1].decode()[-1500:]
+    two = flapjax.open_study(out)
+    one = flapjax.study(hawkmoth, flapjax.grid(phi_amp=np.linspace(0.8, 1.1, 7),
+                                               mass=np.linspace(0.0013, 0.0016, 3)),
+                        "wrench", chunk=3, n_samples=N, progress=False)
+    assert two.sizes == one.sizes and two.attrs["points_done"] == 21
+    for name in ("Fx", "Fz", "My"):
+        np.testing.assert_array_equal(two[name].values, one[name].values)
+    # a physical parameter really changes the vehicle: the study equals the rebuilt preset
+    v = flapjax.vehicle("hawkmoth", mass=0.0016)
+    u = np.asarray(v.controls.nominal).copy()
+    u[0] = 0.8
+    np.testing.assert_allclose(one["My"].values[0, 2], flapjax.averaged_wrench(v, u, N)[4],
+                               rtol=1e-13)
+    assert not np.allclose(one["My"].values[0, 0], one["My"].values[0, 2])
+    # plain xarray, no flapjax: named dimensions and units
+    code = textwrap.dedent(f"""
+        import sys, xarray as xr
+        ds = xr.open_zarr({str(out)!r})
+        assert "flapjax" not in sys.modules
+        print(sorted(ds.sizes.items()), ds["phi_amp"].attrs["units"], ds["mass"].attrs["units"],
+              ds["Fz"].attrs["units"], ds["My"].attrs["units"])
+    """)
+    shown = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                           env={k: v for k, v in ENV.items() if k != "PYTHONPATH"}, check=True)
+    assert shown.stdout.split() == ["[('design',", "21)]", "rad", "kg", "N", "N*m"]
+
+
+def test_a_point_that_cannot_trim_is_flagged_not_dropped(hawkmoth):
+    ds = flapjax.study(hawkmoth, flapjax.grid(mass=[1.4e-3, 40e-3]), "trim", n_samples=N,
+                       progress=False)
+    assert ds.sizes["mass"] == 2
+    assert ds["converged"].values.tolist() == [True, False]
+    names = dict(zip(ds["status"].attrs["flag_values"],
+                     ds["status"].attrs["flag_meanings"].split(), strict=True))
+    assert names[int(ds["status"].values[0])] == "successful"
+    assert names[int(ds["status"].values[1])] == "outside_limits"
+    ok = flapjax.hover_trim(flapjax.vehicle("hawkmoth", mass=1.4e-3), n_samples=N)
+    np.testing.assert_allclose([ds[n].values[0] for n in ok.free], np.asarray(ok.x), rtol=1e-10)
+    assert ds["phi_amp"].attrs["units"] == "rad" and ds["residual"].dims == ("mass", "output")
+
+
+def test_effectiveness_study_and_random_design(hawkmoth):
+    d = flapjax.random_design(hawkmoth, 8, names=("alpha_amp", "d_phi0"), key=3)
+    strata = np.floor((d.points - [np.deg2rad(20), np.deg2rad(-25)])
+                      / [np.deg2rad(50) / 8, np.deg2rad(50) / 8])
+    for col in strata.T:  # Latin hypercube: one point in each of the 8 strata of each range
+        assert sorted(col.astype(int)) == list(range(8))
+    ds = flapjax.study(hawkmoth, d, "effectiveness", n_samples=N, progress=False)
+    assert ds["B"].dims == ("design", "output", "input")
+    u = np.asarray(hawkmoth.controls.nominal).copy()
+    u[[hawkmoth.controls.index("alpha_amp"), hawkmoth.controls.index("d_phi0")]] = d.points[5]
+    np.testing.assert_allclose(ds["B"].values[5],
+                               flapjax.control_effectiveness(hawkmoth, u, N).matrix,
+                               rtol=1e-12, atol=1e-18)
+
+
+def test_bad_input_is_one_line_and_leaves_the_file_alone(tmp_path, hawkmoth, capsys):
+    out = tmp_path / "s.zarr"
+    assert main(["study", "--grid", "phi_amp=0.8:1.0:3", "--samples", str(N),
+                 "--out", str(out)]) == 0
+    capsys.readouterr()
+    before = _digest(out)
+    cases = {
+        ("--grid", "wing_span=0.04:0.05:2", "--out", str(tmp_path / "x.zarr")): "wing_span",
+        ("--grid", "phi_amp=0.8:1.0:0", "--out", str(tmp_path / "x.zarr")): "COUNT must be",
+        ("--grid", "phi_amp=0.8:1.0:4", "--out", str(out), "--resume"):
+            "written for another design (stored: grid phi_amp[3]; this call: grid phi_amp[4])",
+        ("--grid", "phi_amp=0.8:1.0:3", "--analysis", "effectiveness", "--out", str(out),
+         "--resume"): "written for another analysis",
+        ("--grid", "phi_amp=0.8:1.0:3", "--out", str(out)): "exists; add --resume",
+    }
+    for args, text in cases.items():
+        assert main(["study", *args, "--samples", str(N)]) == 2
+        err = capsys.readouterr().err.strip()
+        assert len(err.splitlines()) == 1 and text in err, err
+    assert _digest(out) == before and not (tmp_path / "x.zarr").exists()
+    with pytest.raises(ValueError, match="another vehicle"):
+        flapjax.study(flapjax.vehicle("hawkmoth", mass=1.5e-3), flapjax.grid(
+            phi_amp=np.linspace(0.8, 1.0, 3)), out=out, resume=True, n_samples=N)
+    with pytest.raises(ValueError, match="grid axis alpha0 is empty"):
+        flapjax.grid(alpha0=[])
+    with pytest.raises(ValueError, match="COUNT must be a positive integer, got -2"):
+        parse_axis("alpha0=0:1:-2")
+    with pytest.raises(ValueError, match="needs ranges=.*'mass'"):
+        flapjax.random_design(hawkmoth, 4, names=("mass",))
+    assert _digest(out) == before
+    assert main(["study", "--info", str(out), "--json"]) == 0
+    assert '"points_done": 3' in capsys.readouterr().out
