@@ -43,7 +43,9 @@ def from_results(doc: dict, coords: dict, outputs, results: dict):
 def from_store(path, doc: dict, committed: np.ndarray):
     import xarray as xr
 
-    flat = xr.open_zarr(str(path), consolidated=True).load()
+    flat = xr.open_zarr(str(path), consolidated=True)  # lazy: read when used
+    if doc["kind"] == "grid":
+        flat = flat.load()
     done = sum(min(doc["chunk"], doc["size"] - k * doc["chunk"]) for k in np.flatnonzero(committed))
     flat.attrs = _attrs(doc, done)
     return shaped(flat, doc)

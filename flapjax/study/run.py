@@ -17,13 +17,14 @@ is written, so a refused call refuses on all of them and leaves any existing
 store untouched.
 
 Chunk size: :data:`CPU_CHUNK` points on CPU, measured by
-``benchmarks/study.py`` (at 1024 points the store's writes and the commit
-cost under 1 % of the compute); on an accelerator ``ACCEL_CHUNK_BATCHES``
-vectorised steps per device, so each call keeps the device busy for many
-steps.  The vectorised step ``batch`` is
-:func:`flapjax.analysis.dispatch.default_chunk` unless given (1 on CPU,
-measured fastest there; on an accelerator measure it with
-:func:`measure_batch`).
+``benchmarks/study.py`` (chunks of 256 and 1024 points lost up to half the
+in-memory rate to the store's writes and commits; from 4096 the store keeps
+pace, chunk k+1 computing while chunk k is written, and a killed study loses
+under a second of work); on an accelerator ``ACCEL_CHUNK_BATCHES`` vectorised
+steps per device, so each call keeps the device busy for many steps.  The
+vectorised step ``batch`` is :func:`flapjax.analysis.dispatch.default_chunk`
+unless given (1 on CPU, measured fastest there; on an accelerator measure it
+with :func:`measure_batch` and pass the best).
 """
 
 from __future__ import annotations
@@ -43,7 +44,7 @@ from flapjax.study import dataset, params, store
 from flapjax.study.compute import array_positions, evaluate, make_analysis
 from flapjax.study.design import Design
 
-CPU_CHUNK = 1024
+CPU_CHUNK = 4096
 ACCEL_CHUNK_BATCHES = 64
 
 
@@ -110,7 +111,15 @@ class Plan:
                 for n in self.design.names}
 
     def compute(self, k: int) -> dict:
-        """Results of chunk ``k`` (NumPy), the rows padded to a whole chunk for one compile."""
+        """Results of chunk ``k`` (NumPy)."""
+        return fetch(self.launch(k))
+
+    def launch(self, k: int):
+        """Start chunk ``k`` (JAX dispatches asynchronously); :func:`fetch` waits for it.
+
+        The rows are padded to a whole chunk (a multiple of the device count),
+        so every chunk runs the one compiled program.
+        """
         a = k * self.chunk
         pts = self.design.points[a:a + self.chunk]
         m = pts.shape[0]
@@ -124,7 +133,24 @@ class Plan:
         out = dispatch.call(evaluate, self.vehicle, leaves, us,
                             static=(self.analysis, self.positions, per_device,
                                     self.devices if n_dev > 1 else ()))
-        return {name: np.asarray(x)[:m] for name, x in out.items()}
+        return m, out
+
+
+def fetch(launched) -> dict:
+    m, out = launched
+    return {name: np.asarray(x)[:m] for name, x in out.items()}
+
+
+def pipelined(plan, chunks, consume) -> None:
+    """``consume(k, results)`` for each chunk, chunk k+1 computing while chunk k is consumed."""
+    pending = None
+    for k in chunks:
+        started = (k, plan.launch(k))
+        if pending is not None:
+            consume(pending[0], fetch(pending[1]))
+        pending = started
+    if pending is not None:
+        consume(pending[0], fetch(pending[1]))
 
 
 def default_chunk(n_devices: int, batch: int) -> int:
@@ -187,10 +213,13 @@ def _in_memory(plan, progress):
     n = _chunks(plan)
     report, close = _progress_fn(progress, plan.design.size, 0)
     parts = []
+
+    def keep(k, results):
+        parts.append(results)
+        report(min((k + 1) * plan.chunk, plan.design.size), plan.design.size)
+
     try:
-        for k in range(n):
-            parts.append(plan.compute(k))
-            report(min((k + 1) * plan.chunk, plan.design.size), plan.design.size)
+        pipelined(plan, range(n), keep)
     finally:
         close()
     results = {name: np.concatenate([p[name] for p in parts]) for name in parts[0]}
@@ -219,16 +248,17 @@ def _to_store(plan, out: Path, resume: bool, progress):
     total = plan.design.size
     count = sum(min(plan.chunk, total - k * plan.chunk) for k in range(done.size) if done[k])
     report, close = _progress_fn(progress, total, count)
-    t0 = time.perf_counter()
+
+    def commit(k, results):
+        nonlocal count
+        writer.commit(k, k * plan.chunk, results)
+        count += min(plan.chunk, total - k * plan.chunk)
+        report(count, total)
+
     try:
-        for k in mine:
-            writer.commit(k, k * plan.chunk, plan.compute(k))
-            count += min(plan.chunk, total - k * plan.chunk)
-            report(count, total)
+        pipelined(plan, mine, commit)
     finally:
         close()
-    plan.elapsed = time.perf_counter() - t0
-    plan.computed = len(mine)
     _sync("done")
     return open_study(out)
 
