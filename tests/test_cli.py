@@ -117,7 +117,7 @@ print(json.dumps({{"jax": "jax" in sys.modules, "matplotlib": "matplotlib" in sy
 """
 
 
-@pytest.mark.parametrize("argv", [["--help"], ["vehicles"], ["vehicles", "--json"]])
+@pytest.mark.parametrize("argv", [["--help"], ["vehicles"], ["vehicles", "--json"], ["study", "--help"]])
 def test_help_and_vehicles_do_not_import_jax(argv):
     import os
     import subprocess

@@ -187,3 +187,10 @@ def test_bad_input_is_one_line_and_leaves_the_file_alone(tmp_path, hawkmoth, cap
     assert _digest(out) == before
     assert main(["study", "--info", str(out), "--json"]) == 0
     assert '"points_done": 3' in capsys.readouterr().out
+
+
+def test_study_stays_a_function_when_its_package_loads():
+    import flapjax.study.run  # noqa: F401  (the submodule loads after the public name)
+
+    assert callable(flapjax.study) and flapjax.study.__name__ == "study"
+    assert callable(flapjax.grid) and callable(flapjax.open_study)

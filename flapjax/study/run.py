@@ -287,7 +287,7 @@ def measure_batch(vehicle, analysis="wrench", candidates=(1, 8, 32, 128, 512), *
 
     m = int(points or 4 * max(candidates))
     c = vehicle.controls
-    j = 0
+    j = next(i for i, n in enumerate(c.names) if n not in (vehicle.info.trim_inputs or ()))
     lo, hi = np.asarray(c.ranges)[j]
     design = grid(**{c.names[j]: np.linspace(lo, hi, m)})
     rates = {}
