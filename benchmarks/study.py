@@ -41,9 +41,11 @@ def _child(points: int, chunk, param: bool) -> dict:
     ranges = {"mass": (1.3e-3, 1.6e-3)} if param else None
     rss0 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
     warm = flapjax.random_design(v, min(points, chunk or 1024), names=names, key=1, ranges=ranges)
-    t0 = time.perf_counter()
-    flapjax.study(v, warm, n_samples=SAMPLES, chunk=chunk, progress=False)
-    compile_s = time.perf_counter() - t0
+    with tempfile.TemporaryDirectory() as tmp:  # compiles, and loads zarr and xarray
+        t0 = time.perf_counter()
+        flapjax.study(v, warm, n_samples=SAMPLES, chunk=chunk, progress=False,
+                      out=os.path.join(tmp, "warm.zarr"))
+        compile_s = time.perf_counter() - t0
     design = flapjax.random_design(v, points, names=names, key=0, ranges=ranges)
     with tempfile.TemporaryDirectory() as tmp:
         out = os.path.join(tmp, "s.zarr")

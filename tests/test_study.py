@@ -27,6 +27,8 @@ KILLED = textwrap.dedent("""
     import flapjax
     v = flapjax.vehicle("hawkmoth")
     d = flapjax.grid(phi_amp=np.linspace(0.8, 1.1, 12), alpha0=np.linspace(-0.2, 0.2, 5))
+    import jax
+    assert len(jax.local_devices()) == 2
     flapjax.study(v, d, "wrench", out=sys.argv[1], chunk=4, n_samples=16,
                   progress=lambda done, total: time.sleep(0.25))
 """)
@@ -63,7 +65,9 @@ def _committed(path: Path) -> int:
 
 def test_killed_study_resumes_to_the_uninterrupted_result(tmp_path, hawkmoth, reference):
     out = tmp_path / "killed.zarr"
-    proc = subprocess.Popen([sys.executable, "-c", KILLED, str(out)], env=ENV,
+    # the killed run shards its chunks over two CPU devices; the resumed one runs on one
+    env = {**ENV, "XLA_FLAGS": "--xla_force_host_platform_device_count=2"}
+    proc = subprocess.Popen([sys.executable, "-c", KILLED, str(out)], env=env,
                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     deadline = time.monotonic() + 60
     while _committed(out) < 2 and proc.poll() is None and time.monotonic() < deadline:

@@ -59,7 +59,7 @@ class Plan:
         self.variables = params.resolve(vehicle, design.names)
         for start in range(0, design.size, 65536):  # controls checked in NumPy, block by block
             vehicle.check_controls(self.variables.controls(design.points[start:start + 65536]),
-                                   "of the design")
+                                   "of the design" + (f" (from point {start})" if start else ""))
         control_names = [design.names[k] for k in self.variables.control_cols]
         self.analysis = make_analysis(vehicle, analysis, control_names, n_samples=n_samples,
                                       method=method, free=free)
@@ -227,16 +227,16 @@ def _in_memory(plan, progress):
 
 
 def _to_store(plan, out: Path, resume: bool, progress):
-    _sync("start")
+    _sync("start")  # every process checks the same state, so all refuse alike (none hangs)
     if out.exists():
         if not resume:
             raise ValueError(f"{out} exists; pass resume=True (--resume) to continue it, or "
                              "remove it to start again")
         doc = store.check_existing(out, plan.doc(), plan.requested_chunk)
         plan.chunk = int(doc["chunk"])
+    elif not out.parent.is_dir():
+        raise ValueError(f"{out}: folder {out.parent} does not exist (create it first)")
     elif jax.process_index() == 0:
-        if not out.parent.is_dir():
-            raise ValueError(f"{out}: folder {out.parent} does not exist (create it first)")
         store.create(out, plan.doc(), plan.coords(), plan.analysis.outputs, plan.design.size,
                      plan.chunk)
     _sync("created")
