@@ -79,6 +79,7 @@ def test_killed_study_resumes_to_the_uninterrupted_result(tmp_path, hawkmoth, re
     assert 2 <= done < n_chunks, proc.stderr.read().decode()[-2000:]
     partial = flapjax.open_study(out)
     assert partial.attrs["points_done"] == 4 * done
+    assert int(np.isnan(partial["Fz"].values).sum()) == 60 - 4 * done  # not done reads NaN
     calls = []
     ds = flapjax.study(hawkmoth, _design(), "wrench", out=out, resume=True, n_samples=N,
                        progress=lambda d, t: calls.append(d))

@@ -44,10 +44,13 @@ def from_store(path, doc: dict, committed: np.ndarray):
     import xarray as xr
 
     flat = xr.open_zarr(str(path), consolidated=True)  # lazy: read when used
-    if doc["kind"] == "grid":
+    rows = np.repeat(committed, doc["chunk"])[: doc["size"]]
+    if doc["kind"] == "grid" or not rows.all():
         flat = flat.load()
-    done = sum(min(doc["chunk"], doc["size"] - k * doc["chunk"]) for k in np.flatnonzero(committed))
-    flat.attrs = _attrs(doc, done)
+    if not rows.all():  # a chunk written but not committed (killed mid-commit) reads as not done
+        for v in flat.data_vars.values():  # the stores' fills: NaN, -1 (integers), False
+            v.values[~rows] = {"f": np.nan, "b": False}.get(v.dtype.kind, -1)
+    flat.attrs = _attrs(doc, int(rows.sum()))
     return shaped(flat, doc)
 
 
