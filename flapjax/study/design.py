@@ -10,8 +10,8 @@ override of ``flapjax.vehicle(name, **overrides)``: ``mass``, ``wing_length``,
   last axis fastest); the result of a study keeps one dimension per axis.
 * :func:`random_design` — ``n`` points by Latin hypercube (``"lhs"``: each
   variable's range cut into ``n`` equal strata, one point per stratum, strata
-  paired at random) or independent uniform draws (``"uniform"``), from a JAX
-  PRNG key, so a design is reproducible from its seed.  Ranges: a control's
+  paired at random) or independent uniform draws (``"uniform"``), seeded by an
+  integer or a JAX PRNG key, so a design is reproducible from its seed.  Ranges: a control's
   published range (``ControlSpace.ranges``) unless ``ranges`` names it;
   physical parameters need an explicit ``ranges={name: (lo, hi)}``.
 
@@ -115,19 +115,36 @@ def parse_axis(text: str) -> tuple[str, np.ndarray]:
     return name, np.linspace(start, stop, count)
 
 
-def _unit_samples(key, n: int, d: int, method: str) -> np.ndarray:
-    """``(n, d)`` points in the unit cube: Latin hypercube or independent uniform."""
-    import jax
+def _rng(key) -> np.random.Generator:
+    """A NumPy generator seeded by an integer or by a JAX PRNG key's data (no JAX arrays of size n)."""
+    if isinstance(key, (int, np.integer)) and not isinstance(key, bool):
+        if key < 0:
+            raise ValueError(f"seed must be a non-negative integer, got {key}")
+        return np.random.default_rng(int(key))
+    try:
+        import jax
 
-    if isinstance(key, int):
-        key = jax.random.key(key)
-    k_u, k_p = jax.random.split(key)
-    u = np.asarray(jax.random.uniform(k_u, (n, d), dtype=float))
-    if method == "uniform":
-        return u
-    perms = np.stack([np.asarray(jax.random.permutation(k, n))
-                      for k in jax.random.split(k_p, d)], axis=1)
-    return (perms + u) / n
+        data = np.asarray(jax.random.key_data(key) if jax.dtypes.issubdtype(
+            key.dtype, jax.dtypes.prng_key) else key, dtype=np.uint32)
+    except (AttributeError, TypeError, ValueError):
+        raise ValueError(f"key must be a JAX PRNG key or a non-negative integer, got {key!r}") \
+            from None
+    return np.random.default_rng(data.ravel().tolist())
+
+
+def _unit_samples(key, n: int, d: int, method: str) -> np.ndarray:
+    """``(n, d)`` points in the unit cube: Latin hypercube or independent uniform.
+
+    Drawn by NumPy (seeded from ``key``), column by column: a 10⁶-point design
+    holds its ``(n, d)`` table and one permutation, nothing more.
+    """
+    rng = _rng(key)
+    u = rng.random((n, d))
+    if method == "lhs":
+        for j in range(d):
+            u[:, j] += rng.permutation(n)
+            u[:, j] /= n
+    return u
 
 
 def check_range(name: str, lo_hi) -> tuple[float, float]:
@@ -144,7 +161,8 @@ def check_range(name: str, lo_hi) -> tuple[float, float]:
 def random_design(vehicle, n: int, *, names, key=0, method: str = "lhs", ranges=None) -> Design:
     """``n`` random points over ``names`` (controls and/or preset parameters), SI.
 
-    ``key``: a JAX PRNG key or an integer seed; ``method``: ``"lhs"`` or
+    ``key``: a JAX PRNG key or a non-negative integer seed (the draws are NumPy's,
+    seeded from it); ``method``: ``"lhs"`` or
     ``"uniform"``; ``ranges``: ``{name: (lo, hi)}``, required for physical
     parameters, optional for controls (default: the published range
     ``vehicle.controls.ranges``).  A control's range must lie inside its hard
@@ -164,8 +182,9 @@ def random_design(vehicle, n: int, *, names, key=0, method: str = "lhs", ranges=
     if extra:
         raise ValueError(f"ranges given for {sorted(extra)}, which are not among names {names}")
     bounds = np.array([_bounds(vehicle, name, ranges.get(name)) for name in names])
-    unit = _unit_samples(key, int(n), len(names), method)
-    points = bounds[:, 0] + unit * (bounds[:, 1] - bounds[:, 0])
+    points = _unit_samples(key, int(n), len(names), method)
+    points *= bounds[:, 1] - bounds[:, 0]  # in place: no (n, d) temporaries
+    points += bounds[:, 0]
     return Design(names=names, points=points, kind=method)
 
 
