@@ -63,7 +63,7 @@ def _child(points: int, chunk, param: bool) -> dict:
         rate = points / (time.perf_counter() - t0)
     return {"points": points, "points_per_s": points / elapsed, "in_memory_points_per_s": rate,
             "compile_s": compile_s, "rss_start_mb": rss0 / 1024, "peak_rss_mb": peak / 1024,
-            "chunk": chunk}
+            "chunk": chunk, "numpy_points_per_s": numpy_rate(100, quiet=True)}
 
 
 def run_child(points, devices, chunk=None, param=False) -> dict:
@@ -78,7 +78,9 @@ def run_child(points, devices, chunk=None, param=False) -> dict:
     return {"devices": devices, **json.loads(res.stdout.strip().splitlines()[-1])}
 
 
-def numpy_rate(n=200) -> float:
+def numpy_rate(n=200, quiet=False) -> float:
+    """Points/s of the NumPy baseline (measured in every child too: the ratio pairs timings
+    taken under the same machine load)."""
     sys.path.insert(0, HERE)
     from numpy_baseline import NumpyHawkmoth
     from timing import best_of
@@ -95,7 +97,8 @@ def numpy_rate(n=200) -> float:
     agree = max(np.abs(base.averaged_wrench(u) - w).max() / np.abs(w).max()
                 for u, w in zip(us[:4], w_fj, strict=True))
     t = best_of(lambda: [base.averaged_wrench(u) for u in us], repeat=2)
-    print(f"NumPy baseline agrees with flapjax to {agree:.1e} (relative)")
+    if not quiet:
+        print(f"NumPy baseline agrees with flapjax to {agree:.1e} (relative)")
     return n / t
 
 
@@ -116,18 +119,19 @@ def main():
     print(f"jax {jax.__version__}, {os.cpu_count()} host cores, float64; hawkmoth wrench, "
           f"Gauss rule {SAMPLES} samples/beat, LHS over {', '.join(NAMES)}")
     np_rate = numpy_rate()
-    print(f"NumPy baseline: {np_rate:.0f} points/s (one point at a time, vectorised over "
-          "samples x strips)\n")
+    print(f"NumPy baseline: {np_rate:.0f} points/s here (one point at a time, vectorised over "
+          "samples x strips), and in every child after its study\n")
     sizes = [n for n in (1_000, 10_000, 100_000, 1_000_000) if n <= args.max_points]
-    print(f"{'points':>9} {'devices':>7} {'points/s':>9} {'no store':>9} {'vs NumPy':>8} "
-          f"{'compile s':>9} {'peak RSS MB':>11}")
+    print(f"{'points':>9} {'devices':>7} {'points/s':>9} {'no store':>9} {'NumPy':>7} "
+          f"{'vs NumPy':>8} {'compile s':>9} {'peak RSS MB':>11}")
     rows = []
     for d in args.devices:
         for n in sizes:
             r = run_child(n, d)
             rows.append(r)
             print(f"{n:>9} {d:>7} {r['points_per_s']:>9.0f} {r['in_memory_points_per_s']:>9.0f} "
-                  f"{r['points_per_s'] / np_rate:>7.1f}x {r['compile_s']:>9.1f} "
+                  f"{r['numpy_points_per_s']:>7.0f} "
+                  f"{r['points_per_s'] / r['numpy_points_per_s']:>7.1f}x {r['compile_s']:>9.1f} "
                   f"{r['peak_rss_mb']:>11.0f}", flush=True)
     for d in args.devices:
         mine = [r for r in rows if r["devices"] == d]
@@ -141,7 +145,8 @@ def main():
     for c in (64, 256, 1024, 4096):
         r = run_child(20_000, 1, chunk=c)
         print(f"  chunk {c:>5}: {r['points_per_s']:>7.0f} points/s with the store, "
-              f"{r['in_memory_points_per_s']:>7.0f} without", flush=True)
+              f"{r['in_memory_points_per_s']:>7.0f} without, NumPy {r['numpy_points_per_s']:.0f}",
+              flush=True)
     r = run_child(2_000, 1, param=True)
     print(f"\nphysical parameter (mass) in the design, 2000 points: {r['points_per_s']:.0f} "
           f"points/s (one preset build per point) vs controls only above")
