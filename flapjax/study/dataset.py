@@ -31,9 +31,7 @@ def from_results(doc: dict, coords: dict, outputs, results: dict):
                      {"units": o.unit, **dict(o.attrs)}) for o in outputs}
     flat = xr.Dataset(
         data,
-        coords={"design": ("design", np.arange(doc["size"]), {"long_name": "design point",
-                                                               "units": "1"}),
-                **{n: ("design", v, a) for n, (v, a) in coords.items()},
+        coords={**{n: ("design", v, a) for n, (v, a) in coords.items()},
                 **{d: (d, v) for d, v in labels.items()}},
         attrs=_attrs(doc, doc["size"]),
     )

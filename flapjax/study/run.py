@@ -29,6 +29,7 @@ with :func:`measure_batch` and pass the best).
 
 from __future__ import annotations
 
+import hashlib
 import json
 import math
 import sys
@@ -81,8 +82,6 @@ class Plan:
 
     def fingerprint(self) -> dict:
         doc = json.dumps(self.analysis.describe(), sort_keys=True).encode()
-        import hashlib
-
         return {"design": self.design.fingerprint(),
                 "vehicle": params.vehicle_fingerprint(self.vehicle),
                 "analysis": hashlib.sha256(doc).hexdigest()[:16]}

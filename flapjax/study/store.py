@@ -3,7 +3,6 @@
 Layout (every array with ``dimension_names``, so ``xarray.open_zarr`` shows
 named dimensions without flapjax)::
 
-    design                (design,)            point index
     <name> …              (design,)            each design variable, SI, ``units`` in attrs
     output, input         (output,), (input,)  names of the wrench components / inputs
     <output> …            (design, …)          results, ``units`` in attrs, NaN (or the
@@ -11,7 +10,8 @@ named dimensions without flapjax)::
     _study/committed      (n_chunks,)          1 where a chunk is committed
 
 Points are stored flat along ``design`` in the design's order (a grid in C
-order); :func:`flapjax.study.run.open_study` gives a grid back one dimension
+order; the dimension has no index array, which would cost memory growing with
+the design when read); :func:`flapjax.study.run.open_study` gives a grid back one dimension
 per axis.  The root attribute ``flapjax_study`` holds the fingerprint
 (design, vehicle, analysis), the chunk size and a description.
 
@@ -96,10 +96,6 @@ def create(path, doc: dict, coords: dict, outputs, n_points: int, chunk: int) ->
     try:
         root = zarr.open_group(str(tmp), mode="w", zarr_format=3)
         root.attrs["flapjax_study"] = doc
-        design = root.create_array("design", shape=(n_points,), chunks=(chunk,), dtype="int64",
-                                   dimension_names=["design"],
-                                   attributes={"long_name": "design point", "units": "1"})
-        design[:] = np.arange(n_points)
         for name, (values, attrs) in coords.items():
             a = root.create_array(name, shape=(n_points,), chunks=(chunk,), dtype="float64",
                                   dimension_names=["design"], attributes=attrs)
