@@ -57,7 +57,7 @@ class Design:
 
     def fingerprint(self) -> str:
         h = hashlib.sha256(repr((self.kind, self.names, self.points.shape)).encode())
-        h.update(np.ascontiguousarray(self.points, dtype="<f8").tobytes())
+        h.update(np.ascontiguousarray(self.points, dtype="<f8"))  # its buffer: no copy
         return h.hexdigest()[:16]
 
     def describe(self) -> str:

@@ -46,6 +46,7 @@ from flapjax.study.compute import array_positions, evaluate, make_analysis
 from flapjax.study.design import Design
 
 CPU_CHUNK = 4096
+CHECK_BLOCK = 4096  # design points validated at a time (the check's memory stays this size)
 ACCEL_CHUNK_BATCHES = 64
 
 
@@ -58,8 +59,8 @@ class Plan:
                              f" got {type(design).__name__}")
         self.vehicle, self.design = vehicle, design
         self.variables = params.resolve(vehicle, design.names)
-        for start in range(0, design.size, 65536):  # controls checked in NumPy, block by block
-            vehicle.check_controls(self.variables.controls(design.points[start:start + 65536]),
+        for start in range(0, design.size, CHECK_BLOCK):  # in NumPy, block by block
+            vehicle.check_controls(self.variables.controls(design.points[start:start + CHECK_BLOCK]),
                                    "of the design" + (f" (from point {start})" if start else ""))
         control_names = [design.names[k] for k in self.variables.control_cols]
         self.analysis = make_analysis(vehicle, analysis, control_names, n_samples=n_samples,

@@ -37,6 +37,7 @@ from pathlib import Path
 import numpy as np
 
 FORMAT = "flapjax-study-1"
+WRITE_CHUNKS = 16  # zarr chunks of a coordinate written per call
 
 
 def _zarr():
@@ -99,7 +100,9 @@ def create(path, doc: dict, coords: dict, outputs, n_points: int, chunk: int) ->
         for name, (values, attrs) in coords.items():
             a = root.create_array(name, shape=(n_points,), chunks=(chunk,), dtype="float64",
                                   dimension_names=["design"], attributes=attrs)
-            a[:] = values
+            step = chunk * WRITE_CHUNKS  # a bounded slice at a time, whatever the design's size
+            for start in range(0, n_points, step):
+                a[start:start + step] = np.ascontiguousarray(values[start:start + step])
         labels = {}
         for out in outputs:
             labels.update({d: v for d, v in out.dims})
