@@ -94,41 +94,33 @@ def test_killed_study_resumes_to_the_uninterrupted_result(tmp_path, hawkmoth, re
     assert again == [] and _digest(out) == before
 
 
-def test_two_processes_equal_one(tmp_path, hawkmoth):
+def test_two_processes_equal_one(tmp_path, reference):
     out = tmp_path / "two.zarr"
     port = _free_port()
-    argv = ["-m", "flapjax.cli", "study", "hawkmoth", "--grid", "phi_amp=0.8:1.1:7",
-            "mass=0.0013:0.0016:3", "--samples", str(N), "--chunk", "3", "--out", str(out),
+    argv = ["-m", "flapjax.cli", "study", "hawkmoth", "--grid", "phi_amp=0.8:1.1:12",
+            "alpha0=-0.2:0.2:5", "--samples", str(N), "--chunk", "4", "--out", str(out),
             "--num-processes", "2", "--coordinator", f"127.0.0.1:{port}", "--json"]
     procs = [subprocess.Popen([sys.executable, *argv, "--process-id", str(i)], env=ENV,
                               stdout=subprocess.PIPE, stderr=subprocess.PIPE) for i in (0, 1)]
     outs = [p.communicate(timeout=120) for p in procs]
     assert [p.returncode for p in procs] == [0, 0], outs[0][1].decode()[-1500:]
+    assert '"points_done": 60' in outs[0][0].decode()  # process 0 reports, process 1 does not
+    assert b"points_done" not in outs[1][0]
     two = flapjax.open_study(out)
-    one = flapjax.study(hawkmoth, flapjax.grid(phi_amp=np.linspace(0.8, 1.1, 7),
-                                               mass=np.linspace(0.0013, 0.0016, 3)),
-                        "wrench", chunk=3, n_samples=N, progress=False)
-    assert two.sizes == one.sizes and two.attrs["points_done"] == 21
-    for name in ("Fx", "Fz", "My"):
-        np.testing.assert_array_equal(two[name].values, one[name].values)
-    # a physical parameter really changes the vehicle: the study equals the rebuilt preset
-    v = flapjax.vehicle("hawkmoth", mass=0.0016)
-    u = np.asarray(v.controls.nominal).copy()
-    u[0] = 0.8
-    np.testing.assert_allclose(one["My"].values[0, 2], flapjax.averaged_wrench(v, u, N)[4],
-                               rtol=1e-13)
-    assert not np.allclose(one["My"].values[0, 0], one["My"].values[0, 2])
+    assert two.sizes == reference.sizes and two.attrs["points_done"] == 60
+    for name in ("Fx", "Fy", "Fz", "Mx", "My", "Mz"):
+        np.testing.assert_array_equal(two[name].values, reference[name].values)
     # plain xarray, no flapjax: named dimensions and units
     code = textwrap.dedent(f"""
         import sys, xarray as xr
         ds = xr.open_zarr({str(out)!r})
         assert "flapjax" not in sys.modules
-        print(sorted(ds.sizes.items()), ds["phi_amp"].attrs["units"], ds["mass"].attrs["units"],
+        print(sorted(ds.sizes.items()), ds["phi_amp"].attrs["units"], ds["alpha0"].attrs["units"],
               ds["Fz"].attrs["units"], ds["My"].attrs["units"])
     """)
     shown = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                            env={k: v for k, v in ENV.items() if k != "PYTHONPATH"}, check=True)
-    assert shown.stdout.split() == ["[('design',", "21)]", "rad", "kg", "N", "N*m"]
+    assert shown.stdout.split() == ["[('design',", "60)]", "rad", "rad", "N", "N*m"]
 
 
 def test_a_point_that_cannot_trim_is_flagged_not_dropped(hawkmoth):
@@ -145,35 +137,39 @@ def test_a_point_that_cannot_trim_is_flagged_not_dropped(hawkmoth):
     assert ds["phi_amp"].attrs["units"] == "rad" and ds["residual"].dims == ("mass", "output")
 
 
-def test_effectiveness_study_and_random_design(hawkmoth):
-    d = flapjax.random_design(hawkmoth, 8, names=("alpha_amp", "d_phi0"), key=3)
-    strata = np.floor((d.points - [np.deg2rad(20), np.deg2rad(-25)])
-                      / [np.deg2rad(50) / 8, np.deg2rad(50) / 8])
+def test_effectiveness_over_a_random_design_of_a_control_and_a_parameter(hawkmoth):
+    d = flapjax.random_design(hawkmoth, 8, names=("alpha_amp", "mass"), key=3,
+                              ranges={"mass": (1.2e-3, 1.8e-3)})
+    strata = np.floor((d.points - [np.deg2rad(20), 1.2e-3]) / [np.deg2rad(50) / 8, 0.6e-3 / 8])
     for col in strata.T:  # Latin hypercube: one point in each of the 8 strata of each range
         assert sorted(col.astype(int)) == list(range(8))
     ds = flapjax.study(hawkmoth, d, "effectiveness", n_samples=N, progress=False)
-    assert ds["B"].dims == ("design", "output", "input")
-    u = np.asarray(hawkmoth.controls.nominal).copy()
-    u[[hawkmoth.controls.index("alpha_amp"), hawkmoth.controls.index("d_phi0")]] = d.points[5]
-    np.testing.assert_allclose(ds["B"].values[5],
-                               flapjax.control_effectiveness(hawkmoth, u, N).matrix,
+    assert ds["B"].dims == ("design", "output", "input") and ds["mass"].attrs["units"] == "kg"
+    # each point's vehicle is the preset rebuilt with its mass: inertia and CoM move with it
+    k = int(np.argmax(d.points[:, 1]))
+    v = flapjax.vehicle("hawkmoth", mass=float(d.points[k, 1]))
+    u = np.asarray(v.controls.nominal).copy()
+    u[v.controls.index("alpha_amp")] = d.points[k, 0]
+    np.testing.assert_allclose(ds["B"].values[k], flapjax.control_effectiveness(v, u, N).matrix,
                                rtol=1e-12, atol=1e-18)
+    assert not np.allclose(ds["B"].values[k], flapjax.control_effectiveness(hawkmoth, u, N).matrix,
+                           rtol=1e-6, atol=0)
 
 
-def test_bad_input_is_one_line_and_leaves_the_file_alone(tmp_path, hawkmoth, capsys):
+def test_bad_input_is_one_line_and_leaves_the_file_alone(tmp_path, hawkmoth, reference, capsys):
     out = tmp_path / "s.zarr"
-    assert main(["study", "--grid", "phi_amp=0.8:1.0:3", "--samples", str(N),
-                 "--out", str(out)]) == 0
+    assert main(["study", "--grid", "phi_amp=0.8:1.0:4", "--samples", str(N),
+                 "--out", str(out)]) == 0  # 4 points: the reference's compiled chunk
     capsys.readouterr()
     before = _digest(out)
     cases = {
         ("--grid", "wing_span=0.04:0.05:2", "--out", str(tmp_path / "x.zarr")): "wing_span",
         ("--grid", "phi_amp=0.8:1.0:0", "--out", str(tmp_path / "x.zarr")): "COUNT must be",
-        ("--grid", "phi_amp=0.8:1.0:4", "--out", str(out), "--resume"):
-            "written for another design (stored: grid phi_amp[3]; this call: grid phi_amp[4])",
-        ("--grid", "phi_amp=0.8:1.0:3", "--analysis", "effectiveness", "--out", str(out),
+        ("--grid", "phi_amp=0.8:1.0:5", "--out", str(out), "--resume"):
+            "written for another design (stored: grid phi_amp[4]; this call: grid phi_amp[5])",
+        ("--grid", "phi_amp=0.8:1.0:4", "--analysis", "effectiveness", "--out", str(out),
          "--resume"): "written for another analysis",
-        ("--grid", "phi_amp=0.8:1.0:3", "--out", str(out)): "exists; add --resume",
+        ("--grid", "phi_amp=0.8:1.0:4", "--out", str(out)): "exists; add --resume",
     }
     for args, text in cases.items():
         assert main(["study", *args, "--samples", str(N)]) == 2
@@ -182,7 +178,7 @@ def test_bad_input_is_one_line_and_leaves_the_file_alone(tmp_path, hawkmoth, cap
     assert _digest(out) == before and not (tmp_path / "x.zarr").exists()
     with pytest.raises(ValueError, match="another vehicle"):
         flapjax.study(flapjax.vehicle("hawkmoth", mass=1.5e-3), flapjax.grid(
-            phi_amp=np.linspace(0.8, 1.0, 3)), out=out, resume=True, n_samples=N)
+            phi_amp=np.linspace(0.8, 1.0, 4)), out=out, resume=True, n_samples=N)
     with pytest.raises(ValueError, match="grid axis alpha0 is empty"):
         flapjax.grid(alpha0=[])
     with pytest.raises(ValueError, match="COUNT must be a positive integer, got -2"):
@@ -191,7 +187,7 @@ def test_bad_input_is_one_line_and_leaves_the_file_alone(tmp_path, hawkmoth, cap
         flapjax.random_design(hawkmoth, 4, names=("mass",))
     assert _digest(out) == before
     assert main(["study", "--info", str(out), "--json"]) == 0
-    assert '"points_done": 3' in capsys.readouterr().out
+    assert '"points_done": 4' in capsys.readouterr().out
 
 
 def test_study_stays_a_function_when_its_package_loads():

@@ -17,10 +17,9 @@ is written, so a refused call refuses on all of them and leaves any existing
 store untouched.
 
 Chunk size: :data:`CPU_CHUNK` points on CPU, measured by
-``benchmarks/study.py`` (chunks of 256 and 1024 points lost up to half the
-in-memory rate to the store's writes and commits; from 4096 the store keeps
-pace, chunk k+1 computing while chunk k is written, and a killed study loses
-under a second of work); on an accelerator ``ACCEL_CHUNK_BATCHES`` vectorised
+``benchmarks/study.py`` (chunks of 64, 256, 1024 and 4096 points ran at 23 %,
+61 %, 87 % and 92 % of the in-memory rate, chunk k+1 computing while chunk k
+is written; a killed study loses under a second of work); on an accelerator ``ACCEL_CHUNK_BATCHES`` vectorised
 steps per device, so each call keeps the device busy for many steps.  The
 vectorised step ``batch`` is :func:`flapjax.analysis.dispatch.default_chunk`
 unless given (1 on CPU, measured fastest there; on an accelerator measure it
