@@ -185,6 +185,12 @@ def test_bad_input_is_one_line_and_leaves_the_file_alone(tmp_path, hawkmoth, ref
         parse_axis("alpha0=0:1:-2")
     with pytest.raises(ValueError, match="needs ranges=.*'mass'"):
         flapjax.random_design(hawkmoth, 4, names=("mass",))
+    with pytest.raises(ValueError, match="changes the structure of hawkmoth"):
+        flapjax.study(hawkmoth, flapjax.grid(n_strips=[3, 4]), n_samples=N)  # array shapes
+    with pytest.raises(ValueError, match=r"differs from flapjax.vehicle\('hawkmoth'\)"):
+        flapjax.study(hawkmoth.replace(mass=np.asarray(2e-3)), flapjax.grid(wing_length=[0.05]))
+    assert flapjax.vehicles.registry.provenance(flapjax.vehicle("hawkmoth", mass=2e-3)) == (
+        "hawkmoth", {"mass": 2e-3})
     assert _digest(out) == before
     assert main(["study", "--info", str(out), "--json"]) == 0
     assert '"points_done": 4' in capsys.readouterr().out
