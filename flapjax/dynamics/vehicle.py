@@ -16,7 +16,9 @@ coordinate (a passive hinge) are solved together, so a hinge feels the body's
 rotation and acceleration.
 
 Switches (static): ``wing_inertia`` (distributed moving wings, else wings lumped
-at the hinges), ``aerodynamics``, ``gravity``.  ``FlightDynamics`` is called as
+at the hinges), ``aerodynamics``, ``gravity``, ``body_airflow`` (the body's velocity
+and rate in the strips' airflow; off, the wings see only their own motion, as a
+model ``L = k φ̇²`` assumes).  ``FlightDynamics`` is called as
 ``dyn(t, y, u)``, the ``(t, y, args)`` signature of a diffrax ``ODETerm``.
 """
 
@@ -39,6 +41,7 @@ class FlightDynamics(eqx.Module):
     wing_inertia: bool = eqx.field(static=True, default=True)
     aerodynamics: bool = eqx.field(static=True, default=True)
     gravity: bool = eqx.field(static=True, default=True)
+    body_airflow: bool = eqx.field(static=True, default=True)
 
     @property
     def n_z(self) -> int:
@@ -68,6 +71,8 @@ class FlightDynamics(eqx.Module):
         """Aerodynamic (+ thruster) wrench (6,), B about O, for the current body state."""
         veh = self.vehicle
         v, w = y[rb.VELOCITY], y[rb.OMEGA]
+        if not self.body_airflow:
+            v, w = jnp.zeros(3), jnp.zeros(3)
         total = jnp.zeros(6)
         for surface, m in zip(veh.surfaces, motions, strict=True):
             side = lambda k, lag, vb, wb, s=surface, m=m: to_body(s, stroke_wrench(s, m[k], vb, wb))

@@ -74,10 +74,17 @@ def _reference(t, kin, params, front, turn):
     return front + turn * 2 * jnp.pi * u_ref, turn * 2 * jnp.pi * du, jnp.zeros_like(t)
 
 
-def _reference_args(vehicle, u, side, act):
-    params = vehicle.controls.wing_params(jnp.asarray(u, dtype=float))[side]
+def crank_frame(act: MotorLinkage) -> tuple[float, float]:
+    """``(θ_front, s)``: the crank angle at the wing's forward extreme and the turning sense
+    ``s = ±1`` that starts the wing aft (set-up time, NumPy)."""
     _, (front, _) = act.linkage.extremes()
     turn = -float(np.sign(act.linkage.ratio(jnp.asarray(front + 1e-3))[0]))
+    return float(front), turn
+
+
+def _reference_args(vehicle, u, side, act):
+    params = vehicle.controls.wing_params(jnp.asarray(u, dtype=float))[side]
+    front, turn = crank_frame(act)
     return vehicle.kinematics, params, jnp.asarray(front), jnp.asarray(turn)
 
 
@@ -152,5 +159,5 @@ def voltage_study(vehicle, voltages=(5.0, 7.0, 12.0, None), **options) -> dict:
     return {v: run_tethered(vehicle, voltage_limit=v, **options) for v in voltages}
 
 
-__all__ = ["LINKAGE", "MOTOR", "crank_reference", "drive", "hover_omega", "run_tethered",
+__all__ = ["LINKAGE", "MOTOR", "crank_frame", "crank_reference", "drive", "hover_omega", "run_tethered",
            "voltage_study", "wing_load"]

@@ -1,0 +1,184 @@
+"""The split-cycle MAV's closed-loop manoeuvre: runs, tracking measures and the saturation study.
+
+Evaluation cases (each the within-wingbeat model of :mod:`~flapjax.vehicles.split_cycle_mav.loop`):
+
+=================  ===============================================================
+``simple``         ``L = k_L φ̇²``, ``D = k_D φ̇²``, massless wings, ideal drive
+``wing_inertia``   blade-element aerodynamics, 0.1 g wings (their inertia on the body)
+``motor``          ``wing_inertia`` + DC motor, gear and four-bar per wing at a supply limit
+``flexible``       ``wing_inertia`` + a passive pitch hinge on each wing, ideal drive
+=================  ===============================================================
+
+Tracking measures (sampled at the controller's instants, once per wingbeat):
+``rms_error_m`` and ``max_error_m`` of ``|p − p_ref|`` (world position of the
+body origin against the manoeuvre), ``max_attitude_error_rad`` the largest
+rotation angle from the reference attitude (level, reference yaw), and
+``saturated_fraction`` the fraction of the motor samples (``SAVES`` per
+wingbeat and wing) at which the inner loop's voltage sits at the supply limit.
+
+Integration: fixed-step Tsit5 (diffrax, ``STEPS`` per wingbeat) in a
+``lax.scan`` over wingbeats, jitted in chunks of ``CHUNK`` wingbeats (a
+progress report after each); the supply limits of a study are one ``vmap``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import diffrax
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from flapjax.actuators.motor import check_voltage
+from flapjax.dynamics import rigid_body as rb
+from flapjax.frames import quat_to_rotmat, rot_z
+from flapjax.vehicles.split_cycle_mav.loop import closed_loop_model
+from flapjax.vehicles.split_cycle_mav.manoeuvre import DURATION, controller, reference
+from flapjax.vehicles.split_cycle_mav.preset import vehicle
+
+CASES = {
+    "simple": dict(model="simple", motor=False, flexible=False),
+    "wing_inertia": dict(model="blade_element", motor=False, flexible=False),
+    "motor": dict(model="blade_element", motor=True, flexible=False),
+    "flexible": dict(model="blade_element", motor=False, flexible=True),
+}
+STEPS = 32  # Tsit5 steps per wingbeat
+SAVES = 8  # saved samples per wingbeat
+CHUNK = 20  # wingbeats per jitted scan
+
+
+def check_case(case: str) -> dict:
+    if case not in CASES:
+        raise ValueError(f"split_cycle_mav closed loop: unknown case {case!r}; valid: {', '.join(CASES)}")
+    return CASES[case]
+
+
+def model_for(case: str = "simple", *, n_strips: int = 8, n_samples: int = 64):
+    """The closed-loop model of ``case`` (its controller allocated at the case's preset's hover)."""
+    c = check_case(case)
+    v = vehicle(c["model"], n_strips=n_strips)
+    return closed_loop_model(v, controller(v, n_samples=n_samples), motor=c["motor"],
+                             flexible=c["flexible"], body_airflow=c["model"] != "simple")
+
+
+def wingbeat_mean(y0, ys):
+    """Trapezoid mean over one wingbeat of the rigid states (start ``y0``, then equally spaced
+    ``ys`` to its end); the quaternion renormalised.  It nulls every wingbeat harmonic."""
+    n = ys.shape[0]
+    rig = ys[:, :rb.RIGID_SIZE]
+    mean = (0.5 * y0[:rb.RIGID_SIZE] + jnp.sum(rig[:-1], axis=0) + 0.5 * rig[-1]) / n
+    q = mean[rb.QUAT]
+    return mean.at[rb.QUAT].set(q / jnp.linalg.norm(q))
+
+
+def _beat(model, steps, saves, carry, k):
+    y, u_prev, volts, meas, t_meas = carry
+    period = model.period
+    t_k = k * period
+    u_k, clipped = model.controller(t_meas, meas)
+    ts = t_k + period * jnp.arange(1, saves + 1) / saves
+    args = (u_k, u_prev, t_k, volts)
+    sol = diffrax.diffeqsolve(diffrax.ODETerm(model.field), diffrax.Tsit5(), t_k, t_k + period,
+                              period / steps, y, args=args, saveat=diffrax.SaveAt(ts=ts),
+                              stepsize_controller=diffrax.ConstantStepSize(), max_steps=steps + 2)
+    ys = sol.ys
+    if model.motor:
+        v = jax.vmap(lambda t, Y: jnp.stack([model.voltage(t, Y, args, s) for s in (0, 1)]))(ts, ys)
+    else:
+        v = jnp.zeros((saves, 2))
+    mean = wingbeat_mean(y, ys)
+    out = dict(state=meas, t_state=t_meas, u=u_k, clipped=clipped, volts=v)
+    return (ys[-1], u_k, volts, mean, t_k + 0.5 * period), out
+
+
+@eqx.filter_jit
+def _chunk(model, carry, ks, steps, saves):
+    def scan(c):
+        return jax.lax.scan(lambda cc, k: _beat(model, steps, saves, cc, k), c, ks)
+
+    return jax.vmap(scan)(carry)
+
+
+def _limits(voltages):
+    out = []
+    for v in voltages:
+        check_voltage(v)
+        out.append(np.inf if v is None else float(v))
+    return np.asarray(out)
+
+
+def fly(model, duration: float = DURATION, voltages=(None,), *, steps: int = STEPS,
+        saves: int = SAVES, chunk: int = CHUNK, progress=None) -> dict:
+    """Fly the manoeuvre for ``duration`` s at each supply limit (batched by ``vmap``).
+
+    Returns NumPy arrays with a leading axis over ``voltages``: ``t`` (wingbeat starts,
+    s; unbatched), ``state`` (rigid states there), ``u`` (held inputs), ``clipped``,
+    ``volts`` (``(beats, saves, 2)``, V).  ``progress(done_s, total_s)`` after each chunk.
+    """
+    if not (np.isfinite(duration) and duration > 0):
+        raise ValueError(f"duration must be a positive number of seconds, got {duration!r}")
+    lims = _limits(voltages)
+    n_beats = math.ceil(duration / model.period - 1e-9)
+    n_chunks = math.ceil(n_beats / chunk)
+    y0 = model.initial_state()
+    batch = len(lims)
+    carry = (jnp.tile(y0, (batch, 1)), jnp.tile(model.controller.u_trim, (batch, 1)),
+             jnp.asarray(lims), jnp.tile(y0[:rb.RIGID_SIZE], (batch, 1)), jnp.zeros(batch))
+    parts = []
+    for j in range(n_chunks):
+        ks = jnp.arange(j * chunk, (j + 1) * chunk, dtype=float)
+        carry, out = _chunk(model, carry, ks, int(steps), int(saves))
+        parts.append(jax.tree.map(np.asarray, out))
+        if progress is not None:
+            progress(min((j + 1) * chunk, n_beats) * model.period, n_beats * model.period)
+    out = {k: np.concatenate([p[k] for p in parts], axis=1)[:, :n_beats] for k in parts[0]}
+    out["t"] = np.arange(n_beats) * model.period
+    out["voltages"] = list(voltages)
+    return out
+
+
+def measures(run: dict, index: int = 0) -> dict:
+    """Tracking measures (module docstring) of run ``index`` of :func:`fly`'s result."""
+    t, state = run["t_state"][index], run["state"][index]
+    (p_ref, _, _), (yaw_ref, _, _) = reference(t)
+    err = np.linalg.norm(state[:, :3] - np.asarray(p_ref), axis=1)
+    R = np.asarray(jax.vmap(quat_to_rotmat)(jnp.asarray(state[:, 3:7])))
+    R_ref = np.asarray(jax.vmap(rot_z)(jnp.asarray(yaw_ref)))
+    cos = (np.einsum("nij,nij->n", R_ref, R) - 1.0) / 2.0
+    att = np.arccos(np.clip(cos, -1.0, 1.0))
+    volt = run["voltages"][index]
+    v = run["volts"][index]
+    sat = 0.0 if volt is None else float(np.mean(np.abs(v) >= float(volt) * (1 - 1e-9)))
+    ok = bool(np.all(np.isfinite(state)))
+    return {"rms_error_m": float(np.sqrt(np.mean(err**2))) if ok else float("inf"),
+            "max_error_m": float(np.max(err)) if ok else float("inf"),
+            "max_attitude_error_rad": float(np.max(att)) if ok else float("inf"),
+            "saturated_fraction": sat,
+            "clipped_fraction": float(np.mean(run["clipped"][index]))}
+
+
+def saturation_study(voltages=(5, 7, 12, None), *, duration: float = DURATION, model=None,
+                     progress=None, **options) -> dict:
+    """``{voltage: measures}`` of the ``motor`` case at each supply limit (``None``: unsaturated).
+
+    One batched run (``vmap`` over the limits); ``options`` go to :func:`fly`.
+    """
+    voltages = tuple(voltages)
+    _limits(voltages)
+    model = model_for("motor") if model is None else model
+    run = fly(model, duration, voltages, progress=progress, **options)
+    return {v: measures(run, k) for k, v in enumerate(voltages)}
+
+
+def evaluation_cases(*, duration: float = DURATION, voltages=(5, 7, 12, None), progress=None,
+                     **options) -> dict:
+    """Measures of every case: ``{label: measures}`` (the motor case once per supply limit)."""
+    out = {}
+    for case in ("simple", "wing_inertia", "flexible"):
+        run = fly(model_for(case), duration, progress=progress, **options)
+        out[case] = measures(run)
+    for v, m in saturation_study(voltages, duration=duration, progress=progress, **options).items():
+        out[f"motor {'unsaturated' if v is None else f'{v:g} V'}"] = m
+    return out

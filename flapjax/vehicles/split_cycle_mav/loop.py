@@ -1,0 +1,213 @@
+"""The split-cycle MAV in free flight with the wingbeat controller: the within-wingbeat model.
+
+The body flies in 6 DOF with the wings' forces (and, with mass, their
+inertial reaction) at each instant (:class:`flapjax.dynamics.vehicle.FlightDynamics`
+on the preset's wing, its angles given as jets: :mod:`flapjax.kinematics.jet`).
+The states behind the wing angles are integrated here, after the flight states:
+
+* each wing's *reference phase* ``u`` (cycles), ``u̇ = (ω − δ)/2π`` on the first
+  half-cycle and ``(ω + σ)/2π`` on the second (:mod:`flapjax.kinematics.split_cycle`):
+  a change of ``ω`` or ``δ`` at a wingbeat boundary moves no angle, only rates;
+* the bias ``η`` moves from the last wingbeat's value to the new one over the
+  wingbeat, ``η = η₋ + (η − η₋)(1 − cos πτ)/2``, ``τ = (t − t_k)/T₀`` (angle and
+  rate continuous: the stroke carries no impulse);
+* *ideal drive*: ``φ = A cos 2πu + η``;
+* *motor drive* (``voltage`` given; ``inf``: unsaturated): per wing the crank
+  ``(θ_l, θ̇_l)`` of :class:`flapjax.actuators.motor.MotorLinkage`
+  (:mod:`~flapjax.vehicles.split_cycle_mav.drive`'s motor, gear and four-bar),
+  whose inner loop tracks the reference crank ``θ_ref = θ_front + s 2πu`` —
+  the controller's commanded waveform — under the supply limit, with the wing's
+  inertia and air moment acting back on it (:class:`~flapjax.actuators.motor.WingLoad`);
+  the stroke is then ``φ = g(θ_l) + η`` (the bias turns the linkage's mount), and the
+  pitch flips with the crank's own phase.  The motor does not feel the body's
+  rotation (the body's rates are far below the crank's);
+* *flexible wing* (``flexible=True``): the pitch is a passive hinge
+  (:class:`flapjax.actuators.hinge.PassiveHinge`) about the rigid flip
+  ``α(u)``, natural frequency ``PITCH_FREQUENCY_RATIO`` wingbeats and damping
+  ratio ``PITCH_DAMPING``; the body and hinge accelerations are solved
+  together.
+
+Controls are updated once per hover wingbeat ``T₀`` by
+:class:`~flapjax.vehicles.split_cycle_mav.manoeuvre.WingbeatPD` and held over it.
+Integration: fixed-step Tsit5 (diffrax), ``steps`` per wingbeat, ``lax.scan``
+over wingbeats in jitted chunks (:mod:`~flapjax.vehicles.split_cycle_mav.closed_loop`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from flapjax.actuators.hinge import PassiveHinge
+from flapjax.actuators.motor import MotorLinkage, WingLoad
+from flapjax.controls import ControlSpace
+from flapjax.dynamics.vehicle import FlightDynamics
+from flapjax.dynamics.wings import wing_mass_properties
+from flapjax.kinematics.jet import JET_SIZE, JetKinematics
+from flapjax.vehicle import as_array
+from flapjax.vehicles.split_cycle_mav.drive import crank_frame, drive, wing_load
+from flapjax.vehicles.split_cycle_mav.manoeuvre import WingbeatPD
+
+TWO_PI = 2.0 * np.pi
+PITCH_FREQUENCY_RATIO = 3.0  # flexible wing: pitch natural frequency / hover wingbeat frequency
+PITCH_DAMPING = 0.2
+
+
+def jet_vehicle(vehicle, flexible: bool = False):
+    """``vehicle`` with its wing's angles taken from jets (and a passive pitch hinge if ``flexible``)."""
+    n = JET_SIZE + (1 if flexible else 0)
+    eye, zero = np.eye(n), np.zeros((n, n))
+    names = tuple(f"{k}_{side}" for side in ("left", "right") for k in
+                  (*JetKinematics.param_names, "pitch_rest")[:n])
+    big = np.full((2 * n, 2), 1e9) * np.array([-1.0, 1.0])
+    controls = ControlSpace(names=names, units=("rad",) * 2 * n, nominal=as_array(np.zeros(2 * n)),
+                            ranges=as_array(big), limits=as_array(big),
+                            A_left=as_array(np.hstack([eye, zero])), b_left=as_array(np.zeros(n)),
+                            A_right=as_array(np.hstack([zero, eye])), b_right=as_array(np.zeros(n)))
+    surface = eqx.tree_at(lambda s: s.kinematics, vehicle.surface, JetKinematics())
+    actuators = ()
+    if flexible:
+        omega0 = float(vehicle.controls.b_left[1])
+        inertia = float(wing_mass_properties(surface.planform, surface.mass).inertia_g[1, 1])
+        w = PITCH_FREQUENCY_RATIO * omega0
+        actuators = (PassiveHinge(stiffness=as_array(inertia * w * w),
+                                  damping=as_array(2 * PITCH_DAMPING * inertia * w), surface=0,
+                                  coordinate="pitch", params=(JET_SIZE, JET_SIZE + 1)),)
+    return dataclasses.replace(vehicle, surfaces=(surface,), controls=controls, actuators=actuators)
+
+
+def _blend(tau, period):
+    """``(b, ḃ, b̈)`` of ``(1 − cos πτ)/2``, ``τ = t/T₀``."""
+    c, s = jnp.cos(jnp.pi * tau), jnp.sin(jnp.pi * tau)
+    k = jnp.pi / period
+    return 0.5 * (1 - c), 0.5 * k * s, 0.5 * k * k * c
+
+
+class ClosedLoopModel(eqx.Module):
+    """Flight states + wing phases (+ cranks): ``field(t, Y, args)``, ``args = (u, u₋, t_k, V)``."""
+
+    vehicle: eqx.Module  # the preset (its control map and kinematics)
+    dyn: FlightDynamics  # the jet vehicle in free flight
+    controller: WingbeatPD
+    period: float  # T₀, s
+    drive: MotorLinkage | None
+    load: WingLoad | None
+    front: float
+    turn: float
+
+    @property
+    def n_flight(self) -> int:
+        return self.dyn.size
+
+    @property
+    def motor(self) -> bool:
+        return self.drive is not None
+
+    def _wing_params(self, u):
+        p_l, p_r = self.vehicle.controls.wing_params(u)
+        return (p_l, p_r)
+
+    def _flip(self, u, p):
+        """Rigid pitch ``α(u)`` and its first two derivatives in ``u``."""
+        c = self.vehicle.kinematics.flip_sharpness
+
+        def pitch(x):  # the split cycle's flip as a function of the reference phase
+            return (0.5 * jnp.pi - p[5]) * jnp.tanh(c * jnp.sin(TWO_PI * x)) / jnp.tanh(c)
+
+        (a, da), (_, dda) = jax.jvp(lambda x: jax.jvp(pitch, (x,), (jnp.ones_like(x),)),
+                                    (u,), (jnp.ones_like(u),))
+        return a, da, dda
+
+    @staticmethod
+    def phase_rate(u, p):
+        """``u̇`` (cycles/s) of the reference phase: the half-cycle's rate over 2π."""
+        omega, delta = p[1], p[2]
+        x = u - jnp.floor(u)
+        return jnp.where(x < 0.5, omega - delta, omega * (omega - delta) / (omega - 2 * delta)) / TWO_PI
+
+    def crank_reference(self, u, du):
+        return self.front + self.turn * TWO_PI * u, self.turn * TWO_PI * du, jnp.zeros_like(u)
+
+    def wing(self, t, Y, args, side):
+        """``(jet (9,), pitch rest, u̇, crank ż)`` of wing ``side`` (0 left, 1 right)."""
+        u_k, u_prev, t_k, volts = args
+        p, p_prev = self._wing_params(u_k)[side], self._wing_params(u_prev)[side]
+        u = Y[self.n_flight + side]
+        du = self.phase_rate(u, p)
+        b, db, ddb = _blend((t - t_k) / self.period, self.period)
+        d_eta = p[3] - p_prev[3]
+        eta, deta, ddeta = p_prev[3] + d_eta * b, d_eta * db, d_eta * ddb
+        rest = self._flip(u, p)[0]
+        if not self.motor:
+            c, s = jnp.cos(TWO_PI * u), jnp.sin(TWO_PI * u)
+            phi = p[0] * c + eta
+            dphi = -TWO_PI * p[0] * s * du + deta
+            ddphi = -(TWO_PI**2) * p[0] * c * du * du + ddeta
+            a, da, dda = self._flip(u, p)
+            jet = jnp.stack([phi, 0.0, a, dphi, 0.0, da * du, ddphi, 0.0, dda * du * du])
+            return jet, rest, du, jnp.zeros(0)
+        z = jax.lax.dynamic_slice(Y, (self.n_flight + 2 + 2 * side,), (2,))
+        ref = self.crank_reference(u, du)
+        dz = self.drive.field(t, z, lambda _: ref, self.load, volts)
+        crank, rate, acc = z[0], z[1], dz[1]
+        phi, dphi, ddphi = self.drive.linkage.stroke_rates(crank, rate, acc)
+        ua = self.turn * (crank - self.front) / TWO_PI
+        dua, ddua = self.turn * rate / TWO_PI, self.turn * acc / TWO_PI
+        a, da, dda = self._flip(ua, p)
+        jet = jnp.stack([phi + eta, 0.0, a, dphi + deta, 0.0, da * dua,
+                         ddphi + ddeta, 0.0, dda * dua * dua + da * ddua])
+        return jet, rest, du, dz
+
+    def voltage(self, t, Y, args, side):
+        """Voltage (V) the inner loop applies to wing ``side`` (motor drive only)."""
+        u_k, _, _, volts = args
+        p = self._wing_params(u_k)[side]
+        u = Y[self.n_flight + side]
+        z = jax.lax.dynamic_slice(Y, (self.n_flight + 2 + 2 * side,), (2,))
+        ref = self.crank_reference(u, self.phase_rate(u, p))
+        return self.drive.voltage(z[0], z[1], ref, self.load, volts)
+
+    def field(self, t, Y, args):
+        wings = [self.wing(t, Y, args, side) for side in (0, 1)]
+        flexible = bool(self.dyn.vehicle.actuators)
+        params = [jnp.concatenate([w[0], w[1][None]]) if flexible else w[0] for w in wings]
+        dy = self.dyn(jnp.zeros(()), Y[:self.n_flight], jnp.concatenate(params))
+        return jnp.concatenate([dy, jnp.stack([wings[0][2], wings[1][2]]), wings[0][3], wings[1][3]])
+
+    def initial_state(self):
+        """Hover at the origin, level; phases 0 (forward extreme), cranks on their reference."""
+        p = self._wing_params(self.controller.u_trim)
+        flexible = bool(self.dyn.vehicle.actuators)
+        z0 = None
+        if flexible:
+            z0 = jnp.concatenate([jnp.stack([self._flip(jnp.zeros(()), q)[0],
+                                             self._flip(jnp.zeros(()), q)[1] * self.phase_rate(0.0, q)])
+                                  for q in p])
+        y = self.dyn.hover_state(z0)
+        extra = [jnp.zeros(2)]
+        if self.motor:
+            for q in p:
+                ref = self.crank_reference(jnp.zeros(()), self.phase_rate(0.0, q))
+                extra.append(jnp.stack([ref[0], ref[1]]))
+        return jnp.concatenate([y, *extra])
+
+
+def closed_loop_model(vehicle, controller: WingbeatPD, *, motor: bool = False,
+                      flexible: bool = False, wing_inertia: bool = True,
+                      body_airflow: bool = True) -> ClosedLoopModel:
+    """The within-wingbeat closed loop of ``vehicle`` (a split-cycle preset) under ``controller``."""
+    omega0 = float(vehicle.controls.b_left[1])
+    dyn = FlightDynamics(jet_vehicle(vehicle, flexible), bool(wing_inertia),
+                         body_airflow=bool(body_airflow))
+    act = load = None
+    front = turn = 0.0
+    if motor:
+        act = drive()
+        load = wing_load(vehicle)
+        front, turn = crank_frame(act)
+    return ClosedLoopModel(vehicle=vehicle, dyn=dyn, controller=controller,
+                           period=TWO_PI / omega0, drive=act, load=load, front=front, turn=turn)
