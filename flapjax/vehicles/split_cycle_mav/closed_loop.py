@@ -5,7 +5,8 @@ Evaluation cases (each the within-wingbeat model of :mod:`~flapjax.vehicles.spli
 =================  ===============================================================
 ``simple``         ``L = k_L φ̇²``, ``D = k_D φ̇²``, massless wings, ideal drive
 ``wing_inertia``   blade-element aerodynamics, 0.1 g wings (their inertia on the body)
-``motor``          ``wing_inertia`` + DC motor, gear and four-bar per wing at a supply limit
+``motor``          ``simple`` + DC motor, gear and four-bar per wing at a supply limit, the
+                   0.1 g wing's inertia and drag moment acting back on the motor
 ``flexible``       ``wing_inertia`` + a passive pitch hinge on each wing, ideal drive
 =================  ===============================================================
 
@@ -41,7 +42,7 @@ from flapjax.vehicles.split_cycle_mav.preset import vehicle
 CASES = {
     "simple": dict(model="simple", motor=False, flexible=False),
     "wing_inertia": dict(model="blade_element", motor=False, flexible=False),
-    "motor": dict(model="blade_element", motor=True, flexible=False),
+    "motor": dict(model="simple", motor=True, flexible=False),
     "flexible": dict(model="blade_element", motor=False, flexible=True),
 }
 STEPS = 32  # Tsit5 steps per wingbeat

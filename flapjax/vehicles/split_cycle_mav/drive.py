@@ -33,7 +33,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from flapjax.actuators.four_bar import design
+from flapjax.actuators.four_bar import design, unwrap
 from flapjax.actuators.motor import (
     DCMotor,
     MotorLinkage,
@@ -59,10 +59,15 @@ def drive(**motor) -> MotorLinkage:
                         linkage=design(DEFAULTS["amplitude"], **LINKAGE), kp=w * w, kd=1.4 * w)
 
 
-def wing_load(vehicle) -> WingLoad:
-    """The wing on its rocker: plate inertia about the stroke axis and the drag moment."""
+def wing_load(vehicle, wing_mass=None) -> WingLoad:
+    """The wing on its rocker: plate inertia about the stroke axis and the drag moment.
+
+    ``wing_mass`` (kg) replaces the vehicle's (the simple model's wings are massless
+    on the body, but the motor still swings the real wing).
+    """
     wing = vehicle.wing
-    inertia = float(vehicle.wing_mass) * float(wing.moment(2, 1)) / float(wing.area)
+    mass = float(vehicle.wing_mass) if wing_mass is None else float(wing_mass)
+    inertia = mass * float(wing.moment(2, 1)) / float(wing.area)
     _, c_d = simple_coefficients(DEFAULTS["pitch_deg"])
     return WingLoad(inertia=inertia, drag=0.5 * float(vehicle.aero.rho) * c_d * float(wing.moment(3, 1)))
 
@@ -80,6 +85,39 @@ def crank_frame(act: MotorLinkage) -> tuple[float, float]:
     _, (front, _) = act.linkage.extremes()
     turn = -float(np.sign(act.linkage.ratio(jnp.asarray(front + 1e-3))[0]))
     return float(front), turn
+
+
+HARMONICS = 24  # Fourier terms of the crank phase map
+
+
+def crank_phase_map(act: MotorLinkage, amplitude: float, n: int = 1024) -> np.ndarray:
+    """Fourier coefficients ``(a_k, b_k)``, ``k = 1 … HARMONICS``, of ``h(x) − x``.
+
+    ``h`` is the crank phase (turns from ``θ_front`` in the sense ``s``) at which the
+    linkage gives the stroke ``A cos 2πx``: by the inverse kinematics on the branch
+    of the stroke's direction, unwrapped (NumPy, set-up time).  With
+    ``θ_ref = θ_front + s 2π h(u)`` the wing follows the split cycle exactly.
+    """
+    front, turn = crank_frame(act)
+    x = np.arange(n) / n
+    rate = -np.sin(2 * np.pi * x)
+    rate[0], rate[n // 2] = -1.0, 1.0
+    crank = np.asarray(act.linkage.crank_angle(jnp.asarray(amplitude * np.cos(2 * np.pi * x)),
+                                               jnp.asarray(np.sign(rate))))
+    turns = turn * (unwrap(np.append(crank, crank[0])) - front) / (2 * np.pi)
+    turns = turns - np.round(turns[0])
+    resid = turns[:-1] - x
+    c = np.fft.rfft(resid) / n
+    k = np.arange(1, HARMONICS + 1)
+    return np.stack([2 * c.real[k], -2 * c.imag[k]]), float(c.real[0])
+
+
+def crank_phase(x, coefficients, mean):
+    """``h(x)`` of :func:`crank_phase_map` (traced)."""
+    a, b = coefficients
+    k = jnp.arange(1, a.shape[0] + 1)
+    arg = 2 * jnp.pi * k * x[..., None]
+    return x + mean + jnp.sum(a * jnp.cos(arg) + b * jnp.sin(arg), axis=-1)
 
 
 def _reference_args(vehicle, u, side, act):
@@ -159,5 +197,5 @@ def voltage_study(vehicle, voltages=(5.0, 7.0, 12.0, None), **options) -> dict:
     return {v: run_tethered(vehicle, voltage_limit=v, **options) for v in voltages}
 
 
-__all__ = ["LINKAGE", "MOTOR", "crank_frame", "crank_reference", "drive", "hover_omega", "run_tethered",
+__all__ = ["LINKAGE", "MOTOR", "crank_frame", "crank_phase", "crank_phase_map", "crank_reference", "drive", "hover_omega", "run_tethered",
            "voltage_study", "wing_load"]

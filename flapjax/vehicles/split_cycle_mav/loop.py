@@ -8,15 +8,17 @@ The states behind the wing angles are integrated here, after the flight states:
 * each wing's *reference phase* ``u`` (cycles), ``u̇ = (ω − δ)/2π`` on the first
   half-cycle and ``(ω + σ)/2π`` on the second (:mod:`flapjax.kinematics.split_cycle`):
   a change of ``ω`` or ``δ`` at a wingbeat boundary moves no angle, only rates;
-* the bias ``η`` moves from the last wingbeat's value to the new one over the
-  wingbeat, ``η = η₋ + (η − η₋)(1 − cos πτ)/2``, ``τ = (t − t_k)/T₀`` (angle and
-  rate continuous: the stroke carries no impulse);
+* the controller's command is held over the wingbeat; the wing's parameters
+  ``(ω, δ, η)`` move from the last wingbeat's values to the held ones over it,
+  ``p = p₋ + (p − p₋)(1 − cos πτ)/2``, ``τ = (t − t_k)/T₀``, so stroke angle and
+  rate stay continuous (a jump of the rate would be an impulse the body never feels);
 * *ideal drive*: ``φ = A cos 2πu + η``;
 * *motor drive* (``voltage`` given; ``inf``: unsaturated): per wing the crank
   ``(θ_l, θ̇_l)`` of :class:`flapjax.actuators.motor.MotorLinkage`
   (:mod:`~flapjax.vehicles.split_cycle_mav.drive`'s motor, gear and four-bar),
-  whose inner loop tracks the reference crank ``θ_ref = θ_front + s 2πu`` —
-  the controller's commanded waveform — under the supply limit, with the wing's
+  whose inner loop tracks the reference crank ``θ_ref = θ_front + s 2π h(u)`` —
+  the controller's commanded waveform through the linkage's inverse kinematics
+  (``h``: :func:`~flapjax.vehicles.split_cycle_mav.drive.crank_phase_map`) — under the supply limit, with the wing's
   inertia and air moment acting back on it (:class:`~flapjax.actuators.motor.WingLoad`);
   the stroke is then ``φ = g(θ_l) + η`` (the bias turns the linkage's mount), and the
   pitch flips with the crank's own phase.  The motor does not feel the body's
@@ -49,8 +51,15 @@ from flapjax.dynamics.vehicle import FlightDynamics
 from flapjax.dynamics.wings import wing_mass_properties
 from flapjax.kinematics.jet import JET_SIZE, JetKinematics
 from flapjax.vehicle import as_array
-from flapjax.vehicles.split_cycle_mav.drive import crank_frame, drive, wing_load
+from flapjax.vehicles.split_cycle_mav.drive import (
+    crank_frame,
+    crank_phase,
+    crank_phase_map,
+    drive,
+    wing_load,
+)
 from flapjax.vehicles.split_cycle_mav.manoeuvre import WingbeatPD
+from flapjax.vehicles.split_cycle_mav.preset import DEFAULTS
 
 TWO_PI = 2.0 * np.pi
 PITCH_FREQUENCY_RATIO = 3.0  # flexible wing: pitch natural frequency / hover wingbeat frequency
@@ -98,6 +107,7 @@ class ClosedLoopModel(eqx.Module):
     load: WingLoad | None
     front: float
     turn: float
+    phase_map: tuple = (jnp.zeros((2, 1)), 0.0)  # crank phase map (drive.crank_phase_map)
 
     @property
     def n_flight(self) -> int:
@@ -129,47 +139,65 @@ class ClosedLoopModel(eqx.Module):
         x = u - jnp.floor(u)
         return jnp.where(x < 0.5, omega - delta, omega * (omega - delta) / (omega - 2 * delta)) / TWO_PI
 
-    def crank_reference(self, u, du):
-        return self.front + self.turn * TWO_PI * u, self.turn * TWO_PI * du, jnp.zeros_like(u)
+    def crank_reference(self, u, du, ddu):
+        """``(θ_ref, θ̇_ref, θ̈_ref)``: the crank phase ``h(u)`` that makes the stroke ``A cos 2πu``."""
+        k = self.turn * TWO_PI
+        a, b = self.phase_map
+
+        def h(x):
+            return crank_phase(x, a, b)
+
+        (hu, h1), (_, h2) = jax.jvp(lambda x: jax.jvp(h, (x,), (jnp.ones_like(x),)),
+                                    (jnp.asarray(u, float),), (jnp.ones_like(jnp.asarray(u, float)),))
+        return self.front + k * hu, k * h1 * du, k * (h2 * du * du + h1 * ddu)
+
+    def params_at(self, t, args, side):
+        """Wing ``side``'s parameters at ``t`` and their rates: the held command blended in."""
+        u_k, u_prev, t_k, _ = args
+        p, p_prev = self._wing_params(u_k)[side], self._wing_params(u_prev)[side]
+        b, db, ddb = _blend((t - t_k) / self.period, self.period)
+        d = p - p_prev
+        return p_prev + d * b, d * db, d * ddb
+
+    def phase_rates(self, t, Y, args, side):
+        """``(u, u̇, ü)`` of wing ``side`` (``ü`` from the blended parameters, within a half)."""
+        pt, dpt, _ = self.params_at(t, args, side)
+        u = Y[self.n_flight + side]
+        du, ddu = jax.jvp(lambda q: self.phase_rate(u, q), (pt,), (dpt,))
+        return u, du, ddu
 
     def wing(self, t, Y, args, side):
         """``(jet (9,), pitch rest, u̇, crank ż)`` of wing ``side`` (0 left, 1 right)."""
-        u_k, u_prev, t_k, volts = args
-        p, p_prev = self._wing_params(u_k)[side], self._wing_params(u_prev)[side]
-        u = Y[self.n_flight + side]
-        du = self.phase_rate(u, p)
-        b, db, ddb = _blend((t - t_k) / self.period, self.period)
-        d_eta = p[3] - p_prev[3]
-        eta, deta, ddeta = p_prev[3] + d_eta * b, d_eta * db, d_eta * ddb
-        rest = self._flip(u, p)[0]
+        pt, dpt, ddpt = self.params_at(t, args, side)
+        u, du, ddu = self.phase_rates(t, Y, args, side)
+        eta, deta, ddeta = pt[3], dpt[3], ddpt[3]
+        rest = self._flip(u, pt)[0]
         if not self.motor:
             c, s = jnp.cos(TWO_PI * u), jnp.sin(TWO_PI * u)
-            phi = p[0] * c + eta
-            dphi = -TWO_PI * p[0] * s * du + deta
-            ddphi = -(TWO_PI**2) * p[0] * c * du * du + ddeta
-            a, da, dda = self._flip(u, p)
-            jet = jnp.stack([phi, 0.0, a, dphi, 0.0, da * du, ddphi, 0.0, dda * du * du])
+            amp = pt[0]
+            phi = amp * c + eta
+            dphi = -TWO_PI * amp * s * du + deta
+            ddphi = -(TWO_PI**2) * amp * c * du * du - TWO_PI * amp * s * ddu + ddeta
+            a, da, dda = self._flip(u, pt)
+            jet = jnp.stack([phi, 0.0, a, dphi, 0.0, da * du, ddphi, 0.0, dda * du * du + da * ddu])
             return jet, rest, du, jnp.zeros(0)
         z = jax.lax.dynamic_slice(Y, (self.n_flight + 2 + 2 * side,), (2,))
-        ref = self.crank_reference(u, du)
-        dz = self.drive.field(t, z, lambda _: ref, self.load, volts)
+        ref = self.crank_reference(u, du, ddu)
+        dz = self.drive.field(t, z, lambda _: ref, self.load, args[3])
         crank, rate, acc = z[0], z[1], dz[1]
         phi, dphi, ddphi = self.drive.linkage.stroke_rates(crank, rate, acc)
         ua = self.turn * (crank - self.front) / TWO_PI
         dua, ddua = self.turn * rate / TWO_PI, self.turn * acc / TWO_PI
-        a, da, dda = self._flip(ua, p)
+        a, da, dda = self._flip(ua, pt)
         jet = jnp.stack([phi + eta, 0.0, a, dphi + deta, 0.0, da * dua,
                          ddphi + ddeta, 0.0, dda * dua * dua + da * ddua])
         return jet, rest, du, dz
 
     def voltage(self, t, Y, args, side):
         """Voltage (V) the inner loop applies to wing ``side`` (motor drive only)."""
-        u_k, _, _, volts = args
-        p = self._wing_params(u_k)[side]
-        u = Y[self.n_flight + side]
+        u, du, ddu = self.phase_rates(t, Y, args, side)
         z = jax.lax.dynamic_slice(Y, (self.n_flight + 2 + 2 * side,), (2,))
-        ref = self.crank_reference(u, self.phase_rate(u, p))
-        return self.drive.voltage(z[0], z[1], ref, self.load, volts)
+        return self.drive.voltage(z[0], z[1], self.crank_reference(u, du, ddu), self.load, args[3])
 
     def field(self, t, Y, args):
         wings = [self.wing(t, Y, args, side) for side in (0, 1)]
@@ -191,7 +219,7 @@ class ClosedLoopModel(eqx.Module):
         extra = [jnp.zeros(2)]
         if self.motor:
             for q in p:
-                ref = self.crank_reference(jnp.zeros(()), self.phase_rate(0.0, q))
+                ref = self.crank_reference(jnp.zeros(()), self.phase_rate(0.0, q), 0.0)
                 extra.append(jnp.stack([ref[0], ref[1]]))
         return jnp.concatenate([y, *extra])
 
@@ -205,9 +233,13 @@ def closed_loop_model(vehicle, controller: WingbeatPD, *, motor: bool = False,
                          body_airflow=bool(body_airflow))
     act = load = None
     front = turn = 0.0
+    phase_map = (jnp.zeros((2, 1)), 0.0)
     if motor:
         act = drive()
-        load = wing_load(vehicle)
+        load = wing_load(vehicle, DEFAULTS["wing_mass"])
         front, turn = crank_frame(act)
+        coefficients, mean = crank_phase_map(act, float(vehicle.controls.b_left[0]))
+        phase_map = (jnp.asarray(coefficients), mean)
     return ClosedLoopModel(vehicle=vehicle, dyn=dyn, controller=controller,
-                           period=TWO_PI / omega0, drive=act, load=load, front=front, turn=turn)
+                           period=TWO_PI / omega0, drive=act, load=load, front=front, turn=turn,
+                           phase_map=phase_map)
