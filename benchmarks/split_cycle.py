@@ -7,7 +7,15 @@ with flat-plate symmetry and lift closure, Kramer force, quarter-chord centre
 of pressure, body at rest) with central differences, in the same run, on the
 same quadrature (Gauss on each half-stroke, mapped to the moving joins).
 
-    python benchmarks/split_cycle.py [--samples 96] [--strips 8]
+    python benchmarks/split_cycle.py [--samples 96] [--strips 8] [--loop-duration 20]
+        [--loop-case motor|simple] [--no-loop]
+
+The closed-loop part times the 20 s manoeuvre on the within-wingbeat model
+(fixed-step Tsit5, ``lax.scan`` over wingbeats, jitted; after a warm-up run
+that compiles it) against SciPy's ``solve_ivp`` (RK45, rtol 1e-8, atol 1e-10)
+integrating the same jitted vector field wingbeat by wingbeat, with the same
+controller and wingbeat-mean measurement, in the same run, and prints the
+tracking measures of both.
 """
 
 from __future__ import annotations
@@ -94,11 +102,78 @@ class NumpySplitCycle:
         return central_differences(self.averaged_wrench, u, h)
 
 
+def scipy_fly(model, duration):
+    """The manoeuvre with ``solve_ivp`` on the jitted field, wingbeat by wingbeat (unsaturated)."""
+    import jax.numpy as jnp
+    from scipy.integrate import solve_ivp
+
+    from flapjax.vehicles.split_cycle_mav import closed_loop as cl
+
+    field = jax.jit(model.field)
+    ctrl = jax.jit(model.controller)
+    mean = jax.jit(cl.wingbeat_mean)
+    T = model.period
+    n = int(np.ceil(duration / T - 1e-9))
+    y = np.asarray(model.initial_state())
+    meas, t_meas = y[:13], 0.0
+    u_prev = np.asarray(model.controller.u_trim)
+    states, times, n_eval = [], [], 0
+    for k in range(n):
+        u, _ = ctrl(t_meas, jnp.asarray(meas))
+        args = (u, jnp.asarray(u_prev), k * T, jnp.inf)
+        ts = k * T + T * np.arange(1, cl.SAVES + 1) / cl.SAVES
+        sol = solve_ivp(lambda t, x, a=args: np.asarray(field(t, jnp.asarray(x), a)),
+                        (k * T, (k + 1) * T), y, method="RK45", t_eval=ts, rtol=1e-8, atol=1e-10)
+        n_eval += sol.nfev
+        states.append(meas)
+        times.append(t_meas)
+        meas, t_meas = np.asarray(mean(jnp.asarray(y), jnp.asarray(sol.y.T))), (k + 0.5) * T
+        y, u_prev = sol.y[:, -1], np.asarray(u)
+    run = {"t_state": np.asarray(times)[None], "state": np.asarray(states)[None],
+           "voltages": [None], "volts": np.zeros((1, n, cl.SAVES, 2)), "clipped": np.zeros((1, n))}
+    return run, n_eval
+
+
+def closed_loop(args):
+    from flapjax.vehicles.split_cycle_mav import closed_loop as cl
+
+    model = cl.model_for(args.loop_case)
+    d = args.loop_duration
+    t0 = time.perf_counter()
+    cl.fly(model, d)
+    first = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    run = cl.fly(model, d)
+    t_fj = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    run_sp, n_eval = scipy_fly(model, d)
+    t_sp = time.perf_counter() - t0
+    m_fj, m_sp = cl.measures(run), cl.measures(run_sp)
+    beats = len(run["t"])
+    print()
+    print(f"closed-loop manoeuvre, case {args.loop_case}, {d:g} s = {beats} wingbeats "
+          f"(unsaturated), {cl.STEPS} Tsit5 steps/beat")
+    print(f"  flapjax first run (compiles)   {first:9.2f} s")
+    print(f"  flapjax jitted run             {t_fj:9.2f} s")
+    print(f"  SciPy solve_ivp (RK45)         {t_sp:9.2f} s   ({n_eval} field calls)")
+    print(f"  ratio SciPy / flapjax          {t_sp / t_fj:9.1f} x")
+    for name, m in (("flapjax", m_fj), ("SciPy", m_sp)):
+        print(f"  {name:8s} rms error {m['rms_error_m'] * 1e3:8.3f} mm, "
+              f"max {m['max_error_m'] * 1e3:8.3f} mm, max attitude error {np.degrees(m['max_attitude_error_rad']):6.3f} deg")
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--samples", type=int, default=96)
     ap.add_argument("--strips", type=int, default=8)
+    ap.add_argument("--loop-duration", type=float, default=20.0)
+    ap.add_argument("--loop-case", choices=("simple", "motor"), default="motor")
+    ap.add_argument("--no-loop", action="store_true")
+    ap.add_argument("--only-loop", action="store_true")
     args = ap.parse_args()
+    if args.only_loop:
+        print(f"jax {jax.__version__}, devices {jax.devices()}, float64")
+        return closed_loop(args)
     v = flapjax.vehicle("split_cycle_mav", model="blade_element", n_strips=args.strips)
     w0 = float(v.controls.b_left[1])
     u = np.array([0.1, -0.15, 0.05, -0.05, 0.2, -0.1]) * np.array([w0, w0, 1, w0, w0, 1])
@@ -130,6 +205,8 @@ def main():
     print(f"  flapjax jitted                 {t_fj_w * 1e3:9.3f} ms")
     print(f"  NumPy                          {t_np_w * 1e3:9.3f} ms")
     print(f"  ratio NumPy / flapjax          {t_np_w / t_fj_w:9.1f} x")
+    if not args.no_loop:
+        closed_loop(args)
 
 
 if __name__ == "__main__":

@@ -39,6 +39,12 @@ def register(sub):
     p.add_argument("--step", type=float, default=None, metavar="METRES",
                    help="samara only: lateral reference step in x at t = 1 s, in metres "
                         "(default 0.2, at most 2)")
+    p.add_argument("--manoeuvre", action="store_true",
+                   help="split_cycle_mav only: fly the 20 s reference manoeuvre under the "
+                        "wingbeat PD controller")
+    p.add_argument("--voltage", type=float, default=None, metavar="VOLTS",
+                   help="split_cycle_mav --manoeuvre only: drive each wing by its motor and "
+                        "four-bar at this supply limit, V (inf: unlimited; default: ideal drive)")
     p.add_argument("--no-wing-inertia", action="store_true",
                    help="flappers: lump the wings at the hinges")
     p.add_argument("--plot", type=Path, default=None, metavar="FILE",
@@ -76,6 +82,14 @@ def cmd_simulate(args):
     own = presets.handler(args.vehicle, "simulate")
     if own is not None:  # a preset that simulates in its own way (the samara's NDI loop)
         return own(args)
+    return generic_simulate(args)
+
+
+def generic_simulate(args):
+    """``simulate`` of a flapper from hover: open loop or the sampled LQR."""
+    if getattr(args, "manoeuvre", False) or getattr(args, "voltage", None) is not None:
+        raise CLIError(f"--manoeuvre and --voltage are the split-cycle MAV's reference manoeuvre; "
+                       f"{args.vehicle} simulates hover")
     args.duration = 1.0 if args.duration is None else args.duration
     args.controller = "none" if args.controller is None else args.controller
     if args.controller in ("ndi", "pid"):

@@ -53,13 +53,15 @@ def allocation(matrix, rows, names=None, rcond: float = 1e-9) -> np.ndarray:
     """``B_c⁺`` (n_u × n_c) of the wrench rows ``rows`` of ``matrix`` (6 × n_u), SI.
 
     ``ValueError`` naming the rows when they are not of full rank (a demand on
-    them could not be met).  The rows are scaled to unit norm before the rank
-    test, so forces and moments are judged alike.
+    them could not be met): a row below ``rcond`` times the largest (round-off:
+    a component no input moves) or rows dependent once scaled to unit norm (so
+    forces and moments are judged alike).
     """
     b = np.asarray(matrix, dtype=float)[list(rows)]
     norms = np.linalg.norm(b, axis=1)
     label = [names[i] for i in rows] if names is not None else list(rows)
-    if np.any(norms == 0) or np.linalg.matrix_rank(b / norms[:, None], tol=rcond) < len(rows):
+    tiny = norms <= rcond * norms.max()
+    if np.any(tiny) or np.linalg.matrix_rank(b / norms[:, None], tol=rcond) < len(rows):
         raise ValueError(f"allocation: effectiveness rows {label} are not independent "
                          f"(row norms {norms.tolist()}); choose controllable rows")
     return b.T @ np.linalg.inv(b @ b.T)

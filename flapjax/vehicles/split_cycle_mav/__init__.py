@@ -18,15 +18,19 @@ SECTIONS = ("effectiveness", "sweep", "trim")
 
 PRESET = register(Preset(name="split_cycle_mav",
                          builder="flapjax.vehicles.split_cycle_mav.preset:vehicle",
-                         title=TITLE, sections=SECTIONS))
+                         title=TITLE, sections=SECTIONS,
+                         cli="flapjax.vehicles.split_cycle_mav.cli"))
 
 _LAZY = ("DEFAULTS", "INPUTS", "MODELS", "R_BP", "hover_omega", "omega_estimate",
          "simple_coefficients", "vehicle")
+_LOOP = ("saturation_study", "evaluation_cases", "fly", "measures", "model_for")
 
-__all__ = ["PRESET", "SECTIONS", "TITLE", *_LAZY]
+__all__ = ["PRESET", "SECTIONS", "TITLE", *_LAZY, *_LOOP]
 
 
 def __getattr__(name):
-    if name not in _LAZY:
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    return getattr(importlib.import_module("flapjax.vehicles.split_cycle_mav.preset"), name)
+    if name in _LAZY:
+        return getattr(importlib.import_module("flapjax.vehicles.split_cycle_mav.preset"), name)
+    if name in _LOOP:
+        return getattr(importlib.import_module("flapjax.vehicles.split_cycle_mav.closed_loop"), name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

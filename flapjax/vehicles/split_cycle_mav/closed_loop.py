@@ -111,19 +111,22 @@ def _limits(voltages):
 
 
 def fly(model, duration: float = DURATION, voltages=(None,), *, steps: int = STEPS,
-        saves: int = SAVES, chunk: int = CHUNK, progress=None) -> dict:
+        saves: int = SAVES, chunk: int = CHUNK, progress=None, y0=None) -> dict:
     """Fly the manoeuvre for ``duration`` s at each supply limit (batched by ``vmap``).
 
     Returns NumPy arrays with a leading axis over ``voltages``: ``t`` (wingbeat starts,
     s; unbatched), ``state`` (rigid states there), ``u`` (held inputs), ``clipped``,
     ``volts`` (``(beats, saves, 2)``, V).  ``progress(done_s, total_s)`` after each chunk.
+    ``y0``: the starting state (default :meth:`ClosedLoopModel.initial_state`: hover at rest).
     """
     if not (np.isfinite(duration) and duration > 0):
         raise ValueError(f"duration must be a positive number of seconds, got {duration!r}")
     lims = _limits(voltages)
     n_beats = math.ceil(duration / model.period - 1e-9)
     n_chunks = math.ceil(n_beats / chunk)
-    y0 = model.initial_state()
+    y0 = model.initial_state() if y0 is None else jnp.asarray(y0, dtype=float)
+    if y0.shape != model.initial_state().shape:
+        raise ValueError(f"y0 must have shape {model.initial_state().shape}, got {y0.shape}")
     batch = len(lims)
     carry = (jnp.tile(y0, (batch, 1)), jnp.tile(model.controller.u_trim, (batch, 1)),
              jnp.asarray(lims), jnp.tile(y0[:rb.RIGID_SIZE], (batch, 1)), jnp.zeros(batch))
@@ -136,6 +139,7 @@ def fly(model, duration: float = DURATION, voltages=(None,), *, steps: int = STE
             progress(min((j + 1) * chunk, n_beats) * model.period, n_beats * model.period)
     out = {k: np.concatenate([p[k] for p in parts], axis=1)[:, :n_beats] for k in parts[0]}
     out["t"] = np.arange(n_beats) * model.period
+    out["period"] = model.period
     out["voltages"] = list(voltages)
     return out
 

@@ -197,5 +197,6 @@ def voltage_study(vehicle, voltages=(5.0, 7.0, 12.0, None), **options) -> dict:
     return {v: run_tethered(vehicle, voltage_limit=v, **options) for v in voltages}
 
 
-__all__ = ["LINKAGE", "MOTOR", "crank_frame", "crank_phase", "crank_phase_map", "crank_reference", "drive", "hover_omega", "run_tethered",
+__all__ = ["LINKAGE", "MOTOR", "crank_frame", "crank_phase", "crank_phase_map", "crank_reference",
+           "drive", "hover_omega", "run_tethered",
            "voltage_study", "wing_load"]

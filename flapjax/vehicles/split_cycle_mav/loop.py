@@ -18,7 +18,8 @@ The states behind the wing angles are integrated here, after the flight states:
   (:mod:`~flapjax.vehicles.split_cycle_mav.drive`'s motor, gear and four-bar),
   whose inner loop tracks the reference crank ``θ_ref = θ_front + s 2π h(u)`` —
   the controller's commanded waveform through the linkage's inverse kinematics
-  (``h``: :func:`~flapjax.vehicles.split_cycle_mav.drive.crank_phase_map`) — under the supply limit, with the wing's
+  (``h``: :func:`~flapjax.vehicles.split_cycle_mav.drive.crank_phase_map`; motor ``LOOP_MOTOR``) —
+  under the supply limit, with the wing's
   inertia and air moment acting back on it (:class:`~flapjax.actuators.motor.WingLoad`);
   the stroke is then ``φ = g(θ_l) + η`` (the bias turns the linkage's mount), and the
   pitch flips with the crank's own phase.  The motor does not feel the body's
@@ -64,6 +65,11 @@ from flapjax.vehicles.split_cycle_mav.preset import DEFAULTS
 TWO_PI = 2.0 * np.pi
 PITCH_FREQUENCY_RATIO = 3.0  # flexible wing: pitch natural frequency / hover wingbeat frequency
 PITCH_DAMPING = 0.2
+#: the free-flight drive's motor (overrides of drive.MOTOR): the harmonic crank reference
+#: ``h(u)`` speeds and slows the crank within each half-stroke, and with the tethered
+#: study's armature (1e-8 kg·m²) its inertia alone would ask 19 V at the peak; with
+#: these the unlimited inner loop asks 10.3 V at most (mean 6.4 V) on the hover wingbeat
+LOOP_MOTOR = dict(armature_inertia=2.0e-9, gear_inertia=1.0e-9)
 
 
 def jet_vehicle(vehicle, flexible: bool = False):
@@ -235,7 +241,7 @@ def closed_loop_model(vehicle, controller: WingbeatPD, *, motor: bool = False,
     front = turn = 0.0
     phase_map = (jnp.zeros((2, 1)), 0.0)
     if motor:
-        act = drive()
+        act = drive(**LOOP_MOTOR)
         load = wing_load(vehicle, DEFAULTS["wing_mass"])
         front, turn = crank_frame(act)
         coefficients, mean = crank_phase_map(act, float(vehicle.controls.b_left[0]))

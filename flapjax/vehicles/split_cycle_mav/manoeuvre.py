@@ -67,8 +67,9 @@ def reference(t, segments=SEGMENTS):
     yaw = [jnp.zeros(t.shape) for _ in range(3)]
     for t0, t1, dp, dyaw in segments:
         blend = min_jerk(t, t0, t1)
+        step = jnp.asarray(dp, dtype=float).reshape((1,) * t.ndim + (3,))
         for k in range(3):
-            pos[k] = pos[k] + blend[k][..., None] * jnp.asarray(dp)
+            pos[k] = pos[k] + blend[k][..., None] * step
             yaw[k] = yaw[k] + blend[k] * dyaw
     return tuple(pos), tuple(yaw)
 

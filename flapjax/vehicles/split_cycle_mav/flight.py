@@ -1,0 +1,80 @@
+"""The split-cycle MAV's manoeuvre figure and the saturation table."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from flapjax.figures import pyplot, styled
+from flapjax.text import table
+
+
+def voltage_label(v) -> str:
+    return "unsaturated" if v is None else f"{v:g} V"
+
+
+def saturation_rows(study: dict) -> list:
+    """Rows ``(supply, rms error mm, max error mm, max attitude error deg, saturated %)``."""
+    rows = []
+    for v, m in study.items():
+        rows.append((voltage_label(v), f"{m['rms_error_m'] * 1e3:.4g}", f"{m['max_error_m'] * 1e3:.4g}",
+                     f"{np.degrees(m['max_attitude_error_rad']):.3g}",
+                     f"{100 * m['saturated_fraction']:.1f}"))
+    return rows
+
+
+SATURATION_HEADER = ["supply", "rms position error (mm)", "max position error (mm)",
+                     "max attitude error (deg)", "voltage at limit (%)"]
+
+
+def saturation_table(study: dict) -> str:
+    """The saturation study as a plain-text table."""
+    return table(SATURATION_HEADER, saturation_rows(study))
+
+
+@styled
+def manoeuvre_figure(runs: dict, study: dict | None = None, title: str = "split-cycle MAV"):
+    """Trajectory against the reference for each run (``{label: fly result}``, first batch
+    entry each), the position error, and the saturation table (``study``) if given."""
+    from flapjax.vehicles.split_cycle_mav.manoeuvre import reference
+
+    plt = pyplot()
+    fig, axes = plt.subplots(2, 2, figsize=(11.0, 7.6))
+    first = next(iter(runs.values()))
+    t = np.linspace(0.0, first["t"][-1] + first["period"], 801)
+    (p_ref, _, _), (yaw_ref, _, _) = reference(t)
+    p_ref = np.asarray(p_ref)
+    for k in range(3):
+        axes[0, 0].plot(t, p_ref[:, k], "k--", lw=0.8, label="reference" if k == 0 else None)
+    axes[0, 1].plot(t, np.degrees(np.asarray(yaw_ref)), "k--", lw=0.8, label="reference")
+    for label, run in runs.items():
+        ts, st = run["t_state"][0], run["state"][0]
+        (pr, _, _), _ = reference(ts)
+        for k, lab in enumerate("xyz"):
+            axes[0, 0].plot(ts, np.clip(st[:, k], -3, 3), lw=1.0,
+                            label=f"{label}: {lab}" if len(runs) < 3 or k == 0 else None)
+        w, x, y, z = st[:, 3:7].T
+        yaw = np.degrees(np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z)))
+        axes[0, 1].plot(ts, yaw, lw=1.0, label=label)
+        err = np.linalg.norm(st[:, :3] - np.asarray(pr), axis=1)
+        axes[1, 0].semilogy(ts, np.maximum(err * 1e3, 1e-3), lw=1.0, label=label)
+    axes[0, 0].set_ylabel("position, world axes (m)")
+    axes[0, 0].set_ylim(-1.6, 1.6)
+    axes[0, 1].set_ylabel("yaw (deg)")
+    axes[1, 0].set_ylabel("position error |p − p_ref| (mm)")
+    for ax in (axes[0, 0], axes[0, 1], axes[1, 0]):
+        ax.set_xlabel("time t (s)")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7)
+    axes[1, 1].axis("off")
+    if study:
+        cells = saturation_rows(study)
+        tab = axes[1, 1].table(cellText=cells, colLabels=["supply", "rms err\n(mm)", "max err\n(mm)",
+                                                          "max att.\nerr (deg)", "at limit\n(%)"],
+                               loc="center")
+        tab.auto_set_font_size(False)
+        tab.set_fontsize(8)
+        tab.scale(1.0, 1.8)
+        axes[1, 1].set_title("motor supply limit (wingbeat-mean states, 20 s manoeuvre)", fontsize=9)
+    fig.suptitle(f"{title}: the reference manoeuvre under the wingbeat PD controller "
+                 "(states averaged over each wingbeat)")
+    return fig
