@@ -159,7 +159,8 @@ def closed_loop(args):
     print(f"  ratio SciPy / flapjax          {t_sp / t_fj:9.1f} x")
     for name, m in (("flapjax", m_fj), ("SciPy", m_sp)):
         print(f"  {name:8s} rms error {m['rms_error_m'] * 1e3:8.3f} mm, "
-              f"max {m['max_error_m'] * 1e3:8.3f} mm, max attitude error {np.degrees(m['max_attitude_error_rad']):6.3f} deg")
+              f"max {m['max_error_m'] * 1e3:8.3f} mm, "
+              f"max attitude error {np.degrees(m['max_attitude_error_rad']):6.3f} deg")
 
 
 def main():
