@@ -109,8 +109,9 @@ def test_simple_model_tracks_and_converges(simple_model):
 def test_supply_limits_order_the_tracking(simple):
     v, _, ctrl = simple
     m = loop.closed_loop_model(v, ctrl, motor=True, body_airflow=False)
-    study = cl.saturation_study((5.0, 7.0, 12.0, None), duration=24 * m.period, model=m,
-                                steps=STEPS, chunk=CHUNK)
+    # the inner loop (150 Hz) needs the default 32 steps per wingbeat
+    study = cl.saturation_study((5.0, 7.0, 12.0, None), duration=32 * m.period, model=m,
+                                chunk=CHUNK)
     low, mid, high, free = (study[k] for k in (5.0, 7.0, 12.0, None))
     assert free["saturated_fraction"] == 0.0
     # 5 V is below the hover back-EMF: at the limit nearly always, and the vehicle falls
