@@ -109,8 +109,8 @@ def scipy_fly(model, duration):
 
     from flapjax.vehicles.split_cycle_mav import closed_loop as cl
 
-    field = jax.jit(model.field)
-    ctrl = jax.jit(model.controller)
+    field = jax.jit(lambda t, x, a: model.field(t, x, a))
+    ctrl = jax.jit(lambda t, x: model.controller(t, x))
     mean = jax.jit(cl.wingbeat_mean)
     T = model.period
     n = int(np.ceil(duration / T - 1e-9))
@@ -145,6 +145,7 @@ def closed_loop(args):
     t0 = time.perf_counter()
     run = cl.fly(model, d)
     t_fj = time.perf_counter() - t0
+    print(f"flapjax: first run {first:.2f} s, jitted run {t_fj:.2f} s", flush=True)
     t0 = time.perf_counter()
     run_sp, n_eval = scipy_fly(model, d)
     t_sp = time.perf_counter() - t0
