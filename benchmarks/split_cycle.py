@@ -121,9 +121,9 @@ def scipy_fly(model, duration):
     for k in range(n):
         u, _ = ctrl(t_meas, jnp.asarray(meas))
         args = (u, jnp.asarray(u_prev), k * T, jnp.inf)
-        ts = k * T + T * np.arange(1, cl.SAVES + 1) / cl.SAVES
+        ts = np.linspace(k * T, (k + 1) * T, cl.SAVES + 1)
         sol = solve_ivp(lambda t, x, a=args: np.asarray(field(t, jnp.asarray(x), a)),
-                        (k * T, (k + 1) * T), y, method="RK45", t_eval=ts, rtol=1e-8, atol=1e-10)
+                        (ts[0], ts[-1]), y, method="RK45", t_eval=ts[1:], rtol=1e-8, atol=1e-10)
         n_eval += sol.nfev
         states.append(meas)
         times.append(t_meas)
@@ -140,12 +140,12 @@ def closed_loop(args):
     model = cl.model_for(args.loop_case)
     d = args.loop_duration
     t0 = time.perf_counter()
-    cl.fly(model, d)
+    cl.fly(model, cl.CHUNK * model.period)  # compiles the chunk every later run reuses
     first = time.perf_counter() - t0
     t0 = time.perf_counter()
     run = cl.fly(model, d)
     t_fj = time.perf_counter() - t0
-    print(f"flapjax: first run {first:.2f} s, jitted run {t_fj:.2f} s", flush=True)
+    print(f"flapjax: first chunk {first:.2f} s, jitted run {t_fj:.2f} s", flush=True)
     t0 = time.perf_counter()
     run_sp, n_eval = scipy_fly(model, d)
     t_sp = time.perf_counter() - t0
@@ -154,7 +154,7 @@ def closed_loop(args):
     print()
     print(f"closed-loop manoeuvre, case {args.loop_case}, {d:g} s = {beats} wingbeats "
           f"(unsaturated), {cl.STEPS} Tsit5 steps/beat")
-    print(f"  flapjax first run (compiles)   {first:9.2f} s")
+    print(f"  flapjax first chunk (compiles) {first:9.2f} s")
     print(f"  flapjax jitted run             {t_fj:9.2f} s")
     print(f"  SciPy solve_ivp (RK45)         {t_sp:9.2f} s   ({n_eval} field calls)")
     print(f"  ratio SciPy / flapjax          {t_sp / t_fj:9.1f} x")
