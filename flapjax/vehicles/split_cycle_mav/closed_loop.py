@@ -17,6 +17,13 @@ rotation angle from the reference attitude (level, reference yaw), and
 ``saturated_fraction`` the fraction of the motor samples (``SAVES`` per
 wingbeat and wing) at which the inner loop's voltage sits at the supply limit.
 
+Measured (full 20 s, 32 steps per wingbeat; ``benchmarks/split_cycle.py``): ``simple``
+rms 32 mm, max 50 mm, attitude 3.9°; ``motor`` at 5 V and 7 V loses the hover (the
+vehicle falls; voltage at the limit 100 % and 81 % of the time), at 12 V rms 33 mm,
+max 52 mm (0.05 % at the limit) against 33 mm / 50 mm unlimited.  With the 0.1 g wings'
+inertia on the body (``wing_inertia``, ``flexible``) the published gains do not hold
+the hover in this model: the loop diverges within a second.
+
 Integration: fixed-step Tsit5 (diffrax, ``STEPS`` per wingbeat) in a
 ``lax.scan`` over wingbeats, jitted in chunks of ``CHUNK`` wingbeats (a
 progress report after each); the supply limits of a study are one ``vmap``.
