@@ -131,3 +131,19 @@ def test_bad_voltages_are_rejected(simple_model):
             cl.saturation_study((bad,), model=simple_model)
     with pytest.raises(ValueError, match="unknown case"):
         cl.model_for("rigid")
+
+
+@pytest.mark.parametrize("argv, needle", [
+    (["simulate", "split_cycle_mav", "--manoeuvre", "--voltage", "0"],
+     "--voltage must be a positive supply limit"),
+    (["simulate", "split_cycle_mav", "--manoeuvre", "--voltage", "-7"],
+     "--voltage must be a positive supply limit"),
+    (["simulate", "split_cycle_mav", "--voltage", "7"], "add --manoeuvre"),
+    (["simulate", "hawkmoth", "--manoeuvre"], "hawkmoth simulates hover"),
+])
+def test_bad_manoeuvre_options_are_one_line_errors(capsys, argv, needle):
+    from flapjax.cli import main
+
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert needle in err and len(err.strip().splitlines()) == 1, err
