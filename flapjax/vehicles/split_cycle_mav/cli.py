@@ -102,7 +102,7 @@ def report_section(vehicle, out_dir, args):
     doc = {"manoeuvre": {"ideal_drive": measures(ideal),
                          "saturation": {("unsaturated" if v is None else f"{v:g} V"): m
                                         for v, m in study.items()}}}
-    files.append(rp.write_json(out_dir / "manoeuvre.json", doc))
+    files.append(rp.write_json(out_dir / "manoeuvre_measures.json", doc))
     return doc, files, "manoeuvre, motor supply limits:\n" + saturation_table(study)
 
 
