@@ -22,6 +22,8 @@ def saturation_rows(study: dict) -> list:
     return rows
 
 
+HELD_M = 1.0  # a run whose position error stays below this (m) holds the manoeuvre
+
 SATURATION_HEADER = ["supply", "rms position error (mm)", "max position error (mm)",
                      "max attitude error (deg)", "voltage at limit (%)"]
 
@@ -46,20 +48,24 @@ def manoeuvre_figure(runs: dict, study: dict | None = None, title: str = "split-
     for k in range(3):
         axes[0, 0].plot(t, p_ref[:, k], "k--", lw=0.8, label="reference" if k == 0 else None)
     axes[0, 1].plot(t, np.degrees(np.asarray(yaw_ref)), "k--", lw=0.8, label="reference")
+    shown = False
     for label, run in runs.items():
         ts, st = run["t_state"][0], run["state"][0]
         (pr, _, _), _ = reference(ts)
-        for k, lab in enumerate("xyz"):
-            axes[0, 0].plot(ts, np.clip(st[:, k], -3, 3), lw=1.0,
-                            label=f"{label}: {lab}" if len(runs) < 3 or k == 0 else None)
+        err = np.linalg.norm(st[:, :3] - np.asarray(pr), axis=1)
+        axes[1, 0].semilogy(ts, np.maximum(err * 1e3, 1e-3), lw=1.0, label=label)
+        if not np.all(err < HELD_M):
+            continue  # a run that loses the hover is shown by its error only
+        if not shown:  # the first run that holds: its components against the reference
+            for k, lab in enumerate("xyz"):
+                axes[0, 0].plot(ts, st[:, k], lw=1.2, label=f"{label}: {lab}")
+            shown = True
         w, x, y, z = st[:, 3:7].T
         yaw = np.degrees(np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z)))
         axes[0, 1].plot(ts, yaw, lw=1.0, label=label)
-        err = np.linalg.norm(st[:, :3] - np.asarray(pr), axis=1)
-        axes[1, 0].semilogy(ts, np.maximum(err * 1e3, 1e-3), lw=1.0, label=label)
     axes[0, 0].set_ylabel("position, world axes (m)")
-    axes[0, 0].set_ylim(-1.6, 1.6)
-    axes[0, 1].set_ylabel("yaw (deg)")
+    axes[0, 0].set_ylim(-1.3, 1.3)
+    axes[0, 1].set_ylabel("yaw (deg), runs that hold")
     axes[1, 0].set_ylabel("position error |p − p_ref| (mm)")
     for ax in (axes[0, 0], axes[0, 1], axes[1, 0]):
         ax.set_xlabel("time t (s)")
@@ -74,7 +80,9 @@ def manoeuvre_figure(runs: dict, study: dict | None = None, title: str = "split-
         tab.auto_set_font_size(False)
         tab.set_fontsize(8)
         tab.scale(1.0, 1.8)
-        axes[1, 1].set_title("motor supply limit (wingbeat-mean states, 20 s manoeuvre)", fontsize=9)
+        horizon = first["t"][-1] + first["period"]
+        axes[1, 1].set_title(f"motor supply limit (wingbeat-mean states, {horizon:.3g} s)",
+                             fontsize=9)
     fig.suptitle(f"{title}: the reference manoeuvre under the wingbeat PD controller "
                  "(states averaged over each wingbeat)")
     return fig
