@@ -1,0 +1,251 @@
+"""The split-cycle MAV in free flight with the wingbeat controller: the within-wingbeat model.
+
+The body flies in 6 DOF with the wings' forces (and, with mass, their
+inertial reaction) at each instant (:class:`flapjax.dynamics.vehicle.FlightDynamics`
+on the preset's wing, its angles given as jets: :mod:`flapjax.kinematics.jet`).
+The states behind the wing angles are integrated here, after the flight states:
+
+* each wing's *reference phase* ``u`` (cycles), ``u̇ = (ω − δ)/2π`` on the first
+  half-cycle and ``(ω + σ)/2π`` on the second (:mod:`flapjax.kinematics.split_cycle`):
+  a change of ``ω`` or ``δ`` at a wingbeat boundary moves no angle, only rates;
+* the controller's command is held over the wingbeat; the wing's parameters
+  ``(ω, δ, η)`` move from the last wingbeat's values to the held ones over it,
+  ``p = p₋ + (p − p₋)(1 − cos πτ)/2``, ``τ = (t − t_k)/T₀``, so stroke angle and
+  rate stay continuous (a jump of the rate would be an impulse the body never feels);
+* *ideal drive*: ``φ = A cos 2πu + η``;
+* *motor drive* (``voltage`` given; ``inf``: unsaturated): per wing the crank
+  ``(θ_l, θ̇_l)`` of :class:`flapjax.actuators.motor.MotorLinkage`
+  (:mod:`~flapjax.vehicles.split_cycle_mav.drive`'s motor, gear and four-bar),
+  whose inner loop tracks the reference crank ``θ_ref = θ_front + s 2π h(u)`` —
+  the controller's commanded waveform through the linkage's inverse kinematics
+  (``h``: :func:`~flapjax.vehicles.split_cycle_mav.drive.crank_phase_map`; motor ``LOOP_MOTOR``) —
+  under the supply limit, with the wing's
+  inertia and air moment acting back on it (:class:`~flapjax.actuators.motor.WingLoad`);
+  the stroke is then ``φ = g(θ_l) + η`` (the bias turns the linkage's mount), and the
+  pitch flips with the crank's own phase.  The motor does not feel the body's
+  rotation (the body's rates are far below the crank's);
+* *flexible wing* (``flexible=True``): the pitch is a passive hinge
+  (:class:`flapjax.actuators.hinge.PassiveHinge`) about the rigid flip
+  ``α(u)``, natural frequency ``PITCH_FREQUENCY_RATIO`` wingbeats and damping
+  ratio ``PITCH_DAMPING``; the body and hinge accelerations are solved
+  together.
+
+Controls are updated once per hover wingbeat ``T₀`` by
+:class:`~flapjax.vehicles.split_cycle_mav.manoeuvre.WingbeatPD` and held over it.
+Integration: fixed-step Tsit5 (diffrax), ``steps`` per wingbeat, ``lax.scan``
+over wingbeats in jitted chunks (:mod:`~flapjax.vehicles.split_cycle_mav.closed_loop`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from flapjax.actuators.hinge import PassiveHinge
+from flapjax.actuators.motor import MotorLinkage, WingLoad
+from flapjax.controls import ControlSpace
+from flapjax.dynamics.vehicle import FlightDynamics
+from flapjax.dynamics.wings import wing_mass_properties
+from flapjax.kinematics.jet import JET_SIZE, JetKinematics
+from flapjax.vehicle import as_array
+from flapjax.vehicles.split_cycle_mav.drive import (
+    crank_frame,
+    crank_phase,
+    crank_phase_map,
+    drive,
+    wing_load,
+)
+from flapjax.vehicles.split_cycle_mav.manoeuvre import WingbeatPD
+from flapjax.vehicles.split_cycle_mav.preset import DEFAULTS
+
+TWO_PI = 2.0 * np.pi
+PITCH_FREQUENCY_RATIO = 3.0  # flexible wing: pitch natural frequency / hover wingbeat frequency
+PITCH_DAMPING = 0.2
+#: the free-flight drive's motor (overrides of drive.MOTOR): the harmonic crank reference
+#: ``h(u)`` speeds and slows the crank within each half-stroke, and with the tethered
+#: study's armature (1e-8 kg·m²) its inertia alone would ask 19 V at the peak; with
+#: these the unlimited inner loop asks 10.3 V at most (mean 6.4 V) on the hover wingbeat
+LOOP_MOTOR = dict(armature_inertia=2.0e-9, gear_inertia=1.0e-9)
+
+
+def jet_vehicle(vehicle, flexible: bool = False):
+    """``vehicle`` with its wing's angles taken from jets (and a passive pitch hinge if ``flexible``)."""
+    n = JET_SIZE + (1 if flexible else 0)
+    eye, zero = np.eye(n), np.zeros((n, n))
+    names = tuple(f"{k}_{side}" for side in ("left", "right") for k in
+                  (*JetKinematics.param_names, "pitch_rest")[:n])
+    big = np.full((2 * n, 2), 1e9) * np.array([-1.0, 1.0])
+    controls = ControlSpace(names=names, units=("rad",) * 2 * n, nominal=as_array(np.zeros(2 * n)),
+                            ranges=as_array(big), limits=as_array(big),
+                            A_left=as_array(np.hstack([eye, zero])), b_left=as_array(np.zeros(n)),
+                            A_right=as_array(np.hstack([zero, eye])), b_right=as_array(np.zeros(n)))
+    surface = eqx.tree_at(lambda s: s.kinematics, vehicle.surface, JetKinematics())
+    actuators = ()
+    if flexible:
+        omega0 = float(vehicle.controls.b_left[1])
+        inertia = float(wing_mass_properties(surface.planform, surface.mass).inertia_g[1, 1])
+        w = PITCH_FREQUENCY_RATIO * omega0
+        actuators = (PassiveHinge(stiffness=as_array(inertia * w * w),
+                                  damping=as_array(2 * PITCH_DAMPING * inertia * w), surface=0,
+                                  coordinate="pitch", params=(JET_SIZE, JET_SIZE + 1)),)
+    return dataclasses.replace(vehicle, surfaces=(surface,), controls=controls, actuators=actuators)
+
+
+def _blend(tau, period):
+    """``(b, ḃ, b̈)`` of ``(1 − cos πτ)/2``, ``τ = t/T₀``."""
+    c, s = jnp.cos(jnp.pi * tau), jnp.sin(jnp.pi * tau)
+    k = jnp.pi / period
+    return 0.5 * (1 - c), 0.5 * k * s, 0.5 * k * k * c
+
+
+class ClosedLoopModel(eqx.Module):
+    """Flight states + wing phases (+ cranks): ``field(t, Y, args)``, ``args = (u, u₋, t_k, V)``."""
+
+    vehicle: eqx.Module  # the preset (its control map and kinematics)
+    dyn: FlightDynamics  # the jet vehicle in free flight
+    controller: WingbeatPD
+    period: float  # T₀, s
+    drive: MotorLinkage | None
+    load: WingLoad | None
+    front: float
+    turn: float
+    phase_map: tuple = (jnp.zeros((2, 1)), 0.0)  # crank phase map (drive.crank_phase_map)
+
+    @property
+    def n_flight(self) -> int:
+        return self.dyn.size
+
+    @property
+    def motor(self) -> bool:
+        return self.drive is not None
+
+    def _wing_params(self, u):
+        p_l, p_r = self.vehicle.controls.wing_params(u)
+        return (p_l, p_r)
+
+    def _flip(self, u, p):
+        """Rigid pitch ``α(u)`` and its first two derivatives in ``u``."""
+        c = self.vehicle.kinematics.flip_sharpness
+
+        def pitch(x):  # the split cycle's flip as a function of the reference phase
+            return (0.5 * jnp.pi - p[5]) * jnp.tanh(c * jnp.sin(TWO_PI * x)) / jnp.tanh(c)
+
+        (a, da), (_, dda) = jax.jvp(lambda x: jax.jvp(pitch, (x,), (jnp.ones_like(x),)),
+                                    (u,), (jnp.ones_like(u),))
+        return a, da, dda
+
+    @staticmethod
+    def phase_rate(u, p):
+        """``u̇`` (cycles/s) of the reference phase: the half-cycle's rate over 2π."""
+        omega, delta = p[1], p[2]
+        x = u - jnp.floor(u)
+        return jnp.where(x < 0.5, omega - delta, omega * (omega - delta) / (omega - 2 * delta)) / TWO_PI
+
+    def crank_reference(self, u, du, ddu):
+        """``(θ_ref, θ̇_ref, θ̈_ref)``: the crank phase ``h(u)`` that makes the stroke ``A cos 2πu``."""
+        k = self.turn * TWO_PI
+        a, b = self.phase_map
+
+        def h(x):
+            return crank_phase(x, a, b)
+
+        (hu, h1), (_, h2) = jax.jvp(lambda x: jax.jvp(h, (x,), (jnp.ones_like(x),)),
+                                    (jnp.asarray(u, float),), (jnp.ones_like(jnp.asarray(u, float)),))
+        return self.front + k * hu, k * h1 * du, k * (h2 * du * du + h1 * ddu)
+
+    def params_at(self, t, args, side):
+        """Wing ``side``'s parameters at ``t`` and their rates: the held command blended in."""
+        u_k, u_prev, t_k, _ = args
+        p, p_prev = self._wing_params(u_k)[side], self._wing_params(u_prev)[side]
+        b, db, ddb = _blend((t - t_k) / self.period, self.period)
+        d = p - p_prev
+        return p_prev + d * b, d * db, d * ddb
+
+    def phase_rates(self, t, Y, args, side):
+        """``(u, u̇, ü)`` of wing ``side`` (``ü`` from the blended parameters, within a half)."""
+        pt, dpt, _ = self.params_at(t, args, side)
+        u = Y[self.n_flight + side]
+        du, ddu = jax.jvp(lambda q: self.phase_rate(u, q), (pt,), (dpt,))
+        return u, du, ddu
+
+    def wing(self, t, Y, args, side):
+        """``(jet (9,), pitch rest, u̇, crank ż)`` of wing ``side`` (0 left, 1 right)."""
+        pt, dpt, ddpt = self.params_at(t, args, side)
+        u, du, ddu = self.phase_rates(t, Y, args, side)
+        eta, deta, ddeta = pt[3], dpt[3], ddpt[3]
+        rest = self._flip(u, pt)[0]
+        if not self.motor:
+            c, s = jnp.cos(TWO_PI * u), jnp.sin(TWO_PI * u)
+            amp = pt[0]
+            phi = amp * c + eta
+            dphi = -TWO_PI * amp * s * du + deta
+            ddphi = -(TWO_PI**2) * amp * c * du * du - TWO_PI * amp * s * ddu + ddeta
+            a, da, dda = self._flip(u, pt)
+            jet = jnp.stack([phi, 0.0, a, dphi, 0.0, da * du, ddphi, 0.0, dda * du * du + da * ddu])
+            return jet, rest, du, jnp.zeros(0)
+        z = jax.lax.dynamic_slice(Y, (self.n_flight + 2 + 2 * side,), (2,))
+        ref = self.crank_reference(u, du, ddu)
+        dz = self.drive.field(t, z, lambda _: ref, self.load, args[3])
+        crank, rate, acc = z[0], z[1], dz[1]
+        phi, dphi, ddphi = self.drive.linkage.stroke_rates(crank, rate, acc)
+        ua = self.turn * (crank - self.front) / TWO_PI
+        dua, ddua = self.turn * rate / TWO_PI, self.turn * acc / TWO_PI
+        a, da, dda = self._flip(ua, pt)
+        jet = jnp.stack([phi + eta, 0.0, a, dphi + deta, 0.0, da * dua,
+                         ddphi + ddeta, 0.0, dda * dua * dua + da * ddua])
+        return jet, rest, du, dz
+
+    def voltage(self, t, Y, args, side):
+        """Voltage (V) the inner loop applies to wing ``side`` (motor drive only)."""
+        u, du, ddu = self.phase_rates(t, Y, args, side)
+        z = jax.lax.dynamic_slice(Y, (self.n_flight + 2 + 2 * side,), (2,))
+        return self.drive.voltage(z[0], z[1], self.crank_reference(u, du, ddu), self.load, args[3])
+
+    def field(self, t, Y, args):
+        wings = [self.wing(t, Y, args, side) for side in (0, 1)]
+        flexible = bool(self.dyn.vehicle.actuators)
+        params = [jnp.concatenate([w[0], w[1][None]]) if flexible else w[0] for w in wings]
+        dy = self.dyn(jnp.zeros(()), Y[:self.n_flight], jnp.concatenate(params))
+        return jnp.concatenate([dy, jnp.stack([wings[0][2], wings[1][2]]), wings[0][3], wings[1][3]])
+
+    def initial_state(self):
+        """Hover at the origin, level; phases 0 (forward extreme), cranks on their reference."""
+        p = self._wing_params(self.controller.u_trim)
+        flexible = bool(self.dyn.vehicle.actuators)
+        z0 = None
+        if flexible:
+            z0 = jnp.concatenate([jnp.stack([self._flip(jnp.zeros(()), q)[0],
+                                             self._flip(jnp.zeros(()), q)[1] * self.phase_rate(0.0, q)])
+                                  for q in p])
+        y = self.dyn.hover_state(z0)
+        extra = [jnp.zeros(2)]
+        if self.motor:
+            for q in p:
+                ref = self.crank_reference(jnp.zeros(()), self.phase_rate(0.0, q), 0.0)
+                extra.append(jnp.stack([ref[0], ref[1]]))
+        return jnp.concatenate([y, *extra])
+
+
+def closed_loop_model(vehicle, controller: WingbeatPD, *, motor: bool = False,
+                      flexible: bool = False, wing_inertia: bool = True,
+                      body_airflow: bool = True) -> ClosedLoopModel:
+    """The within-wingbeat closed loop of ``vehicle`` (a split-cycle preset) under ``controller``."""
+    omega0 = float(vehicle.controls.b_left[1])
+    dyn = FlightDynamics(jet_vehicle(vehicle, flexible), bool(wing_inertia),
+                         body_airflow=bool(body_airflow))
+    act = load = None
+    front = turn = 0.0
+    phase_map = (jnp.zeros((2, 1)), 0.0)
+    if motor:
+        act = drive(**LOOP_MOTOR)
+        load = wing_load(vehicle, DEFAULTS["wing_mass"])
+        front, turn = crank_frame(act)
+        coefficients, mean = crank_phase_map(act, float(vehicle.controls.b_left[0]))
+        phase_map = (jnp.asarray(coefficients), mean)
+    return ClosedLoopModel(vehicle=vehicle, dyn=dyn, controller=controller,
+                           period=TWO_PI / omega0, drive=act, load=load, front=front, turn=turn,
+                           phase_map=phase_map)
