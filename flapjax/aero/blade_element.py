@@ -30,6 +30,13 @@ An optional induced-velocity model ``AeroModel.inflow`` (e.g.
 velocity ``v_i`` along ``−z_s``; the strip then moves relative to the air with
 ``U + v_i z_s``.  Only the general strip path includes it.
 
+A wing whose motion carries the optional fields of
+:class:`~flapjax.kinematics.base.WingMotion` (an articulated segment) takes the
+strips' origin at the moving reference point ``d`` (velocity
+``v_h + ω_b × d + ḋ`` in S), chords and widths scaled, and the zero-lift angle
+``α₀(t)`` handed to the coefficient model; its moment is returned about that
+point (:func:`flapjax.aero.wrench.stroke_wrench` moves it to the hinge).
+
 Translational and rotational forces act at the centre of pressure
 (quarter chord unless the model gives ``x̂_cp(α)``), added mass at the half
 chord.  Functions return the force in G (its spanwise component ``F·y_g`` is
@@ -114,10 +121,13 @@ def acute_angle(alpha):
     return jnp.where(a > jnp.pi / 2, jnp.pi - a, a)
 
 
-def _strip_translational(aero, u_c, u_n, speed):
+def _strip_translational(aero, u_c, u_n, speed, alpha0=None):
     """Per unit ``½ρ c Δr``: translational force ``(f_c, f_n)`` and the angle."""
     alpha = safe_angle(u_c, u_n)
-    c_l, c_d = aero.coefficients(alpha)
+    if alpha0 is None:
+        c_l, c_d = aero.coefficients(alpha)
+    else:
+        c_l, c_d = aero.coefficients.cambered(alpha, alpha0)
     f_c = speed * (-c_l * u_n - c_d * u_c)
     f_n = speed * (c_l * u_c - c_d * u_n)
     return f_c, f_n, alpha
@@ -152,15 +162,24 @@ def strip_forces(wing: Wing, aero: AeroModel, m: WingMotion, hinge_v_s, w_s):
     R = m.R_sg
     w_g = R.T @ w_s
     omega = w_g + m.omega_g  # total wing angular velocity, G
-    v_hinge = R.T @ hinge_v_s
     r, c, dr = wing.r, wing.chord, wing.width
+    if m.translation_s is None:
+        v_hinge = R.T @ hinge_v_s
+    else:  # the reference point moves on the body: U_ref = v_h + w × d + ḋ
+        if aero.added_mass:
+            raise NotImplementedError("added mass of a translating wing is not modelled")
+        v_hinge = R.T @ (hinge_v_s + jnp.cross(w_s, m.translation_s) + m.velocity_s)
+    if m.chord_scale is not None:
+        c = c * m.chord_scale
+    if m.width_scale is not None:
+        dr = dr * m.width_scale
     u_c = v_hinge[0] - r * omega[2]
     u_n = v_hinge[2] + r * omega[0]
     if aero.inflow is not None:
         v_i = aero.inflow.induced_velocity(wing, aero, R, omega, hinge_v_s)
         u_c, u_n = u_c + v_i * R[2, 0], u_n + v_i * R[2, 2]  # + v_i z_s, in G
     speed = safe_norm2(u_c, u_n)
-    f_c, f_n, alpha = _strip_translational(aero, u_c, u_n, speed)
+    f_c, f_n, alpha = _strip_translational(aero, u_c, u_n, speed, m.alpha0)
     half_rho_cdr = 0.5 * aero.rho * c * dr
     f_c, f_n = half_rho_cdr * f_c, half_rho_cdr * f_n
     x_cp = (wing.pitch_axis - aero.centre_of_pressure(acute_angle(alpha))) * c
@@ -173,7 +192,8 @@ def strip_forces(wing: Wing, aero: AeroModel, m: WingMotion, hinge_v_s, w_s):
     force = jnp.stack([jnp.sum(f_c), jnp.zeros_like(jnp.sum(f_c)), jnp.sum(fn_cp)])
     moment = jnp.stack([jnp.sum(r * fn_cp), -jnp.sum(x_cp * fn_cp), -jnp.sum(r * f_c)])
     if _damped(aero):
-        f_rd, m_rd = rotational_damping(wing, aero, omega[1])
+        f_rd, m_rd = rotational_damping(eqx.tree_at(lambda w: (w.chord, w.width), wing, (c, dr)),
+                                        aero, omega[1])
         force = force + jnp.stack([0.0, 0.0, jnp.sum(f_rd)])
         moment = moment + jnp.stack([jnp.sum(r * f_rd), jnp.sum(m_rd), 0.0])
     if aero.added_mass:

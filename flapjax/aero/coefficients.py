@@ -36,6 +36,15 @@ class AbstractCoefficients(eqx.Module):
     def __call__(self, alpha):
         """``(C_L, C_D)`` at signed angle of attack ``alpha`` (rad)."""
 
+    def cambered(self, alpha, alpha0):
+        """``(C_L, C_D)`` of a wing whose zero-lift angle is moved by ``alpha0`` (rad).
+
+        Only models written in ``α − α₀`` define it (:class:`CamberedThinPlate`);
+        a time-varying camber (``WingMotion.alpha0``) on any other model is refused.
+        """
+        raise TypeError(f"{type(self).__name__} has no zero-lift angle: a motion with a "
+                        f"zero-lift angle alpha0 needs the cambered_thin_plate model")
+
 
 class AbstractSymmetricFit(AbstractCoefficients):
     """A fit on ``0 ≤ a ≤ π/2`` extended by flat-plate symmetry.
@@ -148,7 +157,11 @@ class CamberedThinPlate(AbstractCoefficients):
     alpha0: float = 0.0
 
     def __call__(self, alpha):
-        x = 2.0 * (alpha - self.alpha0)
+        return self.cambered(alpha, 0.0)
+
+    def cambered(self, alpha, alpha0):
+        """The coefficients with the zero-lift angle ``self.alpha0 + alpha0``."""
+        x = 2.0 * (alpha - self.alpha0 - alpha0)
         return self.lift * jnp.sin(x), self.drag0 - self.drag2 * jnp.cos(x)
 
 

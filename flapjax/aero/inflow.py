@@ -164,3 +164,29 @@ class MomentumInflow(eqx.Module):
             v = st.error_if_residual(v, jnp.where(lifting, residual, 0.0), self.tol, INFLOW,
                                      INFLOW_ADVICE)
         return v
+
+
+class ForwardFlightInflow(eqx.Module):
+    """Uniform momentum-theory downwash of a wing pair in forward flight (Glauert).
+
+    The wake is a stream tube through the disc of the span, area ``disc_area``
+    (m², ``π b²/4``), that carries the required lift ``lift`` (N, the weight in
+    level flight) at the flight speed ``V = |v_hinge|`` (the body's own motion at
+    the hinge, not the flapping): ``L = 2 ρ A v_i sqrt(V² + v_i²)``, so
+
+        v_i² = 2 k² / (V² + sqrt(V⁴ + 4 k²)),   k = L / (2 ρ A),
+
+    (the form without cancellation at high speed; ``v_i = sqrt(k)`` in hover,
+    ``≈ k / V`` in fast flight).  Every strip gets the same ``v_i`` along
+    ``−z_s``; uniform over the span and the wingbeat (a cycle-mean wake).
+    """
+
+    lift: float
+    disc_area: float
+
+    def induced_velocity(self, wing, aero, R_sg, omega_g, hinge_v_s):
+        del R_sg, omega_g
+        v2 = hinge_v_s[0] ** 2 + hinge_v_s[1] ** 2 + hinge_v_s[2] ** 2
+        k = self.lift / (2.0 * aero.rho * self.disc_area)
+        v_i = jnp.sqrt(2.0 * k * k / (v2 + jnp.sqrt(v2 * v2 + 4.0 * k * k)))
+        return v_i + 0.0 * wing.r

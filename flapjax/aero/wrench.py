@@ -43,7 +43,9 @@ def _rotate_chordwise(r, v):
 
 def stroke_wrench(surface, motion, v_b=None, w_b=None):
     """One sample: ``(F_s, M_s)`` of the first-member formula, S frame, moment about the hinge."""
-    if v_b is None and w_b is None and surface.aero.inflow is None:
+    rigid = motion.translation_s is None and motion.chord_scale is None and (
+        motion.width_scale is None and motion.alpha0 is None)
+    if v_b is None and w_b is None and surface.aero.inflow is None and rigid:
         f_g, m_g = factorised_forces(surface.planform, surface.aero, motion)
     else:
         v_b = jnp.zeros(3) if v_b is None else v_b
@@ -52,7 +54,10 @@ def stroke_wrench(surface, motion, v_b=None, w_b=None):
         f_g, m_g = strip_forces(
             surface.planform, surface.aero, motion, hinge_v_s, surface.R_bs.T @ w_b
         )
-    return jnp.concatenate([_rotate_chordwise(motion.R_sg, f_g), _rotate(motion.R_sg, m_g)])
+    f_s, m_s = _rotate_chordwise(motion.R_sg, f_g), _rotate(motion.R_sg, m_g)
+    if motion.translation_s is not None:  # moment about the moving reference point → hinge
+        m_s = m_s + jnp.cross(motion.translation_s, f_s)
+    return jnp.concatenate([f_s, m_s])
 
 
 def to_body(surface, w_s):

@@ -46,11 +46,26 @@ class WingMotion(eqx.Module):
     to the body, ``R_bg = R_bs R_sg``); ``omega_g`` is the wing's angular
     velocity relative to the body and ``domega_g`` its time derivative, both in
     wing coordinates (rad/s, rad/s²).  (``dR_sg/dt = R_sg skew(omega_g)``.)
+
+    Optional fields (``None``: the wing turns about its fixed hinge with its
+    planform's chords and widths, as every family but the articulated segments
+    does): ``translation_s``, ``velocity_s``, ``acceleration_s`` (m, m/s, m/s²)
+    place the wing's reference point (the strips' span origin) relative to the
+    hinge, in S, with its velocity and acceleration relative to the body;
+    ``chord_scale`` and ``width_scale`` multiply the planform's chords and strip
+    widths; ``alpha0`` (rad) is a zero-lift angle handed to the coefficient
+    model (:meth:`flapjax.aero.coefficients.AbstractCoefficients.cambered`).
     """
 
     R_sg: jnp.ndarray
     omega_g: jnp.ndarray
     domega_g: jnp.ndarray
+    translation_s: jnp.ndarray | None = None
+    velocity_s: jnp.ndarray | None = None
+    acceleration_s: jnp.ndarray | None = None
+    chord_scale: jnp.ndarray | None = None
+    width_scale: jnp.ndarray | None = None
+    alpha0: jnp.ndarray | None = None
 
 
 def relative_omega_g(angles, rates):

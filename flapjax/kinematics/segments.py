@@ -1,0 +1,204 @@
+"""Prescribed articulated wing segments: each segment's pose relative to the body as Fourier series.
+
+A wing is cut into ``N`` segments; each is one :class:`~flapjax.vehicle.Surface`
+whose kinematics is a :class:`SegmentKinematics`.  A segment's nine *channels*
+(:data:`CHANNELS`) are periodic functions of the wingbeat phase ``s = f t``:
+
+``x_m, y_m, z_m``
+    its quarter-chord point (the reference point of its strips) relative to
+    the surface's hinge, in the surface's stroke-plane frame S (a bat preset
+    puts the hinge at the body origin and ``S = B``), m;
+``yaw_rad, roll_rad, pitch_rad``
+    its orientation, ``R_sg = Rz(yaw) · Rx(roll) · Ry(−pitch)``: with all three
+    zero the span ``y_g`` points left (``+y_s``), the chord ``x_g`` forward and
+    the normal ``z_g`` up; ``roll > 0`` lifts the (left) tip, ``pitch > 0``
+    raises the leading edge (the geometric angle of attack in forward flight),
+    ``yaw > 0`` sweeps the tip back;
+``chord_m, width_m``
+    chord and spanwise width (the planform's one strip is scaled by
+    ``chord / reference_chord`` and ``width / reference_width``);
+``alpha0_rad``
+    the zero-lift angle from camber (``< 0`` for a membrane cambered to lift),
+    read by :class:`~flapjax.aero.coefficients.CamberedThinPlate`.
+
+Each channel is ``a₀ + Σ_k a_k cos 2πks + b_k sin 2πks``; the coefficients are the
+array leaf ``coefficients`` of shape ``(9, 2H + 1)`` (columns ``a₀, a₁, b₁, …``),
+so they can be differentiated, vmapped over (Monte Carlo) or refitted
+(:func:`fit_series`, linear least squares).  The left wing is given; the
+surface's ``"mirror"`` pairing makes the right one.
+
+The per-side parameters (:data:`PARAM_NAMES`, the controls a vehicle maps onto
+them) modulate the series exactly, for any coefficients:
+
+* ``frequency_hz``: the wingbeat frequency;
+* ``amplitude_scale``: the oscillating part of the position and angle
+  channels about their cycle means is multiplied by it (1 = as given);
+* ``twist_rad``: ``pitch += twist · span_fraction`` (a linear washout, tip most);
+* ``camber_scale``: ``α₀`` is multiplied by it (0 = flat membrane).
+
+Rates are exact: nested ``jax.jvp`` in the phase; ``Ω_g = vee(R_sgᵀ Ṙ_sg)`` and
+``Ω̇_g = vee(R_sgᵀ R̈_sg)`` (the symmetric part ``Ṙᵀ Ṙ`` drops out).
+"""
+
+from __future__ import annotations
+
+from typing import ClassVar
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from flapjax.frames import rot_x, rot_y, rot_z, vee
+from flapjax.kinematics.base import AbstractKinematics, WingMotion
+
+CHANNELS = ("x_m", "y_m", "z_m", "yaw_rad", "roll_rad", "pitch_rad", "chord_m", "width_m",
+            "alpha0_rad")
+PARAM_NAMES = ("frequency_hz", "amplitude_scale", "twist_rad", "camber_scale")
+NOMINAL = (9.57, 1.0, 0.0, 1.0)  # as given: no modulation (the frequency the bat preset's)
+_POSE = slice(0, 6)
+_PITCH, _CHORD, _WIDTH, _ALPHA0 = 5, 6, 7, 8
+
+
+def n_harmonics(coefficients) -> int:
+    """``H`` of a coefficient array with ``2H + 1`` columns."""
+    return (np.shape(coefficients)[-1] - 1) // 2
+
+
+def fourier_basis(phase, harmonics: int):
+    """``(2H + 1, *phase.shape)``: ``1, cos 2πs, sin 2πs, …, cos 2πHs, sin 2πHs``."""
+    xp = jnp if isinstance(phase, jax.Array) else np
+    rows = [xp.ones_like(phase)]
+    for k in range(1, harmonics + 1):
+        rows += [xp.cos(2 * np.pi * k * phase), xp.sin(2 * np.pi * k * phase)]
+    return xp.stack(rows)
+
+
+def evaluate_series(coefficients, phase):
+    """Channel values ``(…, *phase.shape)`` of coefficients ``(…, 2H + 1)`` at ``phase``."""
+    basis = fourier_basis(phase, n_harmonics(coefficients))
+    return jnp.tensordot(coefficients, basis, axes=1)
+
+
+def fit_series(phase, values, harmonics: int):
+    """Least-squares Fourier coefficients of samples, and the fit's RMS residual per channel.
+
+    ``phase`` ``(n,)`` in cycles, ``values`` ``(…, n)``.  Returns
+    ``(coefficients (…, 2H + 1), rms_residual (…,))`` (NumPy).  Needs
+    ``n ≥ 2H + 1`` distinct phases.
+    """
+    phase = np.asarray(phase, dtype=float)
+    values = np.asarray(values, dtype=float)
+    basis = fourier_basis(phase, harmonics).T  # (n, 2H+1)
+    if len(np.unique(np.mod(phase, 1.0))) < basis.shape[1]:
+        raise ValueError(f"a fit with {harmonics} harmonics needs at least {basis.shape[1]} "
+                         f"distinct phases in the cycle, got {len(np.unique(np.mod(phase, 1.0)))}")
+    flat = values.reshape(-1, phase.size).T
+    coef, *_ = np.linalg.lstsq(basis, flat, rcond=None)
+    resid = flat - basis @ coef
+    rms = np.sqrt(np.mean(resid**2, axis=0))
+    return coef.T.reshape(values.shape[:-1] + (basis.shape[1],)), rms.reshape(values.shape[:-1])
+
+
+def fit_series_jax(phase, values, harmonics: int):
+    """:func:`fit_series` traced (a fixed phase grid; the samples may be traced, e.g. noisy)."""
+    basis = jnp.asarray(fourier_basis(np.asarray(phase, dtype=float), harmonics).T)
+    pinv = jnp.linalg.pinv(basis)  # (2H+1, n)
+    return jnp.einsum("kn,...n->...k", pinv, values)
+
+
+def segment_rotation(yaw, roll, pitch):
+    """``R_sg = Rz(yaw) Rx(roll) Ry(−pitch)`` (trailing sample axes allowed)."""
+    return _matmul(_matmul(rot_z(yaw), rot_x(roll)), rot_y(-pitch))
+
+
+def _matmul(a, b):
+    return jnp.einsum("ij...,jk...->ik...", a, b)
+
+
+def _transpose_matmul(a, b):
+    return jnp.einsum("ji...,jk...->ik...", a, b)
+
+
+class SegmentKinematics(AbstractKinematics):
+    """One articulated segment's pose, chord, width and camber as Fourier series (module docstring)."""
+
+    coefficients: jnp.ndarray  # (9, 2H + 1), channels CHANNELS
+    span_fraction: jnp.ndarray  # where twist acts: 0 at the root, 1 at the tip
+    reference_chord: jnp.ndarray  # m: the planform's chord (chord_scale = c(t)/this)
+    reference_width: jnp.ndarray  # m: the planform's strip width
+    param_names: ClassVar[tuple[str, ...]] = PARAM_NAMES
+
+    def frequency(self, params):
+        return params[0]
+
+    def channels(self, phase, params):
+        """The nine modulated channel values ``(9, *phase.shape)`` at ``phase`` (cycles)."""
+        raw = evaluate_series(self.coefficients, phase)
+        extra = (1,) * jnp.ndim(phase)
+        mean = self.coefficients[:, 0].reshape((-1,) + extra)
+        pose = mean[_POSE] + params[1] * (raw[_POSE] - mean[_POSE])
+        pitch = pose[_PITCH] + params[2] * self.span_fraction
+        return jnp.concatenate([pose[:_PITCH], pitch[None], raw[_CHORD:_ALPHA0],
+                                params[3] * raw[_ALPHA0:]])
+
+    def angles(self, phase, params):
+        """``(yaw, roll, pitch)`` (rad) at ``phase``."""
+        return self.channels(phase, params)[3:6]
+
+    def channel_rates(self, phase, params):
+        """Channels and their first and second time derivatives (nested ``jax.jvp``)."""
+        f = self.frequency(params)
+
+        def first(s):
+            return jax.jvp(lambda x: self.channels(x, params), (s,), (jnp.ones_like(s),))
+
+        (a, da), (_, dda) = jax.jvp(first, (phase,), (jnp.ones_like(phase),))
+        return a, f * da, f * f * dda
+
+    def motion(self, phase, params) -> WingMotion:
+        """Orientation, angular velocity and acceleration (G), reference-point motion (S), scales, α₀."""
+        a, da, dda = self.channel_rates(phase, params)
+
+        def rot(x):
+            return segment_rotation(x[0], x[1], x[2])
+
+        def rot_rate(x, dx):
+            return jax.jvp(rot, (x,), (dx,))
+
+        (r, dr), (_, ddr) = jax.jvp(rot_rate, (a[3:6], da[3:6]), (da[3:6], dda[3:6]))
+        omega = vee(_transpose_matmul(r, dr))
+        domega = vee(_transpose_matmul(r, ddr))
+        return WingMotion(
+            r, omega, domega, translation_s=a[0:3], velocity_s=da[0:3],
+            acceleration_s=dda[0:3], chord_scale=a[_CHORD] / self.reference_chord,
+            width_scale=a[_WIDTH] / self.reference_width, alpha0=a[_ALPHA0],
+        )
+
+    def check_params(self, params, where: str = "kinematics") -> None:
+        params = np.asarray(params, dtype=float)
+        if not np.all(np.isfinite(params)):
+            raise ValueError(f"{where}: parameters must be finite, got "
+                             f"{dict(zip(PARAM_NAMES, params.tolist(), strict=True))}")
+        if params[0] <= 0:
+            raise ValueError(f"{where}: frequency_hz must be positive, got {params[0]}")
+
+    def check(self, where: str = "segment", n: int = 256) -> None:
+        """``ValueError`` for non-finite coefficients or a chord or width not positive on the cycle."""
+        coef = np.asarray(self.coefficients, dtype=float)
+        if coef.ndim != 2 or coef.shape[0] != len(CHANNELS) or coef.shape[1] % 2 != 1:
+            raise ValueError(f"{where}: coefficients must have shape (9, 2H + 1), got {coef.shape}")
+        bad = ~np.all(np.isfinite(coef), axis=1)
+        if bad.any():
+            raise ValueError(f"{where}: channel {CHANNELS[int(np.argmax(bad))]} has non-finite "
+                             f"Fourier coefficients")
+        values = np.tensordot(coef, fourier_basis(np.arange(n) / n, n_harmonics(coef)), axes=1)
+        for k in (_CHORD, _WIDTH):
+            low = values[k].min()
+            if not low > 0:
+                raise ValueError(f"{where}: {CHANNELS[k]} must stay positive over the cycle, "
+                                 f"its series reaches {low:.4g} m at phase "
+                                 f"{np.argmin(values[k]) / n:.3f}")
+        for name in ("reference_chord", "reference_width"):
+            v = float(getattr(self, name))
+            if not (np.isfinite(v) and v > 0):
+                raise ValueError(f"{where}: {name} must be positive, got {v} m")

@@ -1,0 +1,190 @@
+"""Bat (*Cynopterus brachyotis*) reduced-order model: segment surfaces, bones, forward flight.
+
+Parameters (SPEC §5.5): about 34 g in all, 21 % of it in the wings (bones,
+proximal heavier), span about 36 cm, mean chord about 6 cm, 9.57 Hz, flight
+speed 4.75 m/s.  The measured kinematics are not public: the default wing is
+:func:`flapjax.vehicles.bat.synthetic.synthetic_kinematics`; ``kinematics=``
+takes a :class:`~flapjax.vehicles.bat.data.WingKinematics` or a CSV path
+(:func:`flapjax.vehicles.bat.data.load_kinematics`).
+
+Each of the ``N`` segments of the left wing is a :class:`~flapjax.vehicle.Surface`
+with a one-strip planform (the segment's mean chord and width, pitch axis at
+the quarter chord), its hinge at the body origin and ``S = B``
+(``R_bs = I``), kinematics :class:`~flapjax.kinematics.segments.SegmentKinematics`
+(its Fourier series), the cambered thin-plate coefficients
+``C_L = A sin 2(α − α₀)``, ``C_D = B − C cos 2(α − α₀)`` (A, B, C: the thin-plate
+values 1.8, 1.9, 1.5 — no bat fit is published here), Kramer's rotational force
+from the segment's pitch rate, and a uniform momentum-theory downwash for the
+weight at the flight speed (:class:`~flapjax.aero.inflow.ForwardFlightInflow`);
+the ``"mirror"`` pairing makes the right wing.  The surfaces carry no mass of
+their own: the wing's inertia is its bones (``vehicle.wing_masses``, a
+:class:`~flapjax.vehicles.bat.inertia.BoneMasses`: point masses that follow the
+segments, with the trunk alone as the body).
+
+Body frame: x forward, y left, z up; origin at the trunk's centre of mass (the
+root body of the articulated model).  ``vehicle.mass`` is the whole bat,
+``vehicle.inertia_b`` the whole bat's inertia at the cycle-mean wing pose about
+the trunk's CoM; :func:`trunk` (and ``vehicle.wing_masses.body``) the trunk alone.
+
+Controls (per side the same, :data:`flapjax.kinematics.segments.PARAM_NAMES`):
+``frequency_hz``, ``amplitude_scale`` (oscillation of the pose about its cycle
+mean), ``twist_rad`` (added washout, tip most) and ``camber_scale``.  The
+reference operating point is level forward flight at ``vehicle.flight_speed``.
+"""
+
+from __future__ import annotations
+
+import pathlib
+
+import jax.numpy as jnp
+import numpy as np
+
+from flapjax.aero.blade_element import AeroModel
+from flapjax.aero.coefficients import CamberedThinPlate
+from flapjax.aero.inflow import ForwardFlightInflow
+from flapjax.controls import ControlSpace
+from flapjax.geometry.mass import Part, assemble, ellipsoid_of_revolution, point_mass
+from flapjax.geometry.planform import Wing
+from flapjax.kinematics.segments import PARAM_NAMES, SegmentKinematics
+from flapjax.metadata import VehicleInfo
+from flapjax.vehicle import GRAVITY, Surface, Vehicle, as_array
+from flapjax.vehicles.bat.data import WingKinematics, load_kinematics
+from flapjax.vehicles.bat.inertia import BoneMasses
+from flapjax.vehicles.bat.synthetic import bone_masses, synthetic_kinematics
+
+TITLE = "Bat (Cynopterus brachyotis): articulated segment wings, forward flight"
+BODY_AXES = "body axes (x forward, y left, z up), origin at the trunk's centre of mass"
+SECTIONS = ("effectiveness", "sweep", "simulate", "montecarlo")
+
+DEFAULTS = {
+    "mass_g": 34.0,
+    "wing_mass_fraction": 0.21,  # of the whole mass, both wings together
+    "flight_speed": 4.75,  # m/s, the reference operating point
+    "rho": 1.225,
+    "lift_coefficient": 1.8,  # A
+    "drag_coefficient_0": 1.9,  # B
+    "drag_coefficient_2": 1.5,  # C
+    "span_m": 0.36,
+    "trunk_length_m": 0.09,
+    "bone_offset_chord": 0.25,  # bones at the leading edge: 0.25 c ahead of the quarter chord
+    "rotational": True,
+}
+
+
+class BatVehicle(Vehicle):
+    """A :class:`~flapjax.vehicle.Vehicle` with its reference flight speed (m/s)."""
+
+    flight_speed: jnp.ndarray = 4.75
+
+
+def _check(p):
+    unknown = set(p) - set(DEFAULTS)
+    if unknown:
+        raise ValueError(f"unknown bat parameter(s) {sorted(unknown)}; valid: {', '.join(DEFAULTS)}")
+    q = {**DEFAULTS, **p}
+    for name, value in q.items():
+        if name == "rotational":
+            continue
+        v = float(value)
+        if not np.isfinite(v):
+            raise ValueError(f"bat: {name} must be finite, got {value}")
+        if name != "bone_offset_chord" and v <= 0 and name not in ("drag_coefficient_2",):
+            raise ValueError(f"bat: {name} must be positive, got {value}")
+    if not q["wing_mass_fraction"] < 1:
+        raise ValueError(f"bat: wing_mass_fraction must be below 1, got {q['wing_mass_fraction']}")
+    return q
+
+
+def as_kinematics(kinematics) -> WingKinematics:
+    """``None`` → synthetic; a path → loaded; a :class:`WingKinematics` → checked."""
+    if kinematics is None:
+        return synthetic_kinematics()
+    if isinstance(kinematics, str | pathlib.Path):
+        return load_kinematics(kinematics)
+    if isinstance(kinematics, WingKinematics):
+        return kinematics.check()
+    raise ValueError(f"kinematics must be None, a CSV path or WingKinematics, "
+                     f"got {type(kinematics).__name__}")
+
+
+def trunk(mass_g=DEFAULTS["mass_g"], wing_mass_fraction=DEFAULTS["wing_mass_fraction"],
+          length=DEFAULTS["trunk_length_m"]):
+    """The trunk alone: ``(mass kg, inertia about its CoM (3, 3) kg·m²)`` (an ellipsoid on x)."""
+    mass = 1e-3 * float(mass_g) * (1.0 - float(wing_mass_fraction))
+    part, _ = ellipsoid_of_revolution("trunk", mass, float(length), 0.0)
+    return part.mass, part.inertia
+
+
+def _surfaces(kin: WingKinematics, aero: AeroModel):
+    coef = np.asarray(kin.coefficients, dtype=float)
+    n = coef.shape[0]
+    surfaces = []
+    for i in range(n):
+        c_ref, w_ref = float(coef[i, 6, 0]), float(coef[i, 7, 0])
+        seg = SegmentKinematics(coefficients=as_array(coef[i]),
+                                span_fraction=as_array((i + 0.5) / n),
+                                reference_chord=as_array(c_ref), reference_width=as_array(w_ref))
+        seg.check(f"bat segment {i}")
+        surfaces.append(Surface(
+            planform=Wing(r=as_array([0.0]), chord=as_array([c_ref]), width=as_array([w_ref]),
+                          pitch_axis=0.25),
+            hinge_b=as_array(np.zeros(3)), R_bs=as_array(np.eye(3)), kinematics=seg,
+            aero=aero, mass=as_array(0.0), pairing="mirror", params=(0, len(PARAM_NAMES)),
+            name=f"segment{i}"))
+    return tuple(surfaces)
+
+
+def _controls(frequency):
+    n = len(PARAM_NAMES)
+    eye = np.eye(n)
+    zero = np.zeros(n)
+    nominal = np.array([frequency, 1.0, 0.0, 1.0])
+    ranges = np.array([[0.8 * frequency, 1.2 * frequency], [0.8, 1.2],
+                       [-np.deg2rad(10.0), np.deg2rad(10.0)], [0.0, 1.5]])
+    limits = np.array([[0.0, np.inf], [0.0, 3.0], [-np.pi / 2, np.pi / 2], [-5.0, 5.0]])
+    return ControlSpace(names=PARAM_NAMES, units=("Hz", "1", "rad", "1"),
+                        nominal=jnp.asarray(nominal), ranges=jnp.asarray(ranges),
+                        limits=jnp.asarray(limits), A_left=jnp.asarray(eye),
+                        b_left=jnp.asarray(zero), A_right=jnp.asarray(eye),
+                        b_right=jnp.asarray(zero))
+
+
+def vehicle(kinematics=None, **overrides) -> BatVehicle:
+    """The bat preset; ``overrides`` replace any key of :data:`DEFAULTS`."""
+    p = _check(overrides)
+    kin = as_kinematics(kinematics)
+    mass = 1e-3 * p["mass_g"]
+    weight = mass * GRAVITY
+    disc = np.pi * p["span_m"] ** 2 / 4.0
+    aero = AeroModel(CamberedThinPlate(p["lift_coefficient"], p["drag_coefficient_0"],
+                                       p["drag_coefficient_2"]), rho=p["rho"],
+                     rotational=bool(p["rotational"]),
+                     inflow=ForwardFlightInflow(as_array(weight), as_array(disc)))
+    n = kin.n_segments
+    wing_mass = 0.5 * p["wing_mass_fraction"] * mass
+    masses = np.asarray(kin.masses) if kin.masses is not None else bone_masses(n, wing_mass)
+    coef = np.asarray(kin.coefficients)
+    offset = np.zeros((n, 3))
+    offset[:, 0] = p["bone_offset_chord"] * coef[:, 6, 0]
+    # whole-bat inertia with the bones at their cycle-mean points (both wings)
+    t_mass, t_inertia = trunk(p["mass_g"], p["wing_mass_fraction"], p["trunk_length_m"])
+    parts = [Part("trunk", t_mass, np.zeros(3), t_inertia)]
+    parts += [point_mass(f"bone{k}", masses[k], coef[k, :3, 0] * [1.0, sgn, 1.0])
+              for k in range(n) for sgn in (1.0, -1.0) if masses[k] > 0]
+    _, _, inertia = assemble(parts)
+    total = t_mass + 2 * masses.sum()
+    bones = BoneMasses(masses=as_array(masses), offset_g=as_array(offset),
+                       body_mass=as_array(t_mass), body_inertia=as_array(t_inertia))
+    info = VehicleInfo(title=TITLE, body_axes=BODY_AXES, sections=SECTIONS,
+                       trim_inputs=("frequency_hz", "amplitude_scale", "twist_rad"))
+    out = BatVehicle(name="bat", mass=as_array(total), inertia_b=as_array(inertia),
+                     attitude_wb=as_array(np.eye(3)), surfaces=_surfaces(kin, aero),
+                     controls=_controls(kin.frequency_hz), info=info, wing_masses=bones,
+                     flight_speed=as_array(p["flight_speed"]))
+    out.check()
+    return out
+
+
+def flight_velocity(vehicle: BatVehicle):
+    """Body velocity of level forward flight at the reference speed, ``(V, 0, 0)`` m/s."""
+    return jnp.stack([vehicle.flight_speed, 0.0 * vehicle.flight_speed, 0.0 * vehicle.flight_speed])
