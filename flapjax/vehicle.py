@@ -103,6 +103,23 @@ class AbstractThruster(eqx.Module):
         """Cycle-averaged wrench for controls ``u``."""
 
 
+class AbstractWingMasses(eqx.Module):
+    """Articulated wing inertia: point masses (bones) that move with the wing, both members.
+
+    A vehicle that carries one (``Vehicle.wing_masses``) is integrated in free flight
+    by the Lagrangian body + wings (:mod:`flapjax.dynamics.articulated`), the wings'
+    mass, centre of mass and inertia following the points at every instant.
+    """
+
+    @abc.abstractmethod
+    def points(self, vehicle, t, u):
+        """``(masses (2, K) kg, positions (2, K, 3) m)``: first then second member, B, relative to O."""
+
+    @abc.abstractmethod
+    def body(self, vehicle):
+        """``(mass kg, CoM (3,) m, inertia about that CoM (3, 3) kg·m²)`` of the body alone, B."""
+
+
 class Vehicle(eqx.Module):
     name: str = eqx.field(static=True)
     mass: jnp.ndarray  # total mass, kg
@@ -113,6 +130,7 @@ class Vehicle(eqx.Module):
     actuators: tuple = ()  # flapjax.actuators.AbstractActuator parts
     thrusters: AbstractThruster | None = None
     gravity: float = GRAVITY
+    wing_masses: AbstractWingMasses | None = None  # articulated wing inertia (point masses)
     # static metadata: title, body axes, default trim and design inputs (flapjax.metadata)
     info: VehicleInfo = eqx.field(static=True, default=VehicleInfo())
 
