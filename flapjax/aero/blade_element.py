@@ -31,11 +31,12 @@ velocity ``v_i`` along ``−z_s``; the strip then moves relative to the air with
 ``U + v_i z_s``.  Only the general strip path includes it.
 
 A wing whose motion carries the optional fields of
-:class:`~flapjax.kinematics.base.WingMotion` (an articulated segment) takes the
-strips' origin at the moving reference point ``d`` (velocity
-``v_h + ω_b × d + ḋ`` in S), chords and widths scaled, and the zero-lift angle
-``α₀(t)`` handed to the coefficient model; its moment is returned about that
-point (:func:`flapjax.aero.wrench.stroke_wrench` moves it to the hinge).
+:class:`~flapjax.kinematics.base.WingMotion` (articulated segments:
+:mod:`flapjax.kinematics.segments`) has one frame per strip (``R_sg`` of shape
+``(3, 3, n)``): :func:`segment_loads` evaluates each strip in its own frame,
+about its own moving reference point ``d_i`` (velocity ``v_h + ω_b × d_i + ḋ_i``
+in S), with chords and widths scaled and the zero-lift angle ``α₀,i(t)`` handed
+to the coefficient model.
 
 Translational and rotational forces act at the centre of pressure
 (quarter chord unless the model gives ``x̂_cp(α)``), added mass at the half
@@ -162,24 +163,15 @@ def strip_forces(wing: Wing, aero: AeroModel, m: WingMotion, hinge_v_s, w_s):
     R = m.R_sg
     w_g = R.T @ w_s
     omega = w_g + m.omega_g  # total wing angular velocity, G
+    v_hinge = R.T @ hinge_v_s
     r, c, dr = wing.r, wing.chord, wing.width
-    if m.translation_s is None:
-        v_hinge = R.T @ hinge_v_s
-    else:  # the reference point moves on the body: U_ref = v_h + w × d + ḋ
-        if aero.added_mass:
-            raise NotImplementedError("added mass of a translating wing is not modelled")
-        v_hinge = R.T @ (hinge_v_s + jnp.cross(w_s, m.translation_s) + m.velocity_s)
-    if m.chord_scale is not None:
-        c = c * m.chord_scale
-    if m.width_scale is not None:
-        dr = dr * m.width_scale
     u_c = v_hinge[0] - r * omega[2]
     u_n = v_hinge[2] + r * omega[0]
     if aero.inflow is not None:
         v_i = aero.inflow.induced_velocity(wing, aero, R, omega, hinge_v_s)
         u_c, u_n = u_c + v_i * R[2, 0], u_n + v_i * R[2, 2]  # + v_i z_s, in G
     speed = safe_norm2(u_c, u_n)
-    f_c, f_n, alpha = _strip_translational(aero, u_c, u_n, speed, m.alpha0)
+    f_c, f_n, alpha = _strip_translational(aero, u_c, u_n, speed)
     half_rho_cdr = 0.5 * aero.rho * c * dr
     f_c, f_n = half_rho_cdr * f_c, half_rho_cdr * f_n
     x_cp = (wing.pitch_axis - aero.centre_of_pressure(acute_angle(alpha))) * c
@@ -192,8 +184,7 @@ def strip_forces(wing: Wing, aero: AeroModel, m: WingMotion, hinge_v_s, w_s):
     force = jnp.stack([jnp.sum(f_c), jnp.zeros_like(jnp.sum(f_c)), jnp.sum(fn_cp)])
     moment = jnp.stack([jnp.sum(r * fn_cp), -jnp.sum(x_cp * fn_cp), -jnp.sum(r * f_c)])
     if _damped(aero):
-        f_rd, m_rd = rotational_damping(eqx.tree_at(lambda w: (w.chord, w.width), wing, (c, dr)),
-                                        aero, omega[1])
+        f_rd, m_rd = rotational_damping(wing, aero, omega[1])
         force = force + jnp.stack([0.0, 0.0, jnp.sum(f_rd)])
         moment = moment + jnp.stack([jnp.sum(r * f_rd), jnp.sum(m_rd), 0.0])
     if aero.added_mass:
@@ -251,3 +242,46 @@ def factorised_forces(wing: Wing, aero: AeroModel, m: WingMotion):
         mx = mx + g * (k_c * s(1, 3) + k_r * s(2, 2))
         my = my - g * (wing.pitch_axis - 0.5) * (k_c * s(0, 4) + k_r * s(1, 3))
     return jnp.stack([fx, jnp.zeros_like(fx), fz]), jnp.stack([mx, my, mz])
+
+
+def segment_loads(wing: Wing, aero: AeroModel, m: WingMotion, hinge_v_s, w_s):
+    """Strips with a frame each (articulated segments): ``(points_s, forces_s, couples_s)``, (3, n).
+
+    Strip ``i``'s frame is ``R_sg[:, :, i]``, its reference point
+    ``translation_s[:, i]`` relative to the hinge (S), moving at ``velocity_s``
+    on the body; the strip's pitch-axis point is that point plus
+    ``r_i y_g``.  Forces act at that point (translational and rotational at the
+    centre of pressure, whose chordwise offset gives the couple); couples are
+    about the point.  ``hinge_v_s`` and ``w_s`` as in :func:`strip_forces`.
+    """
+    if aero.added_mass:
+        raise NotImplementedError("added mass of articulated segments is not modelled")
+    R = m.R_sg  # (3, 3, n)
+    w_g = jnp.einsum("jin,j->in", R, w_s)
+    omega = w_g + m.omega_g  # (3, n) total angular velocity of each strip, its own frame
+    d = m.translation_s
+    v_ref = hinge_v_s[:, None] + jnp.cross(w_s[:, None], d, axis=0) + m.velocity_s
+    v_g = jnp.einsum("jin,jn->in", R, v_ref)
+    r = wing.r
+    c = wing.chord if m.chord_scale is None else wing.chord * m.chord_scale
+    dr = wing.width if m.width_scale is None else wing.width * m.width_scale
+    u_c = v_g[0] - r * omega[2]
+    u_n = v_g[2] + r * omega[0]
+    if aero.inflow is not None:
+        v_i = aero.inflow.induced_velocity(wing, aero, R, omega, hinge_v_s)
+        u_c, u_n = u_c + v_i * R[2, 0], u_n + v_i * R[2, 2]  # + v_i z_s, in each G
+    speed = safe_norm2(u_c, u_n)
+    f_c, f_n, alpha = _strip_translational(aero, u_c, u_n, speed, m.alpha0)
+    half_rho_cdr = 0.5 * aero.rho * c * dr
+    f_c, f_n = half_rho_cdr * f_c, half_rho_cdr * f_n
+    x_cp = (wing.pitch_axis - aero.centre_of_pressure(acute_angle(alpha))) * c
+    if aero.rotational:
+        f_n = f_n + jnp.pi * (0.75 - wing.pitch_axis) * aero.rho * (-omega[1]) * speed * c**2 * dr
+    couple_y = -x_cp * f_n
+    if _damped(aero):
+        k2, k3 = damping_factors(wing.pitch_axis)
+        q = damping_pressure(aero, omega[1])
+        f_n = f_n + q * k2 * c**3 * dr
+        couple_y = couple_y - q * k3 * c**4 * dr
+    forces = R[:, 0] * f_c + R[:, 2] * f_n
+    return d + R[:, 1] * r, forces, R[:, 1] * couple_y

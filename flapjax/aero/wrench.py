@@ -19,7 +19,10 @@ derivatives and the free-flight field all go through it.  A vehicle's optional
 wrench.  ``v_b``/``w_b`` ``None`` means the body is at rest; then the
 exact factorised span integral is used (unless the aero model has an inflow
 model, whose induced velocity differs from strip to strip), otherwise every
-strip is evaluated.
+strip is evaluated.  A motion with a frame per strip (articulated segments,
+``WingMotion.translation_s`` set) goes through
+:func:`flapjax.aero.blade_element.segment_loads`, each strip about its own
+moving point, summed about the hinge.
 """
 
 from __future__ import annotations
@@ -27,7 +30,7 @@ from __future__ import annotations
 import jax
 import jax.numpy as jnp
 
-from flapjax.aero.blade_element import factorised_forces, strip_forces
+from flapjax.aero.blade_element import factorised_forces, segment_loads, strip_forces
 from flapjax.frames import PAIR_PHASE, pair_pseudovector, pair_vector, pair_wrench
 
 
@@ -43,21 +46,24 @@ def _rotate_chordwise(r, v):
 
 def stroke_wrench(surface, motion, v_b=None, w_b=None):
     """One sample: ``(F_s, M_s)`` of the first-member formula, S frame, moment about the hinge."""
-    rigid = motion.translation_s is None and motion.chord_scale is None and (
-        motion.width_scale is None and motion.alpha0 is None)
-    if v_b is None and w_b is None and surface.aero.inflow is None and rigid:
+    if motion.translation_s is not None:  # articulated segments: a frame per strip
+        points, forces, couples = segment_loads(
+            surface.planform, surface.aero, motion, *body_motion_s(surface, v_b, w_b))
+        moment = jnp.sum(jnp.cross(points, forces, axis=0) + couples, axis=1)
+        return jnp.concatenate([jnp.sum(forces, axis=1), moment])
+    if v_b is None and w_b is None and surface.aero.inflow is None:
         f_g, m_g = factorised_forces(surface.planform, surface.aero, motion)
     else:
-        v_b = jnp.zeros(3) if v_b is None else v_b
-        w_b = jnp.zeros(3) if w_b is None else w_b
-        hinge_v_s = surface.R_bs.T @ (v_b + jnp.cross(w_b, surface.hinge_b))
-        f_g, m_g = strip_forces(
-            surface.planform, surface.aero, motion, hinge_v_s, surface.R_bs.T @ w_b
-        )
-    f_s, m_s = _rotate_chordwise(motion.R_sg, f_g), _rotate(motion.R_sg, m_g)
-    if motion.translation_s is not None:  # moment about the moving reference point → hinge
-        m_s = m_s + jnp.cross(motion.translation_s, f_s)
-    return jnp.concatenate([f_s, m_s])
+        f_g, m_g = strip_forces(surface.planform, surface.aero, motion,
+                                *body_motion_s(surface, v_b, w_b))
+    return jnp.concatenate([_rotate_chordwise(motion.R_sg, f_g), _rotate(motion.R_sg, m_g)])
+
+
+def body_motion_s(surface, v_b=None, w_b=None):
+    """``(hinge_v_s, w_s)``: the hinge's velocity from the body's motion and the body rate, in S."""
+    v_b = jnp.zeros(3) if v_b is None else v_b
+    w_b = jnp.zeros(3) if w_b is None else w_b
+    return surface.R_bs.T @ (v_b + jnp.cross(w_b, surface.hinge_b)), surface.R_bs.T @ w_b
 
 
 def to_body(surface, w_s):

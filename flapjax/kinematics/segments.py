@@ -1,7 +1,10 @@
 """Prescribed articulated wing segments: each segment's pose relative to the body as Fourier series.
 
-A wing is cut into ``N`` segments; each is one :class:`~flapjax.vehicle.Surface`
-whose kinematics is a :class:`SegmentKinematics`.  A segment's nine *channels*
+A wing is cut into ``N`` segments: one :class:`~flapjax.vehicle.Surface`
+whose planform has one strip per segment (its span origin ``r = 0`` at the
+segment's quarter chord) and whose kinematics is a :class:`SegmentKinematics`,
+which gives every strip its own frame and moving reference point (one surface,
+so the segments are evaluated together, vectorised).  A segment's nine *channels*
 (:data:`CHANNELS`) are periodic functions of the wingbeat phase ``s = f t``:
 
 ``x_m, y_m, z_m``
@@ -22,7 +25,7 @@ whose kinematics is a :class:`SegmentKinematics`.  A segment's nine *channels*
     read by :class:`~flapjax.aero.coefficients.CamberedThinPlate`.
 
 Each channel is ``a₀ + Σ_k a_k cos 2πks + b_k sin 2πks``; the coefficients are the
-array leaf ``coefficients`` of shape ``(9, 2H + 1)`` (columns ``a₀, a₁, b₁, …``),
+array leaf ``coefficients`` of shape ``(N, 9, 2H + 1)`` (columns ``a₀, a₁, b₁, …``),
 so they can be differentiated, vmapped over (Monte Carlo) or refitted
 (:func:`fit_series`, linear least squares).  The left wing is given; the
 surface's ``"mirror"`` pairing makes the right one.
@@ -120,29 +123,40 @@ def _transpose_matmul(a, b):
 
 
 class SegmentKinematics(AbstractKinematics):
-    """One articulated segment's pose, chord, width and camber as Fourier series (module docstring)."""
+    """A wing of ``N`` articulated segments, each pose channel a Fourier series (module docstring).
 
-    coefficients: jnp.ndarray  # (9, 2H + 1), channels CHANNELS
-    span_fraction: jnp.ndarray  # where twist acts: 0 at the root, 1 at the tip
-    reference_chord: jnp.ndarray  # m: the planform's chord (chord_scale = c(t)/this)
-    reference_width: jnp.ndarray  # m: the planform's strip width
+    Every leaf of the :class:`~flapjax.kinematics.base.WingMotion` it gives has a
+    segment axis after its component axes (``R_sg`` ``(3, 3, N, …)``,
+    ``omega_g`` ``(3, N, …)``, ``alpha0`` ``(N, …)``): one frame per strip of
+    the surface's ``N``-strip planform (:func:`flapjax.aero.blade_element.segment_loads`).
+    """
+
+    coefficients: jnp.ndarray  # (N, 9, 2H + 1), channels CHANNELS
+    span_fraction: jnp.ndarray  # (N,) where twist acts: 0 at the root, 1 at the tip
+    reference_chord: jnp.ndarray  # (N,) m: the planform's chords (chord_scale = c(t)/this)
+    reference_width: jnp.ndarray  # (N,) m: the planform's strip widths
     param_names: ClassVar[tuple[str, ...]] = PARAM_NAMES
+
+    @property
+    def n_segments(self) -> int:
+        return int(self.coefficients.shape[0])
 
     def frequency(self, params):
         return params[0]
 
     def channels(self, phase, params):
-        """The nine modulated channel values ``(9, *phase.shape)`` at ``phase`` (cycles)."""
-        raw = evaluate_series(self.coefficients, phase)
+        """The nine modulated channels ``(9, N, *phase.shape)`` at ``phase`` (cycles)."""
+        raw = jnp.moveaxis(evaluate_series(self.coefficients, phase), 1, 0)
         extra = (1,) * jnp.ndim(phase)
-        mean = self.coefficients[:, 0].reshape((-1,) + extra)
+        mean = jnp.moveaxis(self.coefficients[:, :, 0], 1, 0).reshape(raw.shape[:2] + extra)
+        span = self.span_fraction.reshape((-1,) + extra)
         pose = mean[_POSE] + params[1] * (raw[_POSE] - mean[_POSE])
-        pitch = pose[_PITCH] + params[2] * self.span_fraction
+        pitch = pose[_PITCH] + params[2] * span
         return jnp.concatenate([pose[:_PITCH], pitch[None], raw[_CHORD:_ALPHA0],
                                 params[3] * raw[_ALPHA0:]])
 
     def angles(self, phase, params):
-        """``(yaw, roll, pitch)`` (rad) at ``phase``."""
+        """``(yaw, roll, pitch)`` (rad) of every segment, ``(3, N, *phase.shape)``."""
         return self.channels(phase, params)[3:6]
 
     def channel_rates(self, phase, params):
@@ -168,10 +182,13 @@ class SegmentKinematics(AbstractKinematics):
         (r, dr), (_, ddr) = jax.jvp(rot_rate, (a[3:6], da[3:6]), (da[3:6], dda[3:6]))
         omega = vee(_transpose_matmul(r, dr))
         domega = vee(_transpose_matmul(r, ddr))
+        extra = (1,) * jnp.ndim(phase)
         return WingMotion(
             r, omega, domega, translation_s=a[0:3], velocity_s=da[0:3],
-            acceleration_s=dda[0:3], chord_scale=a[_CHORD] / self.reference_chord,
-            width_scale=a[_WIDTH] / self.reference_width, alpha0=a[_ALPHA0],
+            acceleration_s=dda[0:3],
+            chord_scale=a[_CHORD] / self.reference_chord.reshape((-1,) + extra),
+            width_scale=a[_WIDTH] / self.reference_width.reshape((-1,) + extra),
+            alpha0=a[_ALPHA0],
         )
 
     def check_params(self, params, where: str = "kinematics") -> None:
@@ -182,23 +199,26 @@ class SegmentKinematics(AbstractKinematics):
         if params[0] <= 0:
             raise ValueError(f"{where}: frequency_hz must be positive, got {params[0]}")
 
-    def check(self, where: str = "segment", n: int = 256) -> None:
+    def check(self, where: str = "segments", n: int = 256) -> None:
         """``ValueError`` for non-finite coefficients or a chord or width not positive on the cycle."""
         coef = np.asarray(self.coefficients, dtype=float)
-        if coef.ndim != 2 or coef.shape[0] != len(CHANNELS) or coef.shape[1] % 2 != 1:
-            raise ValueError(f"{where}: coefficients must have shape (9, 2H + 1), got {coef.shape}")
-        bad = ~np.all(np.isfinite(coef), axis=1)
+        if coef.ndim != 3 or coef.shape[1] != len(CHANNELS) or coef.shape[2] % 2 != 1:
+            raise ValueError(f"{where}: coefficients must have shape (N, 9, 2H + 1), "
+                             f"got {coef.shape}")
+        bad = ~np.all(np.isfinite(coef), axis=2)
         if bad.any():
-            raise ValueError(f"{where}: channel {CHANNELS[int(np.argmax(bad))]} has non-finite "
+            i, k = np.argwhere(bad)[0]
+            raise ValueError(f"{where}: segment {i}, channel {CHANNELS[k]} has non-finite "
                              f"Fourier coefficients")
         values = np.tensordot(coef, fourier_basis(np.arange(n) / n, n_harmonics(coef)), axes=1)
         for k in (_CHORD, _WIDTH):
-            low = values[k].min()
-            if not low > 0:
-                raise ValueError(f"{where}: {CHANNELS[k]} must stay positive over the cycle, "
-                                 f"its series reaches {low:.4g} m at phase "
-                                 f"{np.argmin(values[k]) / n:.3f}")
+            i, j = np.unravel_index(np.argmin(values[:, k]), values[:, k].shape)
+            if not values[i, k, j] > 0:
+                raise ValueError(f"{where}: segment {i}: {CHANNELS[k]} must stay positive over "
+                                 f"the cycle, its series reaches {values[i, k, j]:.4g} m at "
+                                 f"phase {j / n:.3f}")
         for name in ("reference_chord", "reference_width"):
-            v = float(getattr(self, name))
-            if not (np.isfinite(v) and v > 0):
-                raise ValueError(f"{where}: {name} must be positive, got {v} m")
+            v = np.asarray(getattr(self, name), dtype=float)
+            if v.shape != (coef.shape[0],) or not np.all(np.isfinite(v) & (v > 0)):
+                raise ValueError(f"{where}: {name} must be {coef.shape[0]} positive lengths, "
+                                 f"got {v}")

@@ -54,12 +54,10 @@ def _side(side: str) -> int:
 def segment_frames(vehicle, t, u, side: str = "left"):
     """Per segment ``(points_b (N, 3), R_bg (N, 3, 3))``: quarter-chord points and orientations in B."""
     params = vehicle.controls.wing_params(jnp.asarray(u, dtype=float))[_side(side)]
-    points, frames = [], []
-    for s in vehicle.surfaces:
-        m = s.kinematics.motion_at_time(t, s.take(params))
-        points.append(s.hinge_b + s.R_bs @ m.translation_s)
-        frames.append(s.R_bs @ m.R_sg)
-    points, frames = jnp.stack(points), jnp.stack(frames)
+    s = vehicle.surfaces[0]
+    m = s.kinematics.motion_at_time(t, s.take(params))
+    points = s.hinge_b + (s.R_bs @ m.translation_s).T  # (N, 3)
+    frames = jnp.einsum("ij,jkn->nik", s.R_bs, m.R_sg)  # (N, 3, 3) R_bg per segment
     if side == "right":
         mirror = jnp.asarray(MIRROR)
         points, frames = points @ mirror, mirror @ frames @ mirror

@@ -7,11 +7,12 @@ speed 4.75 m/s.  The measured kinematics are not public: the default wing is
 takes a :class:`~flapjax.vehicles.bat.data.WingKinematics` or a CSV path
 (:func:`flapjax.vehicles.bat.data.load_kinematics`).
 
-Each of the ``N`` segments of the left wing is a :class:`~flapjax.vehicle.Surface`
-with a one-strip planform (the segment's mean chord and width, pitch axis at
-the quarter chord), its hinge at the body origin and ``S = B``
-(``R_bs = I``), kinematics :class:`~flapjax.kinematics.segments.SegmentKinematics`
-(its Fourier series), the cambered thin-plate coefficients
+The left wing is one :class:`~flapjax.vehicle.Surface` with one strip per
+segment (the segment's mean chord and width, pitch axis at the quarter chord,
+span origin at the segment's quarter-chord point), its hinge at the body origin
+and ``S = B`` (``R_bs = I``), kinematics
+:class:`~flapjax.kinematics.segments.SegmentKinematics` (a frame and a moving
+point per strip, from the Fourier series), the cambered thin-plate coefficients
 ``C_L = A sin 2(α − α₀)``, ``C_D = B − C cos 2(α − α₀)`` (A, B, C: the thin-plate
 values 1.8, 1.9, 1.5 — no bat fit is published here), Kramer's rotational force
 from the segment's pitch rate, and a uniform momentum-theory downwash for the
@@ -115,23 +116,18 @@ def trunk(mass_g=DEFAULTS["mass_g"], wing_mass_fraction=DEFAULTS["wing_mass_frac
     return part.mass, part.inertia
 
 
-def _surfaces(kin: WingKinematics, aero: AeroModel):
+def _surface(kin: WingKinematics, aero: AeroModel) -> Surface:
     coef = np.asarray(kin.coefficients, dtype=float)
     n = coef.shape[0]
-    surfaces = []
-    for i in range(n):
-        c_ref, w_ref = float(coef[i, 6, 0]), float(coef[i, 7, 0])
-        seg = SegmentKinematics(coefficients=as_array(coef[i]),
-                                span_fraction=as_array((i + 0.5) / n),
-                                reference_chord=as_array(c_ref), reference_width=as_array(w_ref))
-        seg.check(f"bat segment {i}")
-        surfaces.append(Surface(
-            planform=Wing(r=as_array([0.0]), chord=as_array([c_ref]), width=as_array([w_ref]),
-                          pitch_axis=0.25),
-            hinge_b=as_array(np.zeros(3)), R_bs=as_array(np.eye(3)), kinematics=seg,
-            aero=aero, mass=as_array(0.0), pairing="mirror", params=(0, len(PARAM_NAMES)),
-            name=f"segment{i}"))
-    return tuple(surfaces)
+    c_ref, w_ref = coef[:, 6, 0], coef[:, 7, 0]  # cycle-mean chord and width
+    seg = SegmentKinematics(coefficients=as_array(coef), span_fraction=as_array((np.arange(n) + 0.5) / n),
+                            reference_chord=as_array(c_ref), reference_width=as_array(w_ref))
+    seg.check("bat wing")
+    return Surface(planform=Wing(r=as_array(np.zeros(n)), chord=as_array(c_ref),
+                                 width=as_array(w_ref), pitch_axis=0.25),
+                   hinge_b=as_array(np.zeros(3)), R_bs=as_array(np.eye(3)), kinematics=seg,
+                   aero=aero, mass=as_array(0.0), pairing="mirror", params=(0, len(PARAM_NAMES)),
+                   name="wing")
 
 
 def _controls(frequency):
@@ -178,7 +174,7 @@ def vehicle(kinematics=None, **overrides) -> BatVehicle:
     info = VehicleInfo(title=TITLE, body_axes=BODY_AXES, sections=SECTIONS,
                        trim_inputs=("frequency_hz", "amplitude_scale", "twist_rad"))
     out = BatVehicle(name="bat", mass=as_array(total), inertia_b=as_array(inertia),
-                     attitude_wb=as_array(np.eye(3)), surfaces=_surfaces(kin, aero),
+                     attitude_wb=as_array(np.eye(3)), surfaces=(_surface(kin, aero),),
                      controls=_controls(kin.frequency_hz), info=info, wing_masses=bones,
                      flight_speed=as_array(p["flight_speed"]))
     out.check()
