@@ -11,7 +11,7 @@ from flapjax.vehicles import hawkmoth, registry, samara
 
 
 def test_builtin_presets_in_order():
-    assert flapjax.vehicles.names() == ("hawkmoth", "robobee", "samara", "split_cycle_mav")
+    assert flapjax.vehicles.names() == ("bat", "hawkmoth", "robobee", "samara", "split_cycle_mav")
     assert registry.preset("samara").cli == "flapjax.vehicles.samara.cli"
     assert registry.preset("hawkmoth").cli is None
     assert registry.preset("samara").reference == {"spin_rate": samara.PUBLISHED["hover_spin_rate"]}

@@ -283,5 +283,5 @@ def segment_loads(wing: Wing, aero: AeroModel, m: WingMotion, hinge_v_s, w_s):
         q = damping_pressure(aero, omega[1])
         f_n = f_n + q * k2 * c**3 * dr
         couple_y = couple_y - q * k3 * c**4 * dr
-    forces = R[:, 0] * f_c + R[:, 2] * f_n
-    return d + R[:, 1] * r, forces, R[:, 1] * couple_y
+    forces = R[:, 0] * f_c[None] + R[:, 2] * f_n[None]
+    return d + R[:, 1] * r[None], forces, R[:, 1] * couple_y[None]

@@ -27,7 +27,7 @@ def point_mass_properties(masses, positions) -> MassProperties:
     """:class:`MassProperties` of point masses (module docstring)."""
     mass = jnp.sum(masses)
     com = masses @ positions / mass
-    d = positions - com
+    d = positions - com[None]
     inertia = (jnp.sum(masses * jnp.sum(d * d, axis=1)) * jnp.eye(3)
                - jnp.einsum("k,ki,kj->ij", masses, d, d))
     moments, axes = jnp.linalg.eigh(inertia)

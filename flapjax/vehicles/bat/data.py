@@ -26,9 +26,10 @@ number of distinct times times their spacing, or the ``frequency_hz``
 argument).  Each channel is fitted by least squares with ``harmonics``
 harmonics (:func:`flapjax.kinematics.segments.fit_series`); the RMS residual
 per segment and channel is kept on the result (``residual_rms``).  Data that
-is not periodic — a fit residual above ``periodic_tol`` of the channel's
-range — is refused, as are missing or non-numeric cells, a chord or width
-≤ 0 and a negative mass: one ``ValueError`` naming the row (file line),
+is not periodic — a linear drift over the record, fitted together with the
+series, above ``periodic_tol`` of the channel's range and six standard errors
+(so measurement noise alone never trips it) — is refused, as are missing or
+non-numeric cells, a chord or width ≤ 0 and a negative mass: one ``ValueError`` naming the row (file line),
 column or field.
 """
 
@@ -40,7 +41,7 @@ import pathlib
 
 import numpy as np
 
-from flapjax.kinematics.segments import CHANNELS, fit_series
+from flapjax.kinematics.segments import CHANNELS, fit_series, fourier_basis
 
 COLUMNS = ("time_s", "segment", *CHANNELS)
 OPTIONAL = ("mass_kg",)
@@ -128,6 +129,20 @@ def _read(path):
     return header, rows, frequency
 
 
+def _drift(phase, values, harmonics):
+    """Linear drift over the record (fitted with the series) and its standard error, ``(N, 9)``."""
+    trend = (phase - phase.mean())[:, None]
+    design = np.concatenate([fourier_basis(phase, harmonics).T, trend], axis=1)
+    flat = values.reshape(-1, phase.size).T
+    coef, *_ = np.linalg.lstsq(design, flat, rcond=None)
+    dof = max(phase.size - design.shape[1], 1)
+    sigma = np.sqrt(np.sum((flat - design @ coef) ** 2, axis=0) / dof)
+    var_t = np.linalg.pinv(design.T @ design)[-1, -1]
+    extent = np.ptp(phase) + (phase[1] - phase[0] if phase.size > 1 else 0.0)
+    shape = values.shape[:-1]
+    return (coef[-1] * extent).reshape(shape), (sigma * np.sqrt(var_t) * extent).reshape(shape)
+
+
 def load_kinematics(path, harmonics: int = 5, frequency_hz: float | None = None,
                     periodic_tol: float = 0.05) -> WingKinematics:
     """Read a segment-kinematics CSV (module docstring) and fit its Fourier series."""
@@ -189,15 +204,16 @@ def load_kinematics(path, harmonics: int = 5, frequency_hz: float | None = None,
     values = np.stack([table[c][filled] for c in CHANNELS], axis=1)  # (N, 9, n_t)
     phase = (times - times[0]) * freq
     coef, rms = fit_series(phase, values, int(harmonics))
-    span = np.ptp(values, axis=-1)
-    scale = np.maximum(span, 1e-3 * np.max(np.abs(values), axis=-1) + 1e-12)
-    bad = rms > periodic_tol * scale
+    drift, stderr = _drift(phase, values, int(harmonics))
+    span = np.maximum(np.ptp(values, axis=-1), 1e-12)
+    bad = (np.abs(drift) > periodic_tol * span) & (np.abs(drift) > 6.0 * stderr)
     if bad.any():
         i, c = np.argwhere(bad)[0]
         raise ValueError(f"{path}: segment {i}, column {CHANNELS[c]!r}: not periodic at "
-                         f"{freq:.4g} Hz — the {harmonics}-harmonic fit leaves an RMS residual "
-                         f"of {rms[i, c]:.3g}, {rms[i, c] / scale[i, c]:.0%} of the channel's "
-                         f"range (tolerance {periodic_tol:.0%})")
+                         f"{freq:.4g} Hz — the samples drift by {drift[i, c]:.3g} over the "
+                         f"record, {abs(drift[i, c]) / span[i, c]:.0%} of the channel's range "
+                         f"(tolerance {periodic_tol:.0%}; the {harmonics}-harmonic fit leaves "
+                         f"an RMS residual of {rms[i, c]:.3g})")
     masses = None
     if "mass_kg" in table:
         masses = np.empty(n_seg)

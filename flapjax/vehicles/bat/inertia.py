@@ -56,7 +56,7 @@ def segment_frames(vehicle, t, u, side: str = "left"):
     params = vehicle.controls.wing_params(jnp.asarray(u, dtype=float))[_side(side)]
     s = vehicle.surfaces[0]
     m = s.kinematics.motion_at_time(t, s.take(params))
-    points = s.hinge_b + (s.R_bs @ m.translation_s).T  # (N, 3)
+    points = s.hinge_b[None] + (s.R_bs @ m.translation_s).T  # (N, 3)
     frames = jnp.einsum("ij,jkn->nik", s.R_bs, m.R_sg)  # (N, 3, 3) R_bg per segment
     if side == "right":
         mirror = jnp.asarray(MIRROR)

@@ -26,7 +26,7 @@ def _member_loads(surface, motion, v_b, w_b):
     p_s, f_s, c_s = segment_strip_loads(surface.planform, surface.aero, motion,
                                         *body_motion_s(surface, v_b, w_b))
     r = surface.R_bs
-    return surface.hinge_b + (r @ p_s).T, (r @ f_s).T, (r @ c_s).T
+    return surface.hinge_b[None] + (r @ p_s).T, (r @ f_s).T, (r @ c_s).T
 
 
 def segment_loads(vehicle, t, u, v_b=None, w_b=None):

@@ -13,8 +13,9 @@ span origin at the segment's quarter-chord point), its hinge at the body origin
 and ``S = B`` (``R_bs = I``), kinematics
 :class:`~flapjax.kinematics.segments.SegmentKinematics` (a frame and a moving
 point per strip, from the Fourier series), the cambered thin-plate coefficients
-``C_L = A sin 2(α − α₀)``, ``C_D = B − C cos 2(α − α₀)`` (A, B, C: the thin-plate
-values 1.8, 1.9, 1.5 — no bat fit is published here), Kramer's rotational force
+``C_L = A sin 2(α − α₀)``, ``C_D = B − C cos 2(α − α₀)`` (no bat fit is published
+here: A = 1.8, the thin plate's, and B = 1.03, C = 0.97, a membrane's profile drag
+0.06 at zero lift and the flat plate's 2.0 broadside), Kramer's rotational force
 from the segment's pitch rate, and a uniform momentum-theory downwash for the
 weight at the flight speed (:class:`~flapjax.aero.inflow.ForwardFlightInflow`);
 the ``"mirror"`` pairing makes the right wing.  The surfaces carry no mass of
@@ -63,8 +64,8 @@ DEFAULTS = {
     "flight_speed": 4.75,  # m/s, the reference operating point
     "rho": 1.225,
     "lift_coefficient": 1.8,  # A
-    "drag_coefficient_0": 1.9,  # B
-    "drag_coefficient_2": 1.5,  # C
+    "drag_coefficient_0": 1.03,  # B
+    "drag_coefficient_2": 0.97,  # C
     "span_m": 0.36,
     "trunk_length_m": 0.09,
     "bone_offset_chord": 0.25,  # bones at the leading edge: 0.25 c ahead of the quarter chord

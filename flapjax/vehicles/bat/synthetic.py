@@ -38,12 +38,12 @@ DEFAULTS = {
     "shoulder_m": (0.0, 0.02, 0.01),  # left shoulder relative to the body origin, B
     "root_chord_m": 0.075,
     "tip_chord_m": 0.045,  # mean chord 6 cm
-    "flap_amplitude_deg": 38.0,  # tip excursion about 0.2 m peak to peak
+    "flap_amplitude_deg": 45.0,  # tip excursion about 0.2 m peak to peak
     "roll_mean_deg": 5.0,
     "sweep_amplitude_deg": 10.0,
     "upstroke_fold": 0.35,
-    "pitch_mean_deg": 10.0,
-    "twist_deg": 15.0,
+    "pitch_mean_deg": 14.0,
+    "twist_deg": 28.0,
     "camber_deg": 7.0,  # about 6 % membrane camber (thin-aerofoil zero-lift angle)
     "harmonics": 5,
     "samples": 64,
