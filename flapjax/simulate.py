@@ -12,7 +12,8 @@ solver status is checked and ``progress(t_done, t_total)`` is called.
 
 The model is a :class:`~flapjax.Vehicle` (wrapped in
 :class:`~flapjax.dynamics.FlightDynamics` with the ``wing_inertia``,
-``aerodynamics``, ``gravity`` switches) or any callable ``model(t, y, u) -> ẏ``
+``aerodynamics``, ``gravity`` switches, or, for articulated wing inertia, in
+:class:`~flapjax.dynamics.articulated.ArticulatedFlight`) or any callable ``model(t, y, u) -> ẏ``
 (an equinox Module, so that its arrays are traced); optional attributes
 ``state_names`` and ``period(u)`` are used when present.
 
@@ -45,6 +46,7 @@ from flapjax.control.feedback import (  # noqa: F401  (re-exported)
     twelve_state,
 )
 from flapjax.dynamics import rigid_body as rb
+from flapjax.dynamics.articulated import ArticulatedFlight
 from flapjax.dynamics.vehicle import FlightDynamics
 from flapjax.frames import rotmat_to_quat
 from flapjax.status import IntegrationError, Status  # noqa: F401  (re-exported)
@@ -136,7 +138,14 @@ class Trajectory(eqx.Module):
 
 
 def as_model(model, *, wing_inertia=True, aerodynamics=True, gravity=True):
-    """A :class:`Vehicle` becomes its :class:`FlightDynamics`; other models pass through."""
+    """A :class:`Vehicle` becomes its :class:`FlightDynamics`; other models pass through.
+
+    A vehicle whose wing inertia is articulated (``wing_masses``, point masses that
+    follow the wings) becomes the Lagrangian body + wings
+    (:class:`~flapjax.dynamics.articulated.ArticulatedFlight`) when ``wing_inertia``.
+    """
+    if isinstance(model, Vehicle) and model.wing_masses is not None and wing_inertia:
+        return ArticulatedFlight(model, bool(aerodynamics), bool(gravity))
     if isinstance(model, Vehicle):
         return FlightDynamics(model, bool(wing_inertia), bool(aerodynamics), bool(gravity))
     if not callable(model):

@@ -47,15 +47,24 @@ def _about_com(mass, first, inertia_o):
     return mass, c, inertia_o - mass * ((c @ c) * jnp.eye(3) - jnp.outer(c, c))
 
 
-class MemberPoints(eqx.Module):
-    """``t -> (m (K,), ρ_b (K, 3))`` of one member of the vehicle's articulated wing masses."""
+class WingPoints(eqx.Module):
+    """``t -> (m (2, K), ρ_b (2, K, 3))``: the vehicle's articulated wing masses, both members."""
 
     vehicle: eqx.Module
     u: jnp.ndarray
+
+    def __call__(self, t):
+        return self.vehicle.wing_masses.points(self.vehicle, t, self.u)
+
+
+class MemberPoints(eqx.Module):
+    """``t -> (m (K,), ρ_b (K, 3))`` of one member of a both-members points function."""
+
+    points: object
     member: int = eqx.field(static=True)
 
     def __call__(self, t):
-        m, x = self.vehicle.wing_masses.points(self.vehicle, t, self.u)
+        m, x = self.points(t)
         return m[self.member], x[self.member]
 
 
@@ -101,18 +110,50 @@ def _surface_children(vehicle, u):
     return tuple(children)
 
 
-def vehicle_lagrangian(vehicle, u, *, gravity: bool = True) -> lg.Lagrangian:
-    """The vehicle's :class:`~flapjax.dynamics.lagrangian.Lagrangian` at controls ``u`` (see above)."""
+def vehicle_lagrangian(vehicle, u, *, gravity: bool = True, frozen_at=None) -> lg.Lagrangian:
+    """The vehicle's :class:`~flapjax.dynamics.lagrangian.Lagrangian` at controls ``u`` (see above).
+
+    ``frozen_at``: a time t at which the model is only evaluated; its time functions
+    are then their :class:`~flapjax.dynamics.lagrangian.TaylorAt` t (exact there; the
+    wing points of both members are differentiated once).
+    """
     u = jnp.asarray(u, float)
     g = vehicle.gravity if gravity else 0.0
     if vehicle.wing_masses is not None:
         root = lg.RigidMass(*vehicle.wing_masses.body(vehicle))
-        children = tuple(lg.Child(lg.PointMasses(MemberPoints(vehicle, u, k)), None, name)
+        points = WingPoints(vehicle, u)
+        if frozen_at is not None:
+            points = lg.TaylorAt.of(points, frozen_at)
+        children = tuple(lg.Child(lg.PointMasses(MemberPoints(points, k)), None, name)
                          for k, name in enumerate(MEMBER_NAMES))
+        return lg.Lagrangian(root, children, g)
     else:
         root = lg.RigidMass(*_about_com(*wings.body_only(vehicle)))
-        children = _surface_children(vehicle, u)
-    return lg.Lagrangian(root, children, g)
+        out = lg.Lagrangian(root, _surface_children(vehicle, u), g)
+    return out if frozen_at is None else out.frozen(frozen_at)
+
+
+def root_coordinates(model: lg.Lagrangian, y):
+    """``(model centred on y's attitude, q, q̇)`` of a rigid state ``y``; child coordinates zero."""
+    model = model.centred(rb.rotation(y[rb.QUAT]))
+    R, n = model.attitude_ref, model.size
+    q = jnp.zeros(n).at[0:3].set(y[rb.POSITION])
+    qd = jnp.zeros(n).at[0:3].set(R @ y[rb.VELOCITY]).at[3:6].set(y[rb.OMEGA])
+    return model, q, qd
+
+
+def free_root_rates(model: lg.Lagrangian, t, y, Q):
+    """``ẏ`` (13,) of the root's rigid state, children prescribed at ``d = φ = 0``.
+
+    ``model`` centred on ``y``'s attitude (:func:`root_coordinates`), ``Q`` the applied
+    generalised forces; ``v̇_b = R_wbᵀ p̈_w − ω_b × v_b``, ``ω̇_b = θ̈`` (module docstring).
+    """
+    _, q, qd = root_coordinates(model, y)
+    acc = lg.solve_partition(model, q, qd, jnp.zeros_like(q), t, Q, ROOT_FREE)
+    R = model.attitude_ref
+    dp, dq = rb.kinematics(y)
+    dv = R.T @ acc[0:3] - jnp.cross(y[rb.OMEGA], y[rb.VELOCITY])
+    return jnp.concatenate([dp, dq, dv, acc[3:6]])
 
 
 class ArticulatedFlight(eqx.Module):
@@ -134,19 +175,11 @@ class ArticulatedFlight(eqx.Module):
     def period(self, u):
         return self.vehicle.period(u)
 
-    def model(self, y, u) -> lg.Lagrangian:
-        """The Lagrangian with its chart centred on the attitude of ``y``."""
-        return vehicle_lagrangian(self.vehicle, u, gravity=self.gravity).centred(
-            rb.rotation(y[rb.QUAT]))
-
     def coordinates(self, t, y, u):
-        """``(model, q, q̇)`` at state ``y``: chart centred there, wing coordinates zero."""
-        model = self.model(y, u)
-        R = model.attitude_ref
-        n = model.size
-        q = jnp.zeros(n).at[0:3].set(y[rb.POSITION])
-        qd = jnp.zeros(n).at[0:3].set(R @ y[rb.VELOCITY]).at[3:6].set(y[rb.OMEGA])
-        return model, q, qd
+        """``(model, q, q̇)`` at state ``y``: the chart centred there, the time functions frozen
+        at ``t`` (:class:`~flapjax.dynamics.lagrangian.TaylorAt`), wing coordinates zero."""
+        model = vehicle_lagrangian(self.vehicle, u, gravity=self.gravity, frozen_at=t)
+        return root_coordinates(model, y)
 
     def applied(self, t, y, u, model):
         """Generalised aerodynamic force (n,): the blade-element wrench about O on the root."""
@@ -159,13 +192,7 @@ class ArticulatedFlight(eqx.Module):
 
     def __call__(self, t, y, u):
         model, q, qd = self.coordinates(t, y, u)
-        Q = self.applied(t, y, u, model)
-        acc = lg.solve_partition(model, q, qd, jnp.zeros_like(q), t, Q, ROOT_FREE)
-        R = model.attitude_ref
-        v, w = y[rb.VELOCITY], y[rb.OMEGA]
-        dp, dq = rb.kinematics(y)
-        dv = R.T @ acc[0:3] - jnp.cross(w, v)
-        return jnp.concatenate([dp, dq, dv, acc[3:6]])
+        return free_root_rates(model, t, y, self.applied(t, y, u, model))
 
     def momentum_world(self, t, y, u):
         """Total linear and angular momentum (about the world origin), W."""

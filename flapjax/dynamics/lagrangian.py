@@ -76,25 +76,20 @@ class MassModel(eqx.Module):
     """Mass of one body in its own frame, a function of time (see module docstring)."""
 
     @abc.abstractmethod
-    def kinetic(self, pose, q, qd, t):
-        """Kinetic energy (J) for ``pose(q, t) -> (x_w, R_wk)``."""
+    def local(self, t):
+        """``(masses (K,), positions (K, 3), rotational inertia (3, 3))`` in the body's frame.
 
-    @abc.abstractmethod
-    def com(self, pose, q, t):
-        """``(mass, world centre of mass)``."""
+        A rigid body is one point at its CoM plus its inertia about the CoM; a point
+        cloud has zero rotational inertia of its own.
+        """
 
-    @abc.abstractmethod
-    def momentum(self, pose, q, qd, t):
-        """Linear momentum and angular momentum about the world origin, W."""
-
-    @abc.abstractmethod
     def properties(self, t):
         """``(mass, CoM (3,), inertia about the CoM (3, 3))`` in the body's frame."""
-
-
-def _velocity(f, q, qd, t):
-    """Value and time derivative of ``f(q, t)`` along ``(q̇, 1)``."""
-    return jax.jvp(f, (q, t), (qd, jnp.ones_like(t)))
+        m, rho, J = self.local(t)
+        total = jnp.sum(m)
+        c = (m @ rho) / total
+        d = rho - c
+        return total, c, J + jnp.sum(m * jnp.sum(d * d, axis=-1)) * jnp.eye(3) - (d * m[:, None]).T @ d
 
 
 class RigidMass(MassModel):
@@ -122,33 +117,9 @@ class RigidMass(MassModel):
                 raise ValueError(f"RigidMass.inertia_k must be a finite positive semi-definite "
                                  f"(3, 3) tensor, got {J.tolist()}")
 
-    def properties(self, t):
-        if self.mass_fn is not None:
-            return self.mass_fn(t)
-        return self.mass, self.com_k, self.inertia_k
-
-    def _com_w(self, pose):
-        def f(q, t):
-            x, R = pose(q, t)
-            return x + R @ self.properties(t)[1]
-        return f
-
-    def kinetic(self, pose, q, qd, t):
-        m, _, J = self.properties(t)
-        _, v = _velocity(self._com_w(pose), q, qd, t)
-        R, dR = _velocity(lambda a, b: pose(a, b)[1], q, qd, t)
-        w = vee(dR @ R.T)
-        return 0.5 * m * (v @ v) + 0.5 * w @ (R @ J @ R.T) @ w
-
-    def com(self, pose, q, t):
-        return self.properties(t)[0], self._com_w(pose)(q, t)
-
-    def momentum(self, pose, q, qd, t):
-        m, _, J = self.properties(t)
-        x, v = _velocity(self._com_w(pose), q, qd, t)
-        R, dR = _velocity(lambda a, b: pose(a, b)[1], q, qd, t)
-        w = vee(dR @ R.T)
-        return m * v, m * jnp.cross(x, v) + R @ J @ R.T @ w
+    def local(self, t):
+        m, c, J = (self.mass, self.com_k, self.inertia_k) if self.mass_fn is None else self.mass_fn(t)
+        return jnp.reshape(m, (1,)), jnp.reshape(c, (1, 3)), J
 
 
 class PointMasses(MassModel):
@@ -156,38 +127,37 @@ class PointMasses(MassModel):
 
     points_fn: object
 
-    def _points_w(self, pose):
-        def f(q, t):
-            x, R = pose(q, t)
-            return x + self.points_fn(t)[1] @ R.T
-        return f
-
-    def kinetic(self, pose, q, qd, t):
-        m = self.points_fn(t)[0]
-        _, v = _velocity(self._points_w(pose), q, qd, t)
-        return 0.5 * jnp.sum(m * jnp.sum(v * v, axis=-1))
-
-    def com(self, pose, q, t):
-        m = self.points_fn(t)[0]
-        x = self._points_w(pose)(q, t)
-        return jnp.sum(m), (m @ x) / jnp.sum(m)
-
-    def momentum(self, pose, q, qd, t):
-        m = self.points_fn(t)[0]
-        x, v = _velocity(self._points_w(pose), q, qd, t)
-        return m @ v, m @ jnp.cross(x, v)
-
-    def properties(self, t):
+    def local(self, t):
         m, rho = self.points_fn(t)
-        total = jnp.sum(m)
-        c = (m @ rho) / total
-        d = rho - c
-        J = jnp.sum(m * jnp.sum(d * d, axis=-1)) * jnp.eye(3) - (d * m[:, None]).T @ d
-        return total, c, J
+        return m, rho, jnp.zeros((3, 3))
+
+
+class TaylorAt(eqx.Module):
+    r"""The second-order Taylor polynomial at ``t0`` of a function of time (any pytree output).
+
+    Lagrange's equations at ``t0`` use a time function's value and first two
+    derivatives only, so replacing it by this polynomial is exact there, and the
+    function (often itself built on ``jvp``\ s) is differentiated once, not inside
+    every derivative of the equations (:meth:`Lagrangian.frozen`).
+    """
+
+    coefficients: tuple
+    t0: jnp.ndarray
+
+    @classmethod
+    def of(cls, fn, t0):
+        t0 = jnp.asarray(t0, float)
+        first = lambda s: jax.jvp(fn, (s,), (jnp.ones_like(s),))  # noqa: E731
+        (f0, f1), (_, f2) = jax.jvp(first, (t0,), (jnp.ones_like(t0),))
+        return cls((f0, f1, f2), t0)
+
+    def __call__(self, t):
+        s = t - self.t0
+        return jax.tree.map(lambda a, b, c: a + s * b + 0.5 * s * s * c, *self.coefficients)
 
 
 def mass_properties(model: MassModel, t):
-    """``(mass, CoM, inertia about the CoM, principal moments, principal axes as columns)``."""
+    """``(mass, CoM, inertia about the CoM, principal moments, principal axes as columns)``, body frame."""
     m, c, J = model.properties(t)
     moments, axes = jnp.linalg.eigh(0.5 * (J + J.T))
     return m, c, J, moments, axes
@@ -248,6 +218,24 @@ class Lagrangian(eqx.Module):
         """Units of the generalised forces conjugate to the coordinates."""
         return ("N",) * 3 + ("N·m",) * 3 + (("N",) * 3 + ("N·m",) * 3) * len(self.children)
 
+    def frozen(self, t) -> Lagrangian:
+        """The model with every time function replaced by its :class:`TaylorAt` ``t`` (exact at t)."""
+        def freeze(fn):
+            return None if fn is None else TaylorAt.of(fn, t)
+
+        root = self.root
+        children = []
+        for c in self.children:
+            m = c.mass
+            if isinstance(m, PointMasses):
+                m = PointMasses(freeze(m.points_fn))
+            elif isinstance(m, RigidMass) and m.mass_fn is not None:
+                m = RigidMass(mass_fn=freeze(m.mass_fn))
+            children.append(Child(m, freeze(c.carrier), c.name))
+        if isinstance(root, RigidMass) and root.mass_fn is not None:
+            root = RigidMass(mass_fn=freeze(root.mass_fn))
+        return Lagrangian(root, tuple(children), self.gravity, self.attitude_ref)
+
     def centred(self, R_wb) -> Lagrangian:
         """The same model with its attitude chart centred on ``R_wb``."""
         return eqx.tree_at(lambda m: m.attitude_ref, self, R_wb)
@@ -259,34 +247,49 @@ class Lagrangian(eqx.Module):
 
     def pose(self, k: int):
         """``pose(q, t) -> (x_w, R_wk)`` of body ``k`` (:data:`ROOT` or a child index)."""
-        if k == ROOT:
-            return self.root_pose
-        child = self.children[k]
-
         def f(q, t):
             p, R = self.root_pose(q, t)
-            r, Rbk = child.frame(q[6 + 6 * k:9 + 6 * k], q[9 + 6 * k:12 + 6 * k], t)
+            if k == ROOT:
+                return p, R
+            r, Rbk = self.children[k].frame(q[6 + 6 * k:9 + 6 * k], q[9 + 6 * k:12 + 6 * k], t)
             return p + R @ r, R @ Rbk
         return f
 
-    def _bodies(self):
-        return [(ROOT, self.root)] + [(k, c.mass) for k, c in enumerate(self.children)]
+    def _masses(self):
+        return (self.root,) + tuple(c.mass for c in self.children)
+
+    def world(self, q, t):
+        """Per body ``(points_w (K, 3), R_wk)``: its mass points and orientation in W."""
+        p, R = self.root_pose(q, t)
+        out = [(p + self.root.local(t)[1] @ R.T, R)]
+        for k, c in enumerate(self.children):
+            r, Rbk = c.frame(q[6 + 6 * k:9 + 6 * k], q[9 + 6 * k:12 + 6 * k], t)
+            Rk = R @ Rbk
+            out.append((p + R @ r + c.mass.local(t)[1] @ Rk.T, Rk))
+        return out
+
+    def _motion(self, q, qd, t):
+        """Per body ``(m, J, x, v, R, ω_w)``: one ``jvp`` of :meth:`world` along ``(q̇, 1)``."""
+        t = jnp.asarray(t, float)
+        pos, vel = jax.jvp(self.world, (q, t), (qd, jnp.ones_like(t)))
+        out = []
+        for mm, (x, R), (v, dR) in zip(self._masses(), pos, vel, strict=True):
+            m, _, J = mm.local(t)
+            out.append((m, J, x, v, R, vee(dR @ R.T)))
+        return out
 
     # --- energies and equations ----------------------------------------------------------------
 
     def kinetic_energy(self, q, qd, t):
         """``T(q, q̇, t)`` (J)."""
-        t = jnp.asarray(t, float)
-        return sum(m.kinetic(self.pose(k), q, qd, t) for k, m in self._bodies())
+        return sum(0.5 * jnp.sum(m * jnp.sum(v * v, axis=-1)) + 0.5 * w @ (R @ J @ R.T) @ w
+                   for m, J, _, v, R, w in self._motion(q, qd, t))
 
     def potential_energy(self, q, t):
         """``V(q, t) = Σ m g z_c`` (J)."""
         t = jnp.asarray(t, float)
-        total = 0.0
-        for k, m in self._bodies():
-            mass, x = m.com(self.pose(k), q, t)
-            total = total + mass * self.gravity * x[2]
-        return total
+        return sum(self.gravity * (mm.local(t)[0] @ x[:, 2])
+                   for mm, (x, _) in zip(self._masses(), self.world(q, t), strict=True))
 
     def mass_matrix(self, q, t):
         """``M(q, t) = ∂²T/∂q̇²`` (symmetric, positive definite for positive masses)."""
@@ -308,11 +311,10 @@ class Lagrangian(eqx.Module):
 
     def momentum(self, q, qd, t):
         """Total linear momentum (kg·m/s) and angular momentum about the world origin (kg·m²/s), W."""
-        t = jnp.asarray(t, float)
         P, H = jnp.zeros(3), jnp.zeros(3)
-        for k, m in self._bodies():
-            dP, dH = m.momentum(self.pose(k), q, qd, t)
-            P, H = P + dP, H + dH
+        for m, J, x, v, R, w in self._motion(q, qd, t):
+            P = P + m @ v
+            H = H + m @ jnp.cross(x, v) + R @ J @ R.T @ w
         return P, H
 
     def load(self, q, t, load: Load):
