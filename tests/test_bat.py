@@ -9,6 +9,7 @@ from conftest import central_jacobian
 
 import flapjax
 from flapjax.aero.wrench import wrench
+from flapjax.frames import rot_x, rot_y, rot_z
 from flapjax.kinematics.segments import CHANNELS, fit_series, fourier_basis
 from flapjax.vehicles import bat
 from flapjax.vehicles.bat.data import WingKinematics, load_kinematics, write_kinematics
@@ -59,6 +60,8 @@ def test_segment_rates_match_central_differences(vehicle, u):
         fd = (np.asarray(getattr(m_p, field)) - np.asarray(getattr(m_m, field))) / (2 * h)
         np.testing.assert_allclose(exact, fd, rtol=1e-6, atol=1e-6 * np.abs(fd).max())
     R = np.asarray(m.R_sg)
+    yaw, roll, pitch = np.asarray(kin.angles(jnp.asarray(t * f), u))[:, 3]
+    np.testing.assert_allclose(R[..., 3], rot_z(yaw) @ rot_x(roll) @ rot_y(-pitch), atol=1e-15)
     np.testing.assert_allclose(np.einsum("jin,jkn->ikn", R, R),
                                np.broadcast_to(np.eye(3)[..., None], R.shape), atol=1e-14)
 

@@ -16,6 +16,7 @@ EXPECTED = {
     "samara.ipynb": ["C_T / published", "hover trim converged: True", "settled: True"],
     "robobee.ipynb": ["pitch amplitude at the trim", "hover trim converged: True"],
     "split_cycle_mav.ipynb": ["hover frequency from trim", "non-zero pattern", "round trip"],
+    "bat.ipynb": ["camber raises the cycle-averaged lift", "largest fit residual"],
 }
 
 

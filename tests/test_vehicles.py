@@ -18,7 +18,7 @@ def test_builtin_presets_in_order():
 
 
 def test_unknown_name_lists_the_valid_ones():
-    valid = "hawkmoth, robobee, samara, split_cycle_mav"
+    valid = "bat, hawkmoth, robobee, samara, split_cycle_mav"
     with pytest.raises(ValueError, match=f"unknown vehicle 'moth'; valid vehicles: {valid}"):
         flapjax.vehicle("moth")
 

@@ -39,8 +39,9 @@ them) modulate the series exactly, for any coefficients:
 * ``twist_rad``: ``pitch += twist · span_fraction`` (a linear washout, tip most);
 * ``camber_scale``: ``α₀`` is multiplied by it (0 = flat membrane).
 
-Rates are exact: nested ``jax.jvp`` in the phase; ``Ω_g = vee(R_sgᵀ Ṙ_sg)`` and
-``Ω̇_g = vee(R_sgᵀ R̈_sg)`` (the symmetric part ``Ṙᵀ Ṙ`` drops out).
+Rates are exact: nested ``jax.jvp`` in the phase for the channels, the angular
+velocity ``Ω_g`` (``R_sgᵀ Ṙ_sg = skew(Ω_g)``) in closed form from the Euler rates,
+its rate by one ``jax.jvp``.
 """
 
 from __future__ import annotations
@@ -51,7 +52,6 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from flapjax.frames import rot_x, rot_y, rot_z, vee
 from flapjax.kinematics.base import AbstractKinematics, WingMotion
 
 CHANNELS = ("x_m", "y_m", "z_m", "yaw_rad", "roll_rad", "pitch_rad", "chord_m", "width_m",
@@ -110,16 +110,30 @@ def fit_series_jax(phase, values, harmonics: int):
 
 
 def segment_rotation(yaw, roll, pitch):
-    """``R_sg = Rz(yaw) Rx(roll) Ry(−pitch)`` (trailing sample axes allowed)."""
-    return _matmul(_matmul(rot_z(yaw), rot_x(roll)), rot_y(-pitch))
+    """``R_sg = Rz(yaw) Rx(roll) Ry(−pitch)`` in closed form (trailing sample axes allowed)."""
+    return segment_rotation_trig(jnp.cos(jnp.stack([yaw, roll, pitch])),
+                                 jnp.sin(jnp.stack([yaw, roll, pitch])))
 
 
-def _matmul(a, b):
-    return jnp.einsum("ij...,jk...->ik...", a, b)
+def segment_rotation_trig(cos_a, sin_a):
+    """:func:`segment_rotation` from ``cos`` and ``sin`` of ``(yaw, roll, pitch)``."""
+    c_y, s_y, c_r, s_r = cos_a[0], sin_a[0], cos_a[1], sin_a[1]
+    c_p, s_p = cos_a[2], -sin_a[2]  # of −pitch
+    a = ((c_y, -s_y * c_r, s_y * s_r), (s_y, c_y * c_r, -c_y * s_r), (0.0 * c_y, s_r, c_r))
+    rows = [(c_p * r[0] - s_p * r[2], r[1], s_p * r[0] + c_p * r[2]) for r in a]
+    return jnp.stack([jnp.stack(list(r)) for r in rows])
 
 
-def _transpose_matmul(a, b):
-    return jnp.einsum("ji...,jk...->ik...", a, b)
+def segment_omega_trig(cos_a, sin_a, rates):
+    """Angular velocity of ``R_sg`` in its own frame G from the angles' trig and rates.
+
+    ``Ω = Ry(c)ᵀ Rx(roll)ᵀ ẏaw e_z + Ry(c)ᵀ roll̇ e_x + ċ e_y`` with ``c = −pitch``.
+    """
+    c_r, s_r = cos_a[1], sin_a[1]
+    c_p, s_p = cos_a[2], -sin_a[2]
+    d_yaw, d_roll, d_c = rates[0], rates[1], -rates[2]
+    return jnp.stack([d_roll * c_p - d_yaw * s_p * c_r, d_yaw * s_r + d_c,
+                      d_roll * s_p + d_yaw * c_p * c_r])
 
 
 class SegmentKinematics(AbstractKinematics):
@@ -172,16 +186,11 @@ class SegmentKinematics(AbstractKinematics):
     def motion(self, phase, params) -> WingMotion:
         """Orientation, angular velocity and acceleration (G), reference-point motion (S), scales, α₀."""
         a, da, dda = self.channel_rates(phase, params)
-
-        def rot(x):
-            return segment_rotation(x[0], x[1], x[2])
-
-        def rot_rate(x, dx):
-            return jax.jvp(rot, (x,), (dx,))
-
-        (r, dr), (_, ddr) = jax.jvp(rot_rate, (a[3:6], da[3:6]), (da[3:6], dda[3:6]))
-        omega = vee(_transpose_matmul(r, dr))
-        domega = vee(_transpose_matmul(r, ddr))
+        ang, rate, acc = a[3:6], da[3:6], dda[3:6]
+        cos_a, sin_a = jnp.cos(ang), jnp.sin(ang)
+        omega, domega = jax.jvp(segment_omega_trig, (cos_a, sin_a, rate),
+                                (-sin_a * rate, cos_a * rate, acc))
+        r = segment_rotation_trig(cos_a, sin_a)
         extra = (1,) * jnp.ndim(phase)
         return WingMotion(
             r, omega, domega, translation_s=a[0:3], velocity_s=da[0:3],

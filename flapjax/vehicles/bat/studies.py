@@ -29,6 +29,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from flapjax.aero.wrench import wrench_history
 from flapjax.analysis.averaging import averaged_wrench
 from flapjax.kinematics.segments import evaluate_series, fit_series_jax, n_harmonics
 from flapjax.vehicles.bat.preset import flight_velocity
@@ -117,18 +118,32 @@ def check_uncertainty(n, scale, marker_noise, speed_sd, coefficient_sd):
 
 def monte_carlo(vehicle, n: int, key, u=None, n_samples: int = 32, scale: float = 1.0,
                 marker_noise: float = MARKER_NOISE, speed_sd: float = SPEED_SD,
-                coefficient_sd: float = COEFFICIENT_SD):
+                coefficient_sd: float = COEFFICIENT_SD, chunk: int | None = None, progress=None):
     """Mean and spread of every cycle-averaged wrench component over ``n`` draws (module docstring).
 
     Returns ``{"n", "inputs", "mean", "std", "wrenches"}``: ``mean``/``std``
     dicts keyed by :data:`WRENCH_NAMES` (N, N·m), ``wrenches`` the ``(n, 6)`` draws.
+    ``chunk`` draws are vmapped at a time (default all; the last chunk padded,
+    so one compilation serves every chunk); ``progress(done)`` is called after each.
     """
     check_uncertainty(n, scale, marker_noise, speed_sd, coefficient_sd)
-    keys = jax.random.split(key, int(n))
+    n = int(n)
+    chunk = n if chunk is None else max(1, min(int(chunk), n))
+    keys = jax.random.split(key, n)
     sd = {name: jnp.asarray(float(x)) for name, x in (  # traced: one compilation for all
         ("scale", scale), ("marker_noise", marker_noise), ("speed_sd", speed_sd),
         ("coefficient_sd", coefficient_sd))}
-    w = np.asarray(_sample_wrenches(vehicle, keys, u, int(n_samples), **sd))
+    parts = []
+    for start in range(0, n, chunk):
+        batch = keys[start:start + chunk]
+        pad = chunk - batch.shape[0]
+        if pad:
+            batch = jnp.concatenate([batch, jnp.broadcast_to(batch[:1], (pad,) + batch.shape[1:])])
+        parts.append(np.asarray(_sample_wrenches(vehicle, batch, u, int(n_samples), **sd))[
+            :chunk - pad])
+        if progress is not None:
+            progress(min(start + chunk, n))
+    w = np.concatenate(parts)
     mean, std = w.mean(axis=0), w.std(axis=0, ddof=1)
     return {"n": int(n),
             "inputs": {"marker_noise_m": scale * marker_noise, "flight_speed_sd_m_s": scale * speed_sd,
@@ -137,3 +152,12 @@ def monte_carlo(vehicle, n: int, key, u=None, n_samples: int = 32, scale: float 
             "mean": dict(zip(WRENCH_NAMES, mean.tolist(), strict=True)),
             "std": dict(zip(WRENCH_NAMES, std.tolist(), strict=True)),
             "wrenches": w}
+
+
+def cycle_forces(vehicle, u=None, n: int = 64):
+    """Lift and thrust (N) over one wingbeat in level flight: ``(phase, lift, thrust)``."""
+    u = vehicle.controls.nominal if u is None else jnp.asarray(u, dtype=float)
+    phase = np.arange(n + 1) / n
+    w = np.asarray(eqx.filter_jit(wrench_history)(vehicle, jnp.asarray(phase) * vehicle.period(u),
+                                                  u, flight_velocity(vehicle), jnp.zeros(3)))
+    return phase, w[:, 2], w[:, 0]
