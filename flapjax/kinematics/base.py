@@ -102,6 +102,16 @@ def motion_from_angles(angles, rates, accelerations) -> WingMotion:
     return WingMotion(r_sg, w, dw)
 
 
+def phase_rates(fn, phase, frequency):
+    """``(g, dg/dt, d²g/dt²)`` of ``g = fn(phase)`` by nested ``jax.jvp`` (``d/dt = f d/dphase``)."""
+
+    def first(s):
+        return jax.jvp(fn, (s,), (jnp.ones_like(s),))
+
+    (a, da), (_, dda) = jax.jvp(first, (phase,), (jnp.ones_like(phase),))
+    return a, frequency * da, frequency * frequency * dda
+
+
 class AbstractKinematics(eqx.Module):
     param_names: ClassVar[tuple[str, ...]] = ()
     reversal_phases: ClassVar[tuple[float, ...] | None] = None
@@ -137,13 +147,7 @@ class AbstractKinematics(eqx.Module):
 
     def angle_rates(self, phase, params):
         """``(angles, d/dt angles, d²/dt² angles)`` at ``phase``, by nested ``jax.jvp``."""
-        f = self.frequency(params)
-
-        def first(s):
-            return jax.jvp(lambda x: self.angles(x, params), (s,), (jnp.ones_like(s),))
-
-        (a, da), (_, dda) = jax.jvp(first, (phase,), (jnp.ones_like(phase),))
-        return a, f * da, f * f * dda
+        return phase_rates(lambda x: self.angles(x, params), phase, self.frequency(params))
 
     def motion(self, phase, params) -> WingMotion:
         """Wing orientation in S, relative angular velocity and its rate at ``phase``.

@@ -52,7 +52,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from flapjax.kinematics.base import AbstractKinematics, WingMotion
+from flapjax.kinematics.base import AbstractKinematics, WingMotion, phase_rates
 
 CHANNELS = ("x_m", "y_m", "z_m", "yaw_rad", "roll_rad", "pitch_rad", "chord_m", "width_m",
             "alpha0_rad")
@@ -175,13 +175,7 @@ class SegmentKinematics(AbstractKinematics):
 
     def channel_rates(self, phase, params):
         """Channels and their first and second time derivatives (nested ``jax.jvp``)."""
-        f = self.frequency(params)
-
-        def first(s):
-            return jax.jvp(lambda x: self.channels(x, params), (s,), (jnp.ones_like(s),))
-
-        (a, da), (_, dda) = jax.jvp(first, (phase,), (jnp.ones_like(phase),))
-        return a, f * da, f * f * dda
+        return phase_rates(lambda x: self.channels(x, params), phase, self.frequency(params))
 
     def motion(self, phase, params) -> WingMotion:
         """Orientation, angular velocity and acceleration (G), reference-point motion (S), scales, α₀."""

@@ -20,10 +20,8 @@ def forces_figure(vehicle, u=None, n: int = 64):
         axes[0].plot(phase, lift, style, lw=1.0, label=f"{label} (mean {lift[:-1].mean():.3f} N)")
         axes[1].plot(phase, thrust, style, lw=1.0, label=f"{label} (mean {thrust[:-1].mean():.3f} N)")
     axes[0].axhline(float(vehicle.weight), color="0.4", lw=0.8, ls=":", label="weight")
-    axes[0].set_ylabel("lift F_z (N)")
-    axes[1].set_ylabel("thrust F_x (N)")
-    for ax in axes:
-        ax.set_xlabel("wingbeat phase t f (cycles; downstroke first)")
+    for ax, label in zip(axes, ("lift F_z (N)", "thrust F_x (N)"), strict=True):
+        ax.set(xlabel="wingbeat phase t f (cycles; downstroke first)", ylabel=label)
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8)
     fig.suptitle(f"{vehicle.name}: aerodynamic force over one wingbeat at "

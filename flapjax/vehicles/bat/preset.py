@@ -52,7 +52,7 @@ from flapjax.metadata import VehicleInfo
 from flapjax.vehicle import GRAVITY, Surface, Vehicle, as_array
 from flapjax.vehicles.bat.data import WingKinematics, load_kinematics
 from flapjax.vehicles.bat.inertia import BoneMasses
-from flapjax.vehicles.bat.synthetic import bone_masses, synthetic_kinematics
+from flapjax.vehicles.bat.synthetic import bone_masses, synthetic_kinematics, with_defaults
 
 TITLE = "Bat (Cynopterus brachyotis): articulated segment wings, forward flight"
 BODY_AXES = "body axes (x forward, y left, z up), origin at the trunk's centre of mass"
@@ -80,10 +80,7 @@ class BatVehicle(Vehicle):
 
 
 def _check(p):
-    unknown = set(p) - set(DEFAULTS)
-    if unknown:
-        raise ValueError(f"unknown bat parameter(s) {sorted(unknown)}; valid: {', '.join(DEFAULTS)}")
-    q = {**DEFAULTS, **p}
+    q = with_defaults(DEFAULTS, p, "bat")
     for name, value in q.items():
         if name == "rotational":
             continue

@@ -50,12 +50,16 @@ DEFAULTS = {
 }
 
 
-def _check(p):
-    unknown = set(p) - set(DEFAULTS)
+def with_defaults(defaults: dict, overrides: dict, what: str) -> dict:
+    """``defaults`` updated by ``overrides``; ``ValueError`` naming any unknown key."""
+    unknown = sorted(set(overrides) - set(defaults))
     if unknown:
-        raise ValueError(f"unknown synthetic kinematics parameter(s) {sorted(unknown)}; "
-                         f"valid: {', '.join(DEFAULTS)}")
-    q = {**DEFAULTS, **p}
+        raise ValueError(f"unknown {what} parameter(s) {unknown}; valid: {', '.join(defaults)}")
+    return {**defaults, **overrides}
+
+
+def _check(p):
+    q = with_defaults(DEFAULTS, p, "synthetic kinematics")
     for name, value in q.items():
         if name == "shoulder_m":
             if not np.all(np.isfinite(np.asarray(value, dtype=float))):
