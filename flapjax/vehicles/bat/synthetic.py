@@ -35,7 +35,9 @@ DEFAULTS = {
     "n_segments": 10,
     "frequency_hz": 9.57,
     "wing_length_m": 0.16,  # shoulder to tip; with the body, a span of about 0.36 m
-    "shoulder_m": (0.0, 0.02, 0.01),  # left shoulder relative to the body origin, B
+    # left shoulder relative to the body origin (the trunk's CoM), B; 8.5 mm aft, where the
+    # cycle-averaged pitching moment in level flight at 4.75 m/s is nearly zero (6e-5 N·m)
+    "shoulder_m": (-0.0085, 0.02, 0.01),
     "root_chord_m": 0.075,
     "tip_chord_m": 0.045,  # mean chord 6 cm
     "flap_amplitude_deg": 45.0,  # tip excursion about 0.2 m peak to peak
