@@ -32,7 +32,8 @@ LAYERS = (
     ("flapjax.vehicles",),
     ("flapjax.report",),
     # a preset's command-line section lives with its vehicle but sits on the CLI's layer
-    ("flapjax.cli", "flapjax.vehicles.samara.cli", "flapjax.vehicles.robobee.cli"),
+    ("flapjax.cli", "flapjax.vehicles.samara.cli", "flapjax.vehicles.robobee.cli",
+     "flapjax.vehicles.bat.cli"),
     ("flapjax",),  # the package's __init__: the public API on top of everything
 )
 

@@ -43,7 +43,7 @@ def test_sweep_json_is_si_and_table_is_degrees(capsys, tmp_path):
 
 @pytest.mark.parametrize("argv,needle", [
     (["sweep", "hawkmoth", "--input", "bogus"], "unknown input 'bogus'; valid inputs: phi_amp"),
-    (["effectiveness", "moth"], "unknown vehicle 'moth'; valid vehicles: hawkmoth"),
+    (["effectiveness", "moth"], "unknown vehicle 'moth'; valid vehicles: bat, hawkmoth"),
     (["sweep", "hawkmoth", "--input", "alpha_amp", "--values", "95"], "alpha_amp = 95 deg is outside"),
 ])
 def test_bad_input_gives_one_line_and_nonzero_exit(capsys, argv, needle):

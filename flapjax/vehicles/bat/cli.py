@@ -60,9 +60,9 @@ def cmd_montecarlo(args):
         raise ValueError(f"montecarlo runs the bat's uncertainty model; got vehicle {args.vehicle!r}")
     if args.samples < 2:
         raise ValueError(f"--samples must be at least 2, got {args.samples}")
-    import flapjax
+    from flapjax.vehicles.registry import get
 
-    v = flapjax.vehicle("bat")
+    v = get("bat")
     r = run_monte_carlo(v, args.samples, args.seed, args.cycle_samples, "bat montecarlo")
     if args.json:
         print(json.dumps({"vehicle": "bat", **{k: x for k, x in r.items() if k != "wrenches"},
