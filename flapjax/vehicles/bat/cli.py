@@ -77,12 +77,21 @@ def cmd_montecarlo(args):
 
 
 def cmd_simulate(args):
+    if args.strips is not None:
+        raise ValueError(f"--strips {args.strips}: the bat's strips are its wing segments, "
+                         "set by its kinematics")
+    from flapjax import report as rp
+    from flapjax.cli.common import output_file
+    from flapjax.vehicles.registry import get
+
     try:
         from flapjax.vehicles.bat.flight import simulate_command
     except ModuleNotFoundError:
         raise ValueError("the bat's free flight (flapjax.vehicles.bat.flight) is not available "
                          "in this build") from None
-    return simulate_command(args)
+    if args.plot is not None:
+        args.plot = output_file(args.plot, "--plot")
+    return simulate_command(args, get(args.vehicle), rp.save_figure)
 
 
 def report_section(vehicle, out_dir, args):
