@@ -33,7 +33,9 @@ _LAZY = {
     **{n: "flapjax.vehicles.bat.inertia" for n in ("BoneMasses", "segment_frames", "wing_mass_properties",
                                                    "wing_point_velocities", "wing_points")},
     **{n: "flapjax.vehicles.bat.loads" for n in ("loads_wrench", "segment_loads")},
-    **{n: "flapjax.vehicles.bat.studies" for n in ("camber_study", "monte_carlo")},
+    **{n: "flapjax.vehicles.bat.studies" for n in ("camber_study", "monte_carlo",
+                                                   "perturbed_vehicle")},
+    "monte_carlo_flight": "flapjax.vehicles.bat.uncertainty",
 }
 
 __all__ = ["PRESET", "SECTIONS", "TITLE", *_LAZY]
