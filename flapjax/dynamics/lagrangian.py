@@ -88,7 +88,7 @@ class MassModel(eqx.Module):
         m, rho, J = self.local(t)
         total = jnp.sum(m)
         c = (m @ rho) / total
-        d = rho - c
+        d = rho - c[None, :]
         return total, c, J + jnp.sum(m * jnp.sum(d * d, axis=-1)) * jnp.eye(3) - (d * m[:, None]).T @ d
 
 
@@ -261,11 +261,11 @@ class Lagrangian(eqx.Module):
     def world(self, q, t):
         """Per body ``(points_w (K, 3), R_wk)``: its mass points and orientation in W."""
         p, R = self.root_pose(q, t)
-        out = [(p + self.root.local(t)[1] @ R.T, R)]
+        out = [(p[None, :] + self.root.local(t)[1] @ R.T, R)]
         for k, c in enumerate(self.children):
             r, Rbk = c.frame(q[6 + 6 * k:9 + 6 * k], q[9 + 6 * k:12 + 6 * k], t)
             Rk = R @ Rbk
-            out.append((p + R @ r + c.mass.local(t)[1] @ Rk.T, Rk))
+            out.append(((p + R @ r)[None, :] + c.mass.local(t)[1] @ Rk.T, Rk))
         return out
 
     def _motion(self, q, qd, t):
@@ -323,12 +323,12 @@ class Lagrangian(eqx.Module):
         pose = self.pose(load.body)
         x0, R0 = pose(q, t)
         p, R = self.root_pose(q, t)
-        x_w = p + load.points_b @ R.T
-        rho = (x_w - x0) @ R0  # the points in the loaded body's frame, held fixed
+        x_w = p[None, :] + load.points_b @ R.T
+        rho = (x_w - x0[None, :]) @ R0  # the points in the loaded body's frame, held fixed
 
         def velocities(qd):
             (_, _), (dx, dR) = jax.jvp(lambda a: pose(a, t), (q,), (qd,))
-            return dx + rho @ dR.T, vee(dR @ R0.T)
+            return dx[None, :] + rho @ dR.T, vee(dR @ R0.T)
 
         _, transpose = jax.vjp(velocities, jnp.zeros_like(q))
         F_w = load.forces_b @ R.T
