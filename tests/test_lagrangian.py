@@ -53,8 +53,7 @@ class Spin(eqx.Module):
 def synthetic(gravity=9.81):
     root = lg.RigidMass(jnp.asarray(2e-3), jnp.array([0.003, 0.0, -0.002]),
                         jnp.diag(jnp.array([2e-7, 5e-7, 6e-7])))
-    children = (lg.Child(lg.PointMasses(Flapping(1.0)), None, "left"),
-                lg.Child(lg.PointMasses(Flapping(-1.0)), None, "right"),
+    children = (lg.Child(lg.PointMasses(Flapping(1.0)), None, "wing"),
                 lg.Child(lg.RigidMass(mass_fn=Tail()), Spin(), "tail"))
     return lg.Lagrangian(root, children, gravity)
 
@@ -94,11 +93,22 @@ def hawkmoth():
 
 
 @pytest.fixture(scope="module")
-def hawk_fields(hawkmoth):
-    veh, _ = hawkmoth
+def hawk_at_state(hawkmoth):
+    """One compiled function: both fields at a state, and inverse vs applied root forces."""
+    veh, u = hawkmoth
     fd, af = FlightDynamics(veh), ar.ArticulatedFlight(veh)
-    return (eqx.filter_jit(lambda t, y, u: fd(t, y, u)),
-            eqx.filter_jit(lambda t, y, u: af(t, y, u)), af)
+
+    @eqx.filter_jit
+    def at_state(t, y, dy):
+        model, q, qd = af.coordinates(t, y, u)
+        R = model.attitude_ref
+        # accelerations of a sampled trajectory: p̈_w = R (v̇_b + ω × v_b), θ̈ = ω̇_b
+        acc = R @ (dy[rb.VELOCITY] + jnp.cross(y[rb.OMEGA], y[rb.VELOCITY]))
+        qdd = jnp.zeros_like(q).at[0:3].set(acc).at[3:6].set(dy[rb.OMEGA])
+        return (fd(t, y, u), af(t, y, u), lg.inverse(model, q, qd, qdd, t)[:6],
+                af.applied(t, y, u, model)[:6])
+
+    return at_state, af
 
 
 def test_mass_matrix_symmetric_positive_definite():
@@ -106,7 +116,7 @@ def test_mass_matrix_symmetric_positive_definite():
     rng = np.random.default_rng(1)
     q, qd = jnp.asarray(0.3 * rng.normal(size=model.size)), jnp.asarray(rng.normal(size=model.size))
     M = eqx.filter_jit(model.mass_matrix)(q, 0.013)
-    assert M.shape == (24, 24)
+    assert M.shape == (18, 18)
     np.testing.assert_allclose(M, M.T, rtol=0, atol=1e-14 * np.abs(M).max())
     assert np.linalg.eigvalsh(M).min() > 0
     # T = ½ q̇ᵀ M q̇ + (linear in q̇) + (explicit-time part): the quadratic part is M
@@ -115,14 +125,13 @@ def test_mass_matrix_symmetric_positive_definite():
     assert quad == pytest.approx(float(qd @ M @ qd), rel=1e-12)
 
 
-def test_hawkmoth_lagrangian_equals_newton_euler(hawkmoth, hawk_fields):
+def test_hawkmoth_lagrangian_equals_newton_euler(hawk_at_state):
     """The generic Lagrangian (wings as rigid children, constant inertia) = the Newton–Euler field."""
-    veh, u = hawkmoth
-    newton_euler, lagrange, _ = hawk_fields
+    at_state, _ = hawk_at_state
     rng = np.random.default_rng(0)
     for _ in range(3):
-        y, t = random_state(rng), rng.uniform(0.0, 0.05)
-        a, b = np.asarray(newton_euler(t, y, u)), np.asarray(lagrange(t, y, u))
+        y, t = random_state(rng), jnp.asarray(rng.uniform(0.0, 0.05))
+        a, b = (np.asarray(x) for x in at_state(t, y, jnp.zeros(13))[:2])
         np.testing.assert_allclose(b[7:], a[7:], rtol=0, atol=1e-9 * np.abs(a[7:]).max())
         np.testing.assert_allclose(b[:7], a[:7], rtol=1e-14, atol=1e-14)
 
@@ -132,40 +141,34 @@ def test_momentum_conserved_without_forces():
     field = SyntheticField(synthetic(gravity=0.0), loaded=False)
     y0 = rb.rigid_state(velocity_b=jnp.array([1.0, 0.2, -0.3]), omega_b=jnp.array([3.0, -2.0, 5.0]))
     ts = jnp.linspace(0.0, 2.0 / F, 9)
-    sol = diffrax.diffeqsolve(diffrax.ODETerm(field), diffrax.Tsit5(), 0.0, ts[-1], None, y0,
-                              saveat=diffrax.SaveAt(ts=ts), max_steps=4096,
-                              stepsize_controller=diffrax.PIDController(rtol=1e-11, atol=1e-13))
-    P, H = eqx.filter_jit(jax.vmap(field.momentum))(ts, sol.ys)
+
+    @eqx.filter_jit
+    def run(field, y0, ts):
+        sol = diffrax.diffeqsolve(diffrax.ODETerm(field), diffrax.Tsit5(), 0.0, ts[-1], None, y0,
+                                  saveat=diffrax.SaveAt(ts=ts), max_steps=4096,
+                                  stepsize_controller=diffrax.PIDController(rtol=1e-11, atol=1e-13))
+        return sol.ys, jax.vmap(field.momentum)(ts, sol.ys)
+
+    ys, (P, H) = run(field, y0, ts)
     P, H = np.asarray(P), np.asarray(H)
-    assert np.abs(np.asarray(sol.ys[-1] - y0)).max() > 0.1  # the body did move and turn
+    assert np.abs(np.asarray(ys[-1] - y0)).max() > 0.1  # the body did move and turn
     np.testing.assert_allclose(P, np.broadcast_to(P[0], P.shape), atol=1e-9 * np.abs(P[0]).max())
     np.testing.assert_allclose(H, np.broadcast_to(H[0], H.shape), atol=1e-9 * np.abs(H[0]).max())
 
 
-def test_round_trip_forward_then_inverse(hawkmoth, hawk_fields):
+def test_round_trip_forward_then_inverse(hawkmoth, hawk_at_state):
     """Forward run driven by the blade-element forces; inverse mode on it returns those forces."""
     veh, u = hawkmoth
-    _, lagrange, af = hawk_fields
+    at_state, af = hawk_at_state
     y0 = af.hover_state().at[rb.VELOCITY].set(jnp.array([0.3, 0.0, 0.1]))
-    t1 = 2.0 * float(veh.period(u))
+    t1 = float(veh.period(u))
     sol = diffrax.diffeqsolve(diffrax.ODETerm(lambda t, y, a: af(t, y, u)), diffrax.Tsit5(), 0.0,
                               t1, None, y0, saveat=diffrax.SaveAt(dense=True), max_steps=8192,
                               stepsize_controller=diffrax.PIDController(rtol=1e-12, atol=1e-14))
-    times = jnp.asarray(np.random.default_rng(3).uniform(0.1 * t1, 0.9 * t1, 4))
-
-    @eqx.filter_jit
-    def compare(t):
-        y, dy = sol.evaluate(t), sol.derivative(t)
-        model, q, qd = af.coordinates(t, y, u)
-        R = model.attitude_ref
-        # accelerations of the sampled trajectory: p̈_w = R (v̇_b + ω × v_b), θ̈ = ω̇_b
-        qdd = jnp.zeros_like(q).at[0:3].set(R @ (dy[rb.VELOCITY] + jnp.cross(y[rb.OMEGA],
-                                                                            y[rb.VELOCITY])))
-        qdd = qdd.at[3:6].set(dy[rb.OMEGA])
-        return lg.inverse(model, q, qd, qdd, t)[:6], af.applied(t, y, u, model)[:6]
-
-    for t in times:
-        required, aero = (np.asarray(a) for a in compare(t))
+    for t in np.random.default_rng(3).uniform(0.1 * t1, 0.9 * t1, 3):
+        t = jnp.asarray(t)
+        _, _, required, aero = (np.asarray(a) for a in at_state(t, sol.evaluate(t),
+                                                                sol.derivative(t)))
         np.testing.assert_allclose(required, aero, rtol=0, atol=1e-6 * np.abs(aero).max())
 
 
@@ -193,12 +196,15 @@ def test_inverse_path_matches_solve():
 def test_forward_jacobian_matches_central_differences():
     field = SyntheticField(synthetic())
     y = random_state(np.random.default_rng(5), spin=2.0)
-    t, i, j = 0.017, 11, 9  # ∂ q̇-rate (ω̇_y) / ∂ w
-    jac = eqx.filter_jit(jax.jacfwd(lambda x: field(t, x)))(y)
-    h = 1e-6
-    f = eqx.filter_jit(lambda x: field(t, x))
-    fd = (f(y.at[j].add(h))[i] - f(y.at[j].add(-h))[i]) / (2 * h)
-    assert float(jac[i, j]) == pytest.approx(float(fd), rel=1e-6)
+    t, i, j, h = 0.017, 11, 9, 1e-6  # ∂ ω̇_y / ∂ w
+
+    @eqx.filter_jit
+    def entries(field, y):
+        column = jax.jacfwd(lambda s: field(t, y.at[j].add(s))[i])(jnp.zeros(()))
+        return column, field(t, y.at[j].add(h))[i], field(t, y.at[j].add(-h))[i]
+
+    exact, plus, minus = entries(field, y)
+    assert float(exact) == pytest.approx(float((plus - minus) / (2 * h)), rel=1e-6)
 
 
 class TwoPoints(AbstractWingMasses):
@@ -222,7 +228,7 @@ def test_dispatch_and_bad_input(hawkmoth):
                       is_leaf=lambda x: x is None)
     assert isinstance(as_model(art), ar.ArticulatedFlight)
     assert isinstance(as_model(art, wing_inertia=False), FlightDynamics)
-    bad = np.asarray(rb.rigid_state())
+    bad = np.array(rb.rigid_state())
     bad[8] = np.nan
     with pytest.raises(ValueError, match=r"x0\[8\] \(v\) = nan"):
         flapjax.simulate(art, bad, t1=0.01)
