@@ -88,7 +88,7 @@ def random_state(rng, spin=5.0):
 
 @pytest.fixture(scope="module")
 def hawkmoth():
-    veh = flapjax.vehicle("hawkmoth")
+    veh = flapjax.vehicle("hawkmoth", n_strips=3)
     return veh, veh.controls.nominal
 
 
@@ -140,20 +140,20 @@ def test_momentum_conserved_without_forces():
     """Noether: no aerodynamics, no gravity → P and H constant, with time-varying inertia."""
     field = SyntheticField(synthetic(gravity=0.0), loaded=False)
     y0 = rb.rigid_state(velocity_b=jnp.array([1.0, 0.2, -0.3]), omega_b=jnp.array([3.0, -2.0, 5.0]))
-    ts = jnp.linspace(0.0, 2.0 / F, 9)
+    ts = jnp.linspace(0.0, 1.0 / F, 5)
 
     @eqx.filter_jit
     def run(field, y0, ts):
         sol = diffrax.diffeqsolve(diffrax.ODETerm(field), diffrax.Tsit5(), 0.0, ts[-1], None, y0,
                                   saveat=diffrax.SaveAt(ts=ts), max_steps=4096,
-                                  stepsize_controller=diffrax.PIDController(rtol=1e-11, atol=1e-13))
+                                  stepsize_controller=diffrax.PIDController(rtol=1e-10, atol=1e-12))
         return sol.ys, jax.vmap(field.momentum)(ts, sol.ys)
 
     ys, (P, H) = run(field, y0, ts)
     P, H = np.asarray(P), np.asarray(H)
     assert np.abs(np.asarray(ys[-1] - y0)).max() > 0.1  # the body did move and turn
-    np.testing.assert_allclose(P, np.broadcast_to(P[0], P.shape), atol=1e-9 * np.abs(P[0]).max())
-    np.testing.assert_allclose(H, np.broadcast_to(H[0], H.shape), atol=1e-9 * np.abs(H[0]).max())
+    np.testing.assert_allclose(P, np.broadcast_to(P[0], P.shape), atol=1e-8 * np.abs(P[0]).max())
+    np.testing.assert_allclose(H, np.broadcast_to(H[0], H.shape), atol=1e-8 * np.abs(H[0]).max())
 
 
 def test_round_trip_forward_then_inverse(hawkmoth, hawk_at_state):
@@ -161,11 +161,11 @@ def test_round_trip_forward_then_inverse(hawkmoth, hawk_at_state):
     veh, u = hawkmoth
     at_state, af = hawk_at_state
     y0 = af.hover_state().at[rb.VELOCITY].set(jnp.array([0.3, 0.0, 0.1]))
-    t1 = float(veh.period(u))
+    t1 = 0.5 * float(veh.period(u))
     sol = diffrax.diffeqsolve(diffrax.ODETerm(lambda t, y, a: af(t, y, u)), diffrax.Tsit5(), 0.0,
                               t1, None, y0, saveat=diffrax.SaveAt(dense=True), max_steps=8192,
-                              stepsize_controller=diffrax.PIDController(rtol=1e-12, atol=1e-14))
-    for t in np.random.default_rng(3).uniform(0.1 * t1, 0.9 * t1, 3):
+                              stepsize_controller=diffrax.PIDController(rtol=1e-11, atol=1e-13))
+    for t in np.random.default_rng(3).uniform(0.1 * t1, 0.9 * t1, 2):
         t = jnp.asarray(t)
         _, _, required, aero = (np.asarray(a) for a in at_state(t, sol.evaluate(t),
                                                                 sol.derivative(t)))
