@@ -200,11 +200,12 @@ def test_forward_jacobian_matches_central_differences():
 
     @eqx.filter_jit
     def entries(field, y):
-        column = jax.jacfwd(lambda s: field(t, y.at[j].add(s))[i])(jnp.zeros(()))
-        return column, field(t, y.at[j].add(h))[i], field(t, y.at[j].add(-h))[i]
+        # one traced copy of the field: jacfwd of the entry at 0, its values at ±h
+        g = lambda s: field(t, y.at[j].add(s))[i]  # noqa: E731
+        return jax.vmap(lambda s: (g(s), jax.jacfwd(g)(s)))(jnp.array([h, -h, 0.0]))
 
-    exact, plus, minus = entries(field, y)
-    assert float(exact) == pytest.approx(float((plus - minus) / (2 * h)), rel=1e-6)
+    values, derivs = entries(field, y)
+    assert float(derivs[2]) == pytest.approx(float((values[0] - values[1]) / (2 * h)), rel=1e-6)
 
 
 class TwoPoints(AbstractWingMasses):
