@@ -34,7 +34,7 @@ LAYERS = (
     ("flapjax.study",),  # studies rebuild vehicles through the preset registry
     # a preset's command-line section lives with its vehicle but sits on the CLI's layer
     ("flapjax.cli", "flapjax.vehicles.samara.cli", "flapjax.vehicles.robobee.cli",
-     "flapjax.vehicles.split_cycle_mav.cli"),
+     "flapjax.vehicles.split_cycle_mav.cli", "flapjax.vehicles.bat.cli"),
     ("flapjax",),  # the package's __init__: the public API on top of everything
 )
 

@@ -46,11 +46,26 @@ class WingMotion(eqx.Module):
     to the body, ``R_bg = R_bs R_sg``); ``omega_g`` is the wing's angular
     velocity relative to the body and ``domega_g`` its time derivative, both in
     wing coordinates (rad/s, rad/s²).  (``dR_sg/dt = R_sg skew(omega_g)``.)
+
+    Optional fields (``None``: the wing turns about its fixed hinge with its
+    planform's chords and widths, as every family but the articulated segments
+    does): ``translation_s``, ``velocity_s``, ``acceleration_s`` (m, m/s, m/s²)
+    place the wing's reference point (the strips' span origin) relative to the
+    hinge, in S, with its velocity and acceleration relative to the body;
+    ``chord_scale`` and ``width_scale`` multiply the planform's chords and strip
+    widths; ``alpha0`` (rad) is a zero-lift angle handed to the coefficient
+    model (:meth:`flapjax.aero.coefficients.AbstractCoefficients.cambered`).
     """
 
     R_sg: jnp.ndarray
     omega_g: jnp.ndarray
     domega_g: jnp.ndarray
+    translation_s: jnp.ndarray | None = None
+    velocity_s: jnp.ndarray | None = None
+    acceleration_s: jnp.ndarray | None = None
+    chord_scale: jnp.ndarray | None = None
+    width_scale: jnp.ndarray | None = None
+    alpha0: jnp.ndarray | None = None
 
 
 def relative_omega_g(angles, rates):
@@ -85,6 +100,16 @@ def motion_from_angles(angles, rates, accelerations) -> WingMotion:
                     (-sin_a * rates, cos_a * rates, accelerations))
     r_sg, w = jax.lax.optimization_barrier((wing_rotation_sg_trig(cos_a, sin_a), w))
     return WingMotion(r_sg, w, dw)
+
+
+def phase_rates(fn, phase, frequency):
+    """``(g, dg/dt, d²g/dt²)`` of ``g = fn(phase)`` by nested ``jax.jvp`` (``d/dt = f d/dphase``)."""
+
+    def first(s):
+        return jax.jvp(fn, (s,), (jnp.ones_like(s),))
+
+    (a, da), (_, dda) = jax.jvp(first, (phase,), (jnp.ones_like(phase),))
+    return a, frequency * da, frequency * frequency * dda
 
 
 class AbstractKinematics(eqx.Module):
@@ -122,13 +147,7 @@ class AbstractKinematics(eqx.Module):
 
     def angle_rates(self, phase, params):
         """``(angles, d/dt angles, d²/dt² angles)`` at ``phase``, by nested ``jax.jvp``."""
-        f = self.frequency(params)
-
-        def first(s):
-            return jax.jvp(lambda x: self.angles(x, params), (s,), (jnp.ones_like(s),))
-
-        (a, da), (_, dda) = jax.jvp(first, (phase,), (jnp.ones_like(phase),))
-        return a, f * da, f * f * dda
+        return phase_rates(lambda x: self.angles(x, params), phase, self.frequency(params))
 
     def motion(self, phase, params) -> WingMotion:
         """Wing orientation in S, relative angular velocity and its rate at ``phase``.
