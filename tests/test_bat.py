@@ -257,3 +257,36 @@ def test_fourier_fit_is_exact_for_band_limited_series():
     assert rms.max() < 1e-12
     with pytest.raises(ValueError, match="needs at least 7 distinct phases"):
         fit_series(phase[:5], values[:, :5], 3)
+
+
+def test_forward_flight_fed_to_inverse_mode_returns_its_blade_element_forces():
+    """Round trip: the body path of a forward run (dense output) through inverse mode.
+
+    On the trunk's six rows the generalised forces the path requires equal the
+    blade-element forces that drove it (a three-segment synthetic wing keeps the
+    compilation short).
+    """
+    import diffrax
+
+    from flapjax.dynamics.articulated import ArticulatedFlight
+    from flapjax.dynamics.rigid_body import rotation
+
+    small = flapjax.vehicle("bat", kinematics=bat.synthetic_kinematics(n_segments=3, harmonics=2))
+    u = small.controls.nominal
+    field = ArticulatedFlight(small)
+    t1 = 0.3 * float(small.period(u))
+    sol = diffrax.diffeqsolve(
+        diffrax.ODETerm(lambda t, y, a: field(t, y, a)), diffrax.Tsit5(), 0.0, t1, None,
+        bat.level_flight_state(small), args=u, saveat=diffrax.SaveAt(dense=True),
+        stepsize_controller=diffrax.PIDController(rtol=1e-12, atol=1e-14), max_steps=20000)
+
+    def path(t):
+        y = sol.evaluate(t)
+        return y[0:3], rotation(y[3:7])
+
+    inv = bat.inverse_dynamics(small, path, times=np.linspace(0.1 * t1, 0.9 * t1, 4), u=u)
+    trunk, aero = inv.residual[:, :6], inv.aerodynamic[:, :6]
+    rel = np.linalg.norm(trunk, axis=1) / np.linalg.norm(aero, axis=1)
+    print(f"trunk residual / blade-element force: {rel.max():.2e}")
+    assert rel.max() < 1e-6
+    assert inv.names[:3] == ("F_x_w", "F_y_w", "F_z_w") and inv.units[3] == "N·m"

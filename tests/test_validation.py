@@ -107,7 +107,7 @@ def test_frequency_and_density_overrides_scale_the_whole_wrench(hawkmoth):
 
 
 def test_unknown_names_list_the_valid_ones(hawkmoth):
-    with pytest.raises(ValueError, match="unknown vehicle 'bee'; valid vehicles: hawkmoth"):
+    with pytest.raises(ValueError, match="unknown vehicle 'bee'; valid vehicles: bat, hawkmoth"):
         flapjax.vehicle("bee")
     with pytest.raises(ValueError, match="unknown input 'phi'.*phi_amp"):
         flapjax.sweep(hawkmoth, "phi", [0.1])

@@ -186,11 +186,17 @@ def cmd_report(args):
         files = _report_files(v, eff, sweeps, out, args.samples)
         bar.update()
         bar.stage("hover trim, linear model, stability derivatives")
-        try:
-            trim_doc, trim_files, trim_text = report_trim_section(v, out, args.samples)
-        except TrimError as err:
-            trim_doc, trim_files, trim_text = ({"trim_converged": False, "trim_error": str(err)},
-                                               [], f"hover trim failed: {err}")
+        if "trim" not in registry.preset(args.vehicle).sections:
+            trim_doc, trim_files, trim_text = (
+                {"trim_converged": None, "trim_error": "not a section of this vehicle"}, [],
+                f"hover trim: not a section of {args.vehicle}")
+        else:
+            try:
+                trim_doc, trim_files, trim_text = report_trim_section(v, out, args.samples)
+            except TrimError as err:
+                trim_doc, trim_files, trim_text = (
+                    {"trim_converged": False, "trim_error": str(err)}, [],
+                    f"hover trim failed: {err}")
         bar.update()
     lw = lift_and_weight(v, eff.wrench0)
     files.update({pth.stem: pth for pth in trim_files})

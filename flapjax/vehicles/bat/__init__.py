@@ -36,6 +36,9 @@ _LAZY = {
     **{n: "flapjax.vehicles.bat.studies" for n in ("camber_study", "monte_carlo",
                                                    "perturbed_vehicle")},
     "monte_carlo_flight": "flapjax.vehicles.bat.uncertainty",
+    **{n: "flapjax.vehicles.bat.flight"
+       for n in ("InverseDynamics", "forward_run", "inverse_dynamics", "level_flight_state",
+                 "monte_carlo_loop", "monte_carlo_runs")},
 }
 
 __all__ = ["PRESET", "SECTIONS", "TITLE", *_LAZY]
