@@ -52,6 +52,13 @@ GRAVITY = 9.81  # m/s²
 PAIRINGS = ("mirror", "rotor", "none")
 
 
+#: why an articulated surface refuses ``AeroModel(added_mass=True)``
+ARTICULATED_ADDED_MASS = (
+    "added_mass=True is not available for articulated segments (the reduced-order segment "
+    "model has translational and rotational forces only); build its AeroModel with "
+    "added_mass=False")
+
+
 class Surface(eqx.Module):
     """One lifting surface (first member) and how its partner is made; SI units."""
 
@@ -89,6 +96,8 @@ class Surface(eqx.Module):
         rho = float(self.aero.rho)
         if not (np.isfinite(rho) and rho > 0):
             raise ValueError(f"{where}: air density rho must be positive, got {rho} kg/m^3")
+        if self.kinematics.articulated and self.aero.added_mass:
+            raise ValueError(f"{where}: {ARTICULATED_ADDED_MASS}")
 
 
 class AbstractThruster(eqx.Module):

@@ -1,5 +1,7 @@
 """The bat: segment kinematics, loader, per-segment loads, symmetry, camber, Monte Carlo, inertia."""
 
+import dataclasses
+
 import equinox as eqx
 import jax
 import jax.numpy as jnp
@@ -246,6 +248,10 @@ def test_bad_inputs_are_refused():
         flapjax.vehicle("bat", kinematics=good, mass_g=-34.0)
     with pytest.raises(ValueError, match="unknown bat parameter"):
         flapjax.vehicle("bat", kinematics=good, wingspan=1.0)
+    small = flapjax.vehicle("bat", kinematics=good)
+    with pytest.raises(ValueError, match="added_mass=True is not available for articulated"):
+        aero = dataclasses.replace(small.surfaces[0].aero, added_mass=True)
+        eqx.tree_at(lambda v: v.surfaces[0].aero, small, aero).check()
 
 
 def test_fourier_fit_is_exact_for_band_limited_series():

@@ -254,8 +254,9 @@ def segment_loads(wing: Wing, aero: AeroModel, m: WingMotion, hinge_v_s, w_s):
     centre of pressure, whose chordwise offset gives the couple); couples are
     about the point.  ``hinge_v_s`` and ``w_s`` as in :func:`strip_forces`.
     """
-    if aero.added_mass:
-        raise NotImplementedError("added mass of articulated segments is not modelled")
+    if aero.added_mass:  # refused by Surface.check; here for a surface built without it
+        raise ValueError("segment_loads: added_mass=True is not available for articulated "
+                         "segments (translational and rotational forces only)")
     R = m.R_sg  # (3, 3, n)
     w_g = jnp.einsum("jin,j->in", R, w_s)
     omega = w_g + m.omega_g  # (3, n) total angular velocity of each strip, its own frame

@@ -120,6 +120,9 @@ class AbstractKinematics(eqx.Module):
     tabulate_phase: ClassVar[bool] = True
     # the quadrature is built in a reference phase and mapped by sample_phases (see above)
     warps_phase: ClassVar[bool] = False
+    # a frame and a moving reference point per strip (articulated segments); the aero model
+    # then has no added-mass term (flapjax.aero.blade_element.segment_loads)
+    articulated: ClassVar[bool] = False
 
     @abc.abstractmethod
     def angles(self, phase, params):

@@ -145,6 +145,8 @@ class SegmentKinematics(AbstractKinematics):
     the surface's ``N``-strip planform (:func:`flapjax.aero.blade_element.segment_loads`).
     """
 
+    articulated: ClassVar[bool] = True
+
     coefficients: jnp.ndarray  # (N, 9, 2H + 1), channels CHANNELS
     span_fraction: jnp.ndarray  # (N,) where twist acts: 0 at the root, 1 at the tip
     reference_chord: jnp.ndarray  # (N,) m: the planform's chords (chord_scale = c(t)/this)
