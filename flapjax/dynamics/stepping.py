@@ -32,6 +32,23 @@ class ClassicalRK4(diffrax.AbstractERK):
         return 4
 
 
+def held_steps(field, y0, args, t0, dt, substeps: int = 1, saves: int = 1, solver=None):
+    """States at ``saves`` equally spaced times of ``(t0, t0 + dt]`` (s), ``args`` held.
+
+    ``field(t, y, args)``; ``substeps`` fixed steps of ``solver`` (default
+    :class:`ClassicalRK4`) over the period; shape ``(saves, *y0.shape)``.  With
+    ``saves=1`` the state is the last step's end point itself.
+    """
+    save = (diffrax.SaveAt(t1=True) if saves == 1 else
+            diffrax.SaveAt(ts=t0 + dt * np.arange(1, saves + 1) / saves))
+    sol = diffrax.diffeqsolve(
+        diffrax.ODETerm(field), solver or ClassicalRK4(), t0, t0 + dt, dt / substeps, y0,
+        args=args, stepsize_controller=diffrax.ConstantStepSize(), saveat=save,
+        max_steps=int(substeps) + 2, adjoint=diffrax.ForwardMode(),
+    )
+    return sol.ys
+
+
 def held_step(field, y0, args, dt, substeps: int = 1, solver=None):
     """``y(dt)`` from ``y0`` under ``field(t, y, args)`` with ``args`` held: ``substeps`` fixed steps.
 
@@ -39,9 +56,4 @@ def held_step(field, y0, args, dt, substeps: int = 1, solver=None):
     ``lax.scan`` (default solver :class:`ClassicalRK4`); forward-mode
     differentiable (``jax.jacfwd`` of a loop gives its monodromy matrix).
     """
-    sol = diffrax.diffeqsolve(
-        diffrax.ODETerm(field), solver or ClassicalRK4(), 0.0, dt, dt / substeps, y0, args=args,
-        stepsize_controller=diffrax.ConstantStepSize(), saveat=diffrax.SaveAt(t1=True),
-        max_steps=int(substeps), adjoint=diffrax.ForwardMode(),
-    )
-    return sol.ys[-1]
+    return held_steps(field, y0, args, 0.0, dt, substeps, 1, solver)[-1]

@@ -41,6 +41,7 @@ import numpy as np
 
 from flapjax.actuators.motor import check_voltage
 from flapjax.dynamics import rigid_body as rb
+from flapjax.dynamics.stepping import held_steps
 from flapjax.frames import quat_to_rotmat, rot_z
 from flapjax.vehicles.split_cycle_mav.loop import closed_loop_model
 from flapjax.vehicles.split_cycle_mav.manoeuvre import DURATION, controller, reference
@@ -88,10 +89,7 @@ def _beat(model, steps, saves, carry, k):
     u_k, clipped = model.controller(t_meas, meas)
     ts = t_k + period * jnp.arange(1, saves + 1) / saves
     args = (u_k, u_prev, t_k, volts)
-    sol = diffrax.diffeqsolve(diffrax.ODETerm(model.field), diffrax.Tsit5(), t_k, t_k + period,
-                              period / steps, y, args=args, saveat=diffrax.SaveAt(ts=ts),
-                              stepsize_controller=diffrax.ConstantStepSize(), max_steps=steps + 2)
-    ys = sol.ys
+    ys = held_steps(model.field, y, args, t_k, period, steps, saves, diffrax.Tsit5())
     if model.motor:
         v = jax.vmap(lambda t, Y: jnp.stack([model.voltage(t, Y, args, s) for s in (0, 1)]))(ts, ys)
     else:
