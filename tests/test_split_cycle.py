@@ -109,12 +109,33 @@ def test_pitch_flips_with_the_stroke_through_a_smooth_transition():
     # leading edge leads: the feathering angle has the opposite sign of the stroke rate
     moving = np.abs(np.asarray(da[0])) > 0.2 * 0.9 * 300.0
     assert np.all(np.sign(np.asarray(a[2]))[moving] == -np.sign(np.asarray(da[0]))[moving])
-    mid = KIN.sample_phases(jnp.array([0.25, 0.75]), p)[0]  # mid-strokes: ∓(90° − α₀)
-    np.testing.assert_allclose(KIN.angles(mid, p)[2], [feather_mid, -feather_mid], rtol=1e-14)
+    # mid-strokes: tanh(C g_mid)/tanh C of ±(90° − α₀), g_mid = tan(π s_j/2), −cot(π s_j/2)
+    mid = KIN.sample_phases(jnp.array([0.25, 0.75]), p)[0]
+    half = 0.5 * np.pi * float(join_phase(p))
+    expected = feather_mid * np.tanh(6.0 * np.array([np.tan(half), -1.0 / np.tan(half)])) / np.tanh(6.0)
+    np.testing.assert_allclose(KIN.angles(mid, p)[2], expected, rtol=1e-14)
+    np.testing.assert_allclose(KIN.angles(mid, p)[2], [feather_mid, -feather_mid], rtol=1e-3)
+    # without the split the flip is tanh(C sin 2πu)/tanh C, at mid-stroke exactly ±(90° − α₀)
+    level = _params(300.0, 0.0, 0.1)
+    np.testing.assert_allclose(KIN.angles(jnp.asarray(s), level)[2],
+                               feather_mid * np.tanh(6.0 * np.sin(2 * np.pi * s)) / np.tanh(6.0),
+                               rtol=1e-13, atol=1e-15)
     # a sharper flip stays longer at ±(90° − α₀)
     sharp = jax.jit(SplitCycleKinematics(flip_sharpness=20.0).angles)(jnp.asarray(s), p)[2]
     assert np.mean(np.abs(np.asarray(sharp)) > 0.99 * feather_mid) > np.mean(
         np.abs(np.asarray(a[2])) > 0.99 * feather_mid)
+
+
+@pytest.mark.parametrize("omega, delta, eta", _random_cases(6, seed=5))
+def test_pitch_rate_is_continuous_at_both_joins(omega, delta, eta):
+    """The flip is smooth in time, so its rate does not jump with u̇ at the joins (a wing with
+    mass could not make that jump: it would be an impulse on the body)."""
+    p = _params(omega, delta, eta)
+    for s in (float(join_phase(p)), 1.0):
+        (a0, r0, _), (a1, r1, _) = (KIN.angle_rates(jnp.asarray(s + e), p) for e in (-1e-9, 1e-9))
+        assert abs(float(a1[2] - a0[2])) < 1e-6
+        assert float(r1[2]) == pytest.approx(float(r0[2]), rel=1e-6)
+        assert abs(float(r0[2])) > 0.5 * omega  # mid-flip: the rate is large, and equal on both sides
 
 
 def test_bias_blend_joins_consecutive_cycles_smoothly():
@@ -285,9 +306,9 @@ def _u_off():
 def test_kinked_average_converges_spectrally(full):
     """Gauss on each half-stroke (joins moving with δ) against the composite trapezoid rule.
 
-    Measured (largest component / weight, against 320 samples): Gauss 8: 5.2e-3,
-    16: 4.2e-4, 32: 2.8e-6, 48: 2.9e-8, 64: 1.6e-10, 96: 4.1e-15; trapezoid 64: 1.1e-3,
-    128: 2.7e-4 (second order).
+    Measured (largest component / weight, against 320 samples): Gauss 8: 1.9e-3,
+    16: 1.2e-3, 32: 3.6e-5, 48: 3.1e-7, 64: 9.4e-10, 96: 4.6e-13, 128: 4.5e-15;
+    trapezoid 64: 1.3e-3, 128: 3.2e-4 (second order).
     """
     u = _u_off()
     ref = np.asarray(averaged_wrench(full, u, 160))
@@ -295,7 +316,7 @@ def test_kinked_average_converges_spectrally(full):
     err = lambda n, m="auto": np.max(np.abs(np.asarray(averaged_wrench(full, u, n, method=m))
                                             - ref)) / scale
     gauss = {n: err(n) for n in (64, 96)}
-    assert gauss[96] < 1e-13 and 1e-12 < gauss[64] < 1e-9  # spectral: 1.6e-10 → 4e-15
+    assert gauss[96] < 2e-12 and 1e-11 < gauss[64] < 1e-8  # spectral: 9.4e-10 → 4.6e-13
     assert err(64, "trapezoid") > 1e6 * gauss[64]  # ≈ 1e-3: the uniform rule, second order
 
 

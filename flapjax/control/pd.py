@@ -17,6 +17,14 @@ force) only the controlled rows ``B_c`` (n_c × n_u, full row rank) are
 allocated, by the Moore–Penrose pseudo-inverse ``B_c⁺ = B_cᵀ (B_c B_cᵀ)⁻¹``:
 the least-norm input change that delivers the demand exactly,
 ``B_c B_c⁺ = 1`` (:func:`allocation`).  Square and invertible, it is ``B_c⁻¹``.
+
+Least norm needs a norm.  Inputs in different units (a frequency in rad/s, a
+bias in rad) are measured in their own scales ``s`` (by default 1 in SI; a
+controller passes its inputs' half-ranges): ``Δu = S (B_c S)⁺ d``,
+``S = diag(s)``, the change that is smallest as a fraction of each input's
+range.  Without it the SI norm favours whichever input has the smallest unit:
+an input whose range is 500 times smaller carries, per unit, 500 times the
+weight it should.
 """
 
 from __future__ import annotations
@@ -49,8 +57,10 @@ def pd_demand(gains: AxisGains, inertia, error, error_rate, ref_acc):
     return inertia * (ref_acc + 2.0 * z * w * error_rate + w * w * error)
 
 
-def allocation(matrix, rows, names=None, rcond: float = 1e-9) -> np.ndarray:
-    """``B_c⁺`` (n_u × n_c) of the wrench rows ``rows`` of ``matrix`` (6 × n_u), SI.
+def allocation(matrix, rows, names=None, rcond: float = 1e-9, scale=None) -> np.ndarray:
+    """``S (B_c S)⁺`` (n_u × n_c) of the wrench rows ``rows`` of ``matrix`` (6 × n_u), SI.
+
+    ``scale``: the inputs' scales ``s`` (n_u, positive; default ones), module docstring.
 
     ``ValueError`` naming the rows when they are not of full rank (a demand on
     them could not be met): a row below ``rcond`` times the largest (round-off:
@@ -58,10 +68,15 @@ def allocation(matrix, rows, names=None, rcond: float = 1e-9) -> np.ndarray:
     forces and moments are judged alike).
     """
     b = np.asarray(matrix, dtype=float)[list(rows)]
+    s = np.ones(b.shape[1]) if scale is None else np.asarray(scale, dtype=float)
+    if s.shape != (b.shape[1],) or not (np.all(np.isfinite(s)) and np.all(s > 0)):
+        raise ValueError(f"allocation: input scales must be {b.shape[1]} positive numbers, "
+                         f"got {s.tolist()}")
+    b = b * s
     norms = np.linalg.norm(b, axis=1)
     label = [names[i] for i in rows] if names is not None else list(rows)
     tiny = norms <= rcond * norms.max()
     if np.any(tiny) or np.linalg.matrix_rank(b / norms[:, None], tol=rcond) < len(rows):
         raise ValueError(f"allocation: effectiveness rows {label} are not independent "
                          f"(row norms {norms.tolist()}); choose controllable rows")
-    return b.T @ np.linalg.inv(b @ b.T)
+    return s[:, None] * (b.T @ np.linalg.inv(b @ b.T))

@@ -22,9 +22,21 @@ time; it is checked (:meth:`SplitCycleKinematics.check_params`).
 Pitch: the feathering angle (from the stroke-plane normal, :mod:`flapjax.kinematics.harmonic`)
 flips between ``±(π/2 − α₀)``, i.e. the chord at ``α₀`` to the stroke plane with
 the leading edge leading in both half-strokes, through a smooth transition
-centred on each reversal:
-``α = (π/2 − α₀) tanh(C sin 2πu) / tanh C``, with sharpness ``C`` (``flip_sharpness``;
-the flip takes about ``1/(πC)`` of a cycle).  The deviation is zero.
+centred on each reversal (:func:`feathering`)::
+
+    α = (π/2 − α₀) tanh(C g(s)) / tanh C,
+    g(s) = sin 2πs − cot(π s_j)(1 − cos 2πs) = 2 sin(πs) sin(π(s_j − s)) / sin(π s_j),
+
+with sharpness ``C`` (``flip_sharpness``), ``s = f t`` the wingbeat phase and
+``s_j`` the join (:func:`join_phase`).  ``g`` is one smooth periodic function of
+time, zero at both reversals with slope ``±2π`` there, so the flip takes about
+``1/(πC)`` of a cycle at each reversal and the pitch *rate* is continuous: a
+flip written in the reference phase ``u`` instead (``tanh(C sin 2πu)``) would
+jump in rate at the joins with ``u̇`` whenever ``δ ≠ 0``, an impulse a wing
+with mass cannot make.  At ``δ = 0``, ``g = sin 2πu``.  The mid-stroke pitch is
+``tanh(C g_mid)/tanh C`` of the full ``π/2 − α₀``, ``g_mid = tan(π s_j/2)``
+in the first half and ``cot(π s_j/2)`` in the second: 1 at ``δ = 0`` and, at
+``C = 6``, within 0.6 % of it for ``|δ| ≤ 0.3 ω``.  The deviation is zero.
 
 Bias blend (``blend_bias=True``, Nogar et al.): in the second half of the
 second half-stroke (``¾ ≤ u < 1``) the bias moves from ``eta`` to
@@ -62,6 +74,20 @@ def join_phase(params):
     """Wingbeat phase ``s = f t`` (cycles) of the mid-cycle join: ``ω / (2(ω − δ))``."""
     omega, first, _ = _rates(params)
     return 0.5 * omega / first
+
+
+def flip_shape(phase, s_join):
+    """``g(s) = sin 2πs − cot(π s_j)(1 − cos 2πs)`` (module docstring): period 1 in ``s``,
+    zero at ``s = 0`` and ``s = s_j`` with slopes ``+2π`` and ``−2π``."""
+    x = TWO_PI * phase
+    return jnp.sin(x) - (1.0 - jnp.cos(x)) / jnp.tan(jnp.pi * s_join)
+
+
+def feathering(phase, params, sharpness):
+    """Feathering angle (rad) at wingbeat phase ``phase`` (cycles): the smooth flip of the
+    module docstring, leading edge leading, ``±(π/2 − α₀)`` between the reversals."""
+    g = flip_shape(phase, join_phase(params))
+    return (0.5 * jnp.pi - params[5]) * jnp.tanh(sharpness * g) / jnp.tanh(sharpness)
 
 
 def _checked(params):
@@ -146,10 +172,8 @@ class SplitCycleKinematics(AbstractKinematics):
     def angles(self, phase, params):
         params = _checked(params)
         u = self.reference_phase(phase, params)
-        x = TWO_PI * u
-        c = self.flip_sharpness
-        phi = params[0] * jnp.cos(x) + self.bias(u, params)
-        feather = (0.5 * jnp.pi - params[5]) * jnp.tanh(c * jnp.sin(x)) / jnp.tanh(c)
+        phi = params[0] * jnp.cos(TWO_PI * u) + self.bias(u, params)
+        feather = feathering(phase, params, self.flip_sharpness)
         return jnp.stack([phi, jnp.zeros_like(phi), feather])
 
     def frequency(self, params):

@@ -45,15 +45,15 @@ from flapjax.dynamics.stepping import held_steps
 from flapjax.frames import quat_to_rotmat, rot_z
 from flapjax.vehicles.split_cycle_mav.loop import closed_loop_model
 from flapjax.vehicles.split_cycle_mav.manoeuvre import DURATION, controller, reference
-from flapjax.vehicles.split_cycle_mav.preset import vehicle
+from flapjax.vehicles.split_cycle_mav.preset import WING_MASS, vehicle
 
 CASES = {
-    "simple": dict(model="simple", motor=False, flexible=False),
-    "wing_inertia": dict(model="blade_element", motor=False, flexible=False),
-    "motor": dict(model="simple", motor=True, flexible=False),
-    "flexible": dict(model="blade_element", motor=False, flexible=True),
+    "simple": dict(model="simple", motor=False, flexible=False, steps=32),
+    "wing_inertia": dict(model="simple", motor=False, flexible=False, wing_mass=WING_MASS, steps=128),
+    "motor": dict(model="simple", motor=True, flexible=False, steps=32),
+    "flexible": dict(model="blade_element", motor=False, flexible=True, steps=128),
 }
-STEPS = 32  # Tsit5 steps per wingbeat
+STEPS = 32  # Tsit5 steps per wingbeat, where the case does not say
 SAVES = 8  # saved samples per wingbeat
 CHUNK = 20  # wingbeats per jitted scan
 
@@ -67,9 +67,10 @@ def check_case(case: str) -> dict:
 def model_for(case: str = "simple", *, n_strips: int = 8, n_samples: int = 64):
     """The closed-loop model of ``case`` (its controller allocated at the case's preset's hover)."""
     c = check_case(case)
-    v = vehicle(c["model"], n_strips=n_strips)
+    v = vehicle(c["model"], n_strips=n_strips, **({"wing_mass": c["wing_mass"]} if "wing_mass" in c else {}))
     return closed_loop_model(v, controller(v, n_samples=n_samples), motor=c["motor"],
-                             flexible=c["flexible"], body_airflow=c["model"] != "simple")
+                             flexible=c["flexible"], body_airflow=c["model"] != "simple",
+                             steps=c["steps"])
 
 
 def wingbeat_mean(y0, ys):
@@ -80,6 +81,43 @@ def wingbeat_mean(y0, ys):
     mean = (0.5 * y0[:rb.RIGID_SIZE] + jnp.sum(rig[:-1], axis=0) + 0.5 * rig[-1]) / n
     q = mean[rb.QUAT]
     return mean.at[rb.QUAT].set(q / jnp.linalg.norm(q))
+
+
+@eqx.filter_jit
+def _start_residual(model, y_rest, x, steps, saves):
+    """Chart (12,) of the first wingbeat's mean rigid state (trim held) from the start
+    ``boxplus(rest, x)``, relative to the rest state."""
+    target = y_rest[:rb.RIGID_SIZE]
+    y = y_rest.at[:rb.RIGID_SIZE].set(rb.boxplus(target, x))
+    u = model.controller.u_trim
+    ys = held_steps(model.field, y, (u, u, 0.0, jnp.inf), 0.0, model.period, steps, saves,
+                    diffrax.Tsit5())
+    return rb.boxminus(wingbeat_mean(y, ys), target)
+
+
+def periodic_start(model, *, steps: int | None = None, saves: int = SAVES, tol: float = 1e-9,
+                   max_iterations: int = 12):
+    """Hover on the wingbeat's periodic motion: the state at the first reversal whose
+    first-wingbeat mean (trim held) is the rest state of :meth:`ClosedLoopModel.initial_state`.
+
+    Starting the flapping wings with the body at rest would be a start-up impulse: the
+    wings' momentum recoils on the body (about 0.1 m/s and 4.5 rad/s of pitch rate with
+    the 0.1 g wings), which the controller would first have to undo.  The start is found
+    by fixed-point iteration ``x ← x − r(x)`` on the chart offsets ``x`` (position,
+    rotation vector, velocity, rate) and the mean's offsets ``r``; the map is within a few
+    per cent of the identity, so each iteration gains more than a digit.  ``ValueError``
+    if ``|r|`` (SI, chart units) stays above ``tol``.
+    """
+    y_rest = model.initial_state()
+    steps = model.steps if steps is None else int(steps)
+    x = jnp.zeros(12)
+    for _ in range(max_iterations):
+        r = _start_residual(model, y_rest, x, int(steps), int(saves))
+        if float(jnp.max(jnp.abs(r))) <= tol:
+            return y_rest.at[:rb.RIGID_SIZE].set(rb.boxplus(y_rest[:rb.RIGID_SIZE], x))
+        x = x - r
+    raise ValueError(f"periodic_start: the first wingbeat's mean stays {float(jnp.max(jnp.abs(r))):.3g} "
+                     f"from rest after {max_iterations} iterations (tolerance {tol:g})")
 
 
 def _beat(model, steps, saves, carry, k):
@@ -115,26 +153,34 @@ def _limits(voltages):
     return np.asarray(out)
 
 
-def fly(model, duration: float = DURATION, voltages=(None,), *, steps: int = STEPS,
+def fly(model, duration: float = DURATION, voltages=(None,), *, steps: int | None = None,
         saves: int = SAVES, chunk: int = CHUNK, progress=None, y0=None) -> dict:
     """Fly the manoeuvre for ``duration`` s at each supply limit (batched by ``vmap``).
 
     Returns NumPy arrays with a leading axis over ``voltages``: ``t`` (wingbeat starts,
     s; unbatched), ``state`` (rigid states there), ``u`` (held inputs), ``clipped``,
     ``volts`` (``(beats, saves, 2)``, V).  ``progress(done_s, total_s)`` after each chunk.
-    ``y0``: the starting state (default :meth:`ClosedLoopModel.initial_state`: hover at rest).
+    ``y0``: the starting state; default :func:`periodic_start` (hovering on the wingbeat's
+    periodic motion), whose wingbeat mean, the rest state, is the controller's first sample.
+    A given ``y0`` is its own first sample.
     """
     if not (np.isfinite(duration) and duration > 0):
         raise ValueError(f"duration must be a positive number of seconds, got {duration!r}")
     lims = _limits(voltages)
+    steps = model.steps if steps is None else int(steps)
     n_beats = math.ceil(duration / model.period - 1e-9)
     n_chunks = math.ceil(n_beats / chunk)
-    y0 = model.initial_state() if y0 is None else jnp.asarray(y0, dtype=float)
-    if y0.shape != model.initial_state().shape:
-        raise ValueError(f"y0 must have shape {model.initial_state().shape}, got {y0.shape}")
+    rest = model.initial_state()
+    if y0 is None:
+        y0, meas0 = periodic_start(model, steps=steps, saves=saves), rest[:rb.RIGID_SIZE]
+    else:
+        y0 = jnp.asarray(y0, dtype=float)
+        if y0.shape != rest.shape:
+            raise ValueError(f"y0 must have shape {rest.shape}, got {y0.shape}")
+        meas0 = y0[:rb.RIGID_SIZE]
     batch = len(lims)
     carry = (jnp.tile(y0, (batch, 1)), jnp.tile(model.controller.u_trim, (batch, 1)),
-             jnp.asarray(lims), jnp.tile(y0[:rb.RIGID_SIZE], (batch, 1)), jnp.zeros(batch))
+             jnp.asarray(lims), jnp.tile(meas0, (batch, 1)), jnp.zeros(batch))
     parts = []
     for j in range(n_chunks):
         ks = jnp.arange(j * chunk, (j + 1) * chunk, dtype=float)

@@ -51,6 +51,7 @@ from flapjax.controls import ControlSpace
 from flapjax.dynamics.vehicle import FlightDynamics
 from flapjax.dynamics.wings import wing_mass_properties
 from flapjax.kinematics.jet import JET_SIZE, JetKinematics
+from flapjax.kinematics.split_cycle import feathering
 from flapjax.vehicle import as_array
 from flapjax.vehicles.split_cycle_mav.drive import (
     crank_frame,
@@ -60,7 +61,7 @@ from flapjax.vehicles.split_cycle_mav.drive import (
     wing_load,
 )
 from flapjax.vehicles.split_cycle_mav.manoeuvre import WingbeatPD
-from flapjax.vehicles.split_cycle_mav.preset import DEFAULTS
+from flapjax.vehicles.split_cycle_mav.preset import WING_MASS
 
 TWO_PI = 2.0 * np.pi
 PITCH_FREQUENCY_RATIO = 3.0  # flexible wing: pitch natural frequency / hover wingbeat frequency
@@ -95,6 +96,17 @@ def jet_vehicle(vehicle, flexible: bool = False):
     return dataclasses.replace(vehicle, surfaces=(surface,), controls=controls, actuators=actuators)
 
 
+def time_jet(fn, *moving):
+    """``(f, ḟ, f̈)`` at ``τ = 0`` of ``fn(x₁(τ), …)``, each ``x(τ) = x + ẋτ + ½ẍτ²`` given as
+    its jet ``(x, ẋ, ẍ)``: exact derivatives by nested ``jax.jvp``."""
+    def at(tau):
+        return fn(*(x + dx * tau + 0.5 * ddx * tau * tau for x, dx, ddx in moving))
+
+    zero, one = jnp.zeros(()), jnp.ones(())
+    (f, df), (_, ddf) = jax.jvp(lambda x: jax.jvp(at, (x,), (one,)), (zero,), (one,))
+    return f, df, ddf
+
+
 def _blend(tau, period):
     """``(b, ḃ, b̈)`` of ``(1 − cos πτ)/2``, ``τ = t/T₀``."""
     c, s = jnp.cos(jnp.pi * tau), jnp.sin(jnp.pi * tau)
@@ -114,6 +126,7 @@ class ClosedLoopModel(eqx.Module):
     front: float
     turn: float
     phase_map: tuple = (jnp.zeros((2, 1)), 0.0)  # crank phase map (drive.crank_phase_map)
+    steps: int = eqx.field(static=True, default=32)  # fixed Tsit5 steps per wingbeat
 
     @property
     def n_flight(self) -> int:
@@ -127,23 +140,11 @@ class ClosedLoopModel(eqx.Module):
         p_l, p_r = self.vehicle.controls.wing_params(u)
         return (p_l, p_r)
 
-    def _flip(self, u, p):
-        """Rigid pitch ``α(u)`` and its first two derivatives in ``u``."""
+    def _pitch(self, phase, params):
+        """Rigid pitch ``(α, α̇, α̈)`` from the jets of a wingbeat phase and the parameters:
+        the preset's flip (:func:`flapjax.kinematics.split_cycle.feathering`), smooth in time."""
         c = self.vehicle.kinematics.flip_sharpness
-
-        def pitch(x):  # the split cycle's flip as a function of the reference phase
-            return (0.5 * jnp.pi - p[5]) * jnp.tanh(c * jnp.sin(TWO_PI * x)) / jnp.tanh(c)
-
-        (a, da), (_, dda) = jax.jvp(lambda x: jax.jvp(pitch, (x,), (jnp.ones_like(x),)),
-                                    (u,), (jnp.ones_like(u),))
-        return a, da, dda
-
-    @staticmethod
-    def phase_rate(u, p):
-        """``u̇`` (cycles/s) of the reference phase: the half-cycle's rate over 2π."""
-        omega, delta = p[1], p[2]
-        x = u - jnp.floor(u)
-        return jnp.where(x < 0.5, omega - delta, omega * (omega - delta) / (omega - 2 * delta)) / TWO_PI
+        return time_jet(lambda x, q: feathering(x, q, c), phase, params)
 
     def crank_reference(self, u, du, ddu):
         """``(θ_ref, θ̇_ref, θ̈_ref)``: the crank phase ``h(u)`` that makes the stroke ``A cos 2πu``."""
@@ -165,43 +166,45 @@ class ClosedLoopModel(eqx.Module):
         d = p - p_prev
         return p_prev + d * b, d * db, d * ddb
 
-    def phase_rates(self, t, Y, args, side):
-        """``(u, u̇, ü)`` of wing ``side`` (``ü`` from the blended parameters, within a half)."""
-        pt, dpt, _ = self.params_at(t, args, side)
-        u = Y[self.n_flight + side]
-        du, ddu = jax.jvp(lambda q: self.phase_rate(u, q), (pt,), (dpt,))
-        return u, du, ddu
+    def phases(self, t, Y, args, side):
+        """Jets ``(s, ṡ, s̈)`` of wing ``side``'s wingbeat phase, ``(u, u̇, ü)`` of its reference
+        phase (:meth:`~flapjax.kinematics.split_cycle.SplitCycleKinematics.reference_phase`
+        with the blended parameters) and ``(p, ṗ, p̈)`` of those parameters."""
+        pt, dpt, ddpt = self.params_at(t, args, side)
+        s = (Y[self.n_flight + side], pt[1] / TWO_PI, dpt[1] / TWO_PI)
+        u = time_jet(self.vehicle.kinematics.reference_phase, s, (pt, dpt, ddpt))
+        return s, u, (pt, dpt, ddpt)
 
     def wing(self, t, Y, args, side):
-        """``(jet (9,), pitch rest, u̇, crank ż)`` of wing ``side`` (0 left, 1 right)."""
-        pt, dpt, ddpt = self.params_at(t, args, side)
-        u, du, ddu = self.phase_rates(t, Y, args, side)
+        """``(jet (9,), pitch rest, ṡ, crank ż)`` of wing ``side`` (0 left, 1 right)."""
+        phase, (u, du, ddu), params = self.phases(t, Y, args, side)
+        (pt, dpt, ddpt) = params
         eta, deta, ddeta = pt[3], dpt[3], ddpt[3]
-        rest = self._flip(u, pt)[0]
         if not self.motor:
             c, s = jnp.cos(TWO_PI * u), jnp.sin(TWO_PI * u)
             amp = pt[0]
             phi = amp * c + eta
             dphi = -TWO_PI * amp * s * du + deta
             ddphi = -(TWO_PI**2) * amp * c * du * du - TWO_PI * amp * s * ddu + ddeta
-            a, da, dda = self._flip(u, pt)
-            jet = jnp.stack([phi, 0.0, a, dphi, 0.0, da * du, ddphi, 0.0, dda * du * du + da * ddu])
-            return jet, rest, du, jnp.zeros(0)
+            a, da, dda = self._pitch(phase, params)
+            jet = jnp.stack([phi, 0.0, a, dphi, 0.0, da, ddphi, 0.0, dda])
+            return jet, a, phase[1], jnp.zeros(0)
         z = jax.lax.dynamic_slice(Y, (self.n_flight + 2 + 2 * side,), (2,))
         ref = self.crank_reference(u, du, ddu)
         dz = self.drive.field(t, z, lambda _: ref, self.load, args[3])
         crank, rate, acc = z[0], z[1], dz[1]
         phi, dphi, ddphi = self.drive.linkage.stroke_rates(crank, rate, acc)
-        ua = self.turn * (crank - self.front) / TWO_PI
-        dua, ddua = self.turn * rate / TWO_PI, self.turn * acc / TWO_PI
-        a, da, dda = self._flip(ua, pt)
-        jet = jnp.stack([phi + eta, 0.0, a, dphi + deta, 0.0, da * dua,
-                         ddphi + ddeta, 0.0, dda * dua * dua + da * ddua])
-        return jet, rest, du, dz
+        # the crank turns at its own (continuous) rate: its phase is the flip's time phase
+        k = self.turn / TWO_PI
+        still = jnp.zeros_like(pt)
+        a, da, dda = self._pitch((k * (crank - self.front), k * rate, k * acc),
+                                 (pt.at[2].set(0.0), still, still))
+        jet = jnp.stack([phi + eta, 0.0, a, dphi + deta, 0.0, da, ddphi + ddeta, 0.0, dda])
+        return jet, a, phase[1], dz
 
     def voltage(self, t, Y, args, side):
         """Voltage (V) the inner loop applies to wing ``side`` (motor drive only)."""
-        u, du, ddu = self.phase_rates(t, Y, args, side)
+        _, (u, du, ddu), _ = self.phases(t, Y, args, side)
         z = jax.lax.dynamic_slice(Y, (self.n_flight + 2 + 2 * side,), (2,))
         return self.drive.voltage(z[0], z[1], self.crank_reference(u, du, ddu), self.load, args[3])
 
@@ -216,23 +219,24 @@ class ClosedLoopModel(eqx.Module):
         """Hover at the origin, level; phases 0 (forward extreme), cranks on their reference."""
         p = self._wing_params(self.controller.u_trim)
         flexible = bool(self.dyn.vehicle.actuators)
+        still = jnp.zeros(6)
+        starts = [((jnp.zeros(()), q[1] / TWO_PI, jnp.zeros(())), (q, still, still)) for q in p]
         z0 = None
         if flexible:
-            z0 = jnp.concatenate([jnp.stack([self._flip(jnp.zeros(()), q)[0],
-                                             self._flip(jnp.zeros(()), q)[1] * self.phase_rate(0.0, q)])
-                                  for q in p])
+            z0 = jnp.concatenate([jnp.stack(self._pitch(*start)[:2]) for start in starts])
         y = self.dyn.hover_state(z0)
         extra = [jnp.zeros(2)]
         if self.motor:
-            for q in p:
-                ref = self.crank_reference(jnp.zeros(()), self.phase_rate(0.0, q), 0.0)
+            for phase, params in starts:
+                u = time_jet(self.vehicle.kinematics.reference_phase, phase, params)
+                ref = self.crank_reference(*u)
                 extra.append(jnp.stack([ref[0], ref[1]]))
         return jnp.concatenate([y, *extra])
 
 
 def closed_loop_model(vehicle, controller: WingbeatPD, *, motor: bool = False,
                       flexible: bool = False, wing_inertia: bool = True,
-                      body_airflow: bool = True) -> ClosedLoopModel:
+                      body_airflow: bool = True, steps: int = 32) -> ClosedLoopModel:
     """The within-wingbeat closed loop of ``vehicle`` (a split-cycle preset) under ``controller``."""
     omega0 = float(vehicle.controls.b_left[1])
     dyn = FlightDynamics(jet_vehicle(vehicle, flexible), bool(wing_inertia),
@@ -242,10 +246,10 @@ def closed_loop_model(vehicle, controller: WingbeatPD, *, motor: bool = False,
     phase_map = (jnp.zeros((2, 1)), 0.0)
     if motor:
         act = drive(**LOOP_MOTOR)
-        load = wing_load(vehicle, DEFAULTS["wing_mass"])
+        load = wing_load(vehicle, WING_MASS)
         front, turn = crank_frame(act)
         coefficients, mean = crank_phase_map(act, float(vehicle.controls.b_left[0]))
         phase_map = (jnp.asarray(coefficients), mean)
     return ClosedLoopModel(vehicle=vehicle, dyn=dyn, controller=controller,
                            period=TWO_PI / omega0, drive=act, load=load, front=front, turn=turn,
-                           phase_map=phase_map)
+                           phase_map=phase_map, steps=int(steps))

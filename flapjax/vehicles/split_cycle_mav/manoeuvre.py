@@ -120,8 +120,8 @@ def controller(vehicle, effectiveness=None, u_trim=None, n_samples: int = 64) ->
     if effectiveness is None:
         effectiveness = np.asarray(control_effectiveness(vehicle, n_samples=n_samples).matrix)
     rows = [WRENCH_NAMES.index(a) for a in AXES]
-    alloc = allocation(effectiveness, rows, WRENCH_NAMES)
     r = np.asarray(vehicle.controls.ranges)
+    alloc = allocation(effectiveness, rows, WRENCH_NAMES, scale=vehicle.controls.scale())
     u_trim = np.zeros(vehicle.controls.size) if u_trim is None else np.asarray(u_trim, float)
     w, z = np.array([GAINS[a] for a in AXES]).T
     return WingbeatPD(allocation=jnp.asarray(alloc), gains=AxisGains(jnp.asarray(w), jnp.asarray(z)),

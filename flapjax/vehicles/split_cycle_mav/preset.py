@@ -29,8 +29,9 @@ Chosen here (not in the source; every value overridable):
   as angle-independent coefficients (:class:`~flapjax.aero.coefficients.ConstantCoefficients`),
   no rotational force, massless wings (no inertia): each strip then gives
   exactly ``½ρ C c r² φ̇² Δr``, so ``L = k_L φ̇²`` and ``D = k_D φ̇²``;
-* wing mass 0.1 g each for the blade-element model (a carbon-spar, film wing of
-  22 cm²; counted at the hinges for the body's inertia; the simple model has none);
+* wing mass 0.1 g each (``WING_MASS``: a carbon-spar, film wing of 22 cm²; counted at
+  the hinges for the body's inertia) for the blade-element model; the simple model's
+  wings are massless unless ``wing_mass`` is given (the closed loop's "+ inertia" case);
 * the body a uniform box of the remaining mass, centred on the origin of P;
 * the pitch flip ``flip_sharpness = 6`` (about a tenth of a cycle around each
   reversal, :mod:`flapjax.kinematics.split_cycle`).
@@ -96,11 +97,12 @@ DEFAULTS = dict(
     root_p=(0.05, 0.015, 0.0),  # m, right wing root in P (the left one mirrored)
     pitch_deg=25.0,  # chord to the stroke plane
     amplitude=0.9,  # rad
-    wing_mass=1.0e-4,  # kg each, blade-element model only
+    wing_mass=None,  # kg each; None: WING_MASS for the blade-element model, 0 for the simple one
     flip_sharpness=6.0,
     rho=1.225,
 )
 MODELS = ("simple", "blade_element")
+WING_MASS = 1.0e-4  # kg, each wing of the blade-element model
 INPUTS = ("d_omega_r", "delta_r", "eta_r", "d_omega_l", "delta_l", "eta_l")
 TRIM_FREE = ("d_omega_r", "d_omega_l")
 TRIM_EQUATIONS = ("Fz", "Mx")
@@ -109,7 +111,7 @@ TITLE = __doc__.splitlines()[0]
 SECTIONS = ("effectiveness", "sweep", "trim")
 ETA_RANGE = 0.175  # rad
 SPLIT_RANGE = 0.3  # of ω₀, for d_omega and delta
-TRIM_SAMPLES = 96  # Gauss on each half-stroke: 4e-15 of the weight off-hover
+TRIM_SAMPLES = 96  # Gauss on each half-stroke: 5e-13 of the weight off-hover
 
 
 def simple_coefficients(pitch_deg: float) -> tuple[float, float]:
@@ -161,6 +163,8 @@ def _check(model, overrides) -> dict:
         raise ValueError(f"unknown split_cycle_mav parameter(s) {sorted(unknown)}; "
                          f"valid: {', '.join(DEFAULTS)}")
     p = {**DEFAULTS, **overrides}
+    if p["wing_mass"] is None:
+        p["wing_mass"] = 0.0 if model == "simple" else WING_MASS
     for key in ("mass", "wing_length", "area_moment", "amplitude", "flip_sharpness", "rho"):
         if not (np.isfinite(p[key]) and p[key] > 0):
             raise ValueError(f"split_cycle_mav: {key} must be positive and finite, got {p[key]!r}")
@@ -176,7 +180,7 @@ def _check(model, overrides) -> dict:
 
 def _assemble(model, p, n_strips, omega0) -> Vehicle:
     """The vehicle with hover frequency ``omega0`` (rad/s) in its control map."""
-    wing_mass = 0.0 if model == "simple" else p["wing_mass"]
+    wing_mass = p["wing_mass"]
     size_b = np.abs(R_BP @ np.asarray(p["body_size_p"], dtype=float))
     root_right_b = R_BP @ np.asarray(p["root_p"], dtype=float)
     root_left_b = root_right_b * np.array([1.0, -1.0, 1.0])
