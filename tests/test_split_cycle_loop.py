@@ -147,3 +147,74 @@ def test_bad_manoeuvre_options_are_one_line_errors(capsys, argv, needle):
     assert main(argv) == 2
     err = capsys.readouterr().err
     assert needle in err and len(err.strip().splitlines()) == 1, err
+
+
+def test_allocation_is_least_norm_in_range_scaled_inputs():
+    """``S (B_c S)⁺``: delivers the demand, and is the pseudo-inverse in scaled inputs."""
+    rng = np.random.default_rng(4)
+    b = rng.normal(size=(6, 6)) * np.array([1e-4, 1e-4, 1e-3, 1e-5, 1e-5, 1e-5])[:, None]
+    scale = np.array([90.0, 90.0, 0.175, 90.0, 90.0, 0.175])
+    rows = [0, 2, 3, 4, 5]
+    a = allocation(b, rows, scale=scale)
+    np.testing.assert_allclose(b[rows] @ a, np.eye(5), atol=1e-8)
+    np.testing.assert_allclose(a, scale[:, None] * np.linalg.pinv(b[rows] * scale), rtol=1e-9)
+    assert not np.allclose(a, allocation(b, rows), rtol=1e-3)  # SI least norm differs
+    with pytest.raises(ValueError, match="scales"):
+        allocation(b, rows, scale=-scale)
+
+
+def _momentum_drift(steps, u):
+    """Largest change of the world momentum (linear, angular) over two wingbeats of the simple
+    model with 0.1 g wings, no air and no gravity, ``u`` held, relative to its scale."""
+    import dataclasses
+
+    import diffrax
+    import jax
+
+    from flapjax.dynamics.stepping import held_steps
+
+    v = vehicle("simple", wing_mass=cl.WING_MASS)
+    m = loop.closed_loop_model(v, controller(v), body_airflow=False)
+    m = dataclasses.replace(m, dyn=dataclasses.replace(m.dyn, aerodynamics=False, gravity=False))
+    args = (u, u, 0.0, jnp.inf)
+    n = 32
+    ys = held_steps(m.field, m.initial_state(), args, 0.0, 2 * m.period, 2 * steps, n,
+                    diffrax.Tsit5())
+
+    def momentum(t, y):
+        jets = jnp.concatenate([m.wing(t, y, args, s)[0] for s in (0, 1)])
+        return jnp.concatenate(m.dyn.momentum_world(0.0, y[:m.n_flight], jets))
+
+    h = np.asarray(jax.vmap(momentum)(2 * m.period * jnp.arange(1, n + 1) / n, ys))
+    return float(np.max(np.ptp(h, axis=0)) / np.max(np.abs(h)))
+
+
+def test_flapping_wings_with_mass_conserve_momentum_in_free_space():
+    """No air, no gravity: the world momentum of body + 0.1 g wings is constant.  With the
+    split (δ ≠ 0) the stroke acceleration jumps at each join, so fixed steps conserve it
+    to first order in the step; a pitch rate that jumped there (a flip written in the
+    reference phase) would be an impulse the body never feels and would not converge.
+
+    Measured (drift / scale over two wingbeats) at 32, 64, 128, 256 steps per wingbeat:
+    δ = 0: 0.10, 5e-4, 2.7e-6, 5e-8; δ = 0.07 ω₀, η = 0.05: 0.17, 0.088, 0.052, 0.012.
+    """
+    w0 = float(vehicle("simple").controls.b_left[1])
+    assert _momentum_drift(128, jnp.zeros(6)) < 1e-5
+    split = jnp.array([0.0, 0.07 * w0, 0.05, 0.0, 0.07 * w0, 0.05])
+    assert _momentum_drift(256, split) < _momentum_drift(64, split) / 4
+
+
+def test_hover_starts_on_the_periodic_motion(simple_model):
+    """The start whose first wingbeat averages to rest: the body moves at the reversal."""
+    import diffrax
+
+    from flapjax.dynamics.stepping import held_steps
+
+    y0 = cl.periodic_start(simple_model, steps=STEPS)
+    rest = simple_model.initial_state()
+    assert np.max(np.abs(np.asarray(y0 - rest)[7:13])) > 1e-3
+    u = simple_model.controller.u_trim
+    ys = held_steps(simple_model.field, y0, (u, u, 0.0, jnp.inf), 0.0, simple_model.period, STEPS,
+                    cl.SAVES, diffrax.Tsit5())
+    mean = cl.wingbeat_mean(y0, ys)
+    np.testing.assert_allclose(np.asarray(mean), np.asarray(rest[:13]), atol=1e-9)
