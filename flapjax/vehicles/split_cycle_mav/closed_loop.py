@@ -4,11 +4,14 @@ Evaluation cases (each the within-wingbeat model of :mod:`~flapjax.vehicles.spli
 
 =================  ===============================================================
 ``simple``         ``L = k_L φ̇²``, ``D = k_D φ̇²``, massless wings, ideal drive
-``wing_inertia``   blade-element aerodynamics, 0.1 g wings (their inertia on the body)
+``wing_inertia``   ``simple`` with 0.1 g wings (their inertia on the body), 128 steps per wingbeat
 ``motor``          ``simple`` + DC motor, gear and four-bar per wing at a supply limit, the
                    0.1 g wing's inertia and drag moment acting back on the motor
-``flexible``       ``wing_inertia`` + a passive pitch hinge on each wing, ideal drive
+``flexible``       blade-element aerodynamics with 0.1 g wings and a passive pitch hinge on
+                   each wing, ideal drive, 128 steps per wingbeat
 =================  ===============================================================
+
+Every run starts hovering on the wingbeat's periodic motion (:func:`periodic_start`).
 
 Tracking measures (sampled at the controller's instants, once per wingbeat):
 ``rms_error_m`` and ``max_error_m`` of ``|p − p_ref|`` (world position of the
@@ -17,12 +20,13 @@ rotation angle from the reference attitude (level, reference yaw), and
 ``saturated_fraction`` the fraction of the motor samples (``SAVES`` per
 wingbeat and wing) at which the inner loop's voltage sits at the supply limit.
 
-Measured (full 20 s, 32 steps per wingbeat; ``benchmarks/split_cycle.py``): ``simple``
-rms 32 mm, max 50 mm, attitude 3.9°; ``motor`` at 5 V and 7 V loses the hover (the
-vehicle falls; voltage at the limit 100 % and 81 % of the time), at 12 V rms 33 mm,
-max 52 mm (0.05 % at the limit) against 33 mm / 50 mm unlimited.  With the 0.1 g wings'
-inertia on the body (``wing_inertia``, ``flexible``) the published gains do not hold
-the hover in this model: the loop diverges within a second.
+Measured (full 20 s; :func:`evaluation_cases`, 146 s on two cores): ``simple`` rms
+26.9 mm, max 35.6 mm, attitude 0.12°; ``motor`` at 5 V and 7 V loses the hover (the
+vehicle falls; voltage at the limit 100 % and 84 % of the time), at 12 V rms 27.5 mm,
+max 37.5 mm, never at the limit, equal to the unlimited motor.  With the wings' inertia on
+the body (``wing_inertia``) the hover and the first segment are held (24 mm at 2 s) but
+the loop diverges in the turn (after about 4 s); ``flexible`` falls within a second:
+the passive pitch lowers the lift by about a third at the rigid trim.
 
 Integration: fixed-step Tsit5 (diffrax, ``STEPS`` per wingbeat) in a
 ``lax.scan`` over wingbeats, jitted in chunks of ``CHUNK`` wingbeats (a

@@ -5,9 +5,14 @@ inertial reaction) at each instant (:class:`flapjax.dynamics.vehicle.FlightDynam
 on the preset's wing, its angles given as jets: :mod:`flapjax.kinematics.jet`).
 The states behind the wing angles are integrated here, after the flight states:
 
-* each wing's *reference phase* ``u`` (cycles), ``u̇ = (ω − δ)/2π`` on the first
-  half-cycle and ``(ω + σ)/2π`` on the second (:mod:`flapjax.kinematics.split_cycle`):
-  a change of ``ω`` or ``δ`` at a wingbeat boundary moves no angle, only rates;
+* each wing's *wingbeat phase* ``s`` (cycles), ``ṡ = ω/2π``, and through it the
+  reference phase ``u = u(s; ω, δ)`` of the split cycle
+  (:meth:`~flapjax.kinematics.split_cycle.SplitCycleKinematics.reference_phase`, whose
+  rate ``u̇`` jumps at the joins).  The state's own rate is smooth, so the fixed steps
+  integrate it without the first-order error a jumping rate would leave; the jets of
+  ``u`` and of the pitch flip (smooth in time,
+  :func:`~flapjax.kinematics.split_cycle.feathering`) come from nested ``jax.jvp``
+  (:func:`time_jet`) with the blended parameters moving;
 * the controller's command is held over the wingbeat; the wing's parameters
   ``(ω, δ, η)`` move from the last wingbeat's values to the held ones over it,
   ``p = p₋ + (p − p₋)(1 − cos πτ)/2``, ``τ = (t − t_k)/T₀``, so stroke angle and
@@ -26,14 +31,16 @@ The states behind the wing angles are integrated here, after the flight states:
   rotation (the body's rates are far below the crank's);
 * *flexible wing* (``flexible=True``): the pitch is a passive hinge
   (:class:`flapjax.actuators.hinge.PassiveHinge`) about the rigid flip
-  ``α(u)``, natural frequency ``PITCH_FREQUENCY_RATIO`` wingbeats and damping
+  ``α(s)``, natural frequency ``PITCH_FREQUENCY_RATIO`` wingbeats and damping
   ratio ``PITCH_DAMPING``; the body and hinge accelerations are solved
   together.
 
 Controls are updated once per hover wingbeat ``T₀`` by
 :class:`~flapjax.vehicles.split_cycle_mav.manoeuvre.WingbeatPD` and held over it.
-Integration: fixed-step Tsit5 (diffrax), ``steps`` per wingbeat, ``lax.scan``
-over wingbeats in jitted chunks (:mod:`~flapjax.vehicles.split_cycle_mav.closed_loop`).
+Integration: fixed-step Tsit5 (diffrax), ``steps`` per wingbeat (a model's own
+``steps``: 32 where the wings are massless, 128 with wing inertia, whose flip and
+joins 32 steps do not resolve), ``lax.scan`` over wingbeats in jitted chunks
+(:mod:`~flapjax.vehicles.split_cycle_mav.closed_loop`).
 """
 
 from __future__ import annotations

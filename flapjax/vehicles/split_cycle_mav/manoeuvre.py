@@ -22,7 +22,11 @@ and held over it.  Per axis a PD with the reference acceleration fed forward
 with the body inertia's diagonal and the mass as the axes' inertias.  The demand
 ``(F_x, ΔF_z, M_x, M_y, M_z)`` becomes the six inputs through the
 pseudo-inverse of those five rows of the 6 × 6 cycle-averaged effectiveness at
-hover (``F_y`` has no input: :func:`flapjax.control.pd.allocation`); inputs are
+hover (``F_y`` has no input: :func:`flapjax.control.pd.allocation`), least norm in
+the inputs scaled by their half-ranges (in SI units a bias in rad would be 500 times
+cheaper than a frequency in rad/s, and the blade-element model's small yaw moment of a
+differential bias would be asked to do the yaw; moving the stroke centre in one
+wingbeat yaws the body the other way); inputs are
 held inside the publication's sweep ranges (``±0.3 ω₀``, ``±0.175 rad``) and
 each clipped wingbeat is counted.
 """
