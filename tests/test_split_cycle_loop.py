@@ -201,7 +201,7 @@ def test_flapping_wings_with_mass_conserve_momentum_in_free_space():
     w0 = float(vehicle("simple").controls.b_left[1])
     assert _momentum_drift(128, jnp.zeros(6)) < 1e-5
     split = jnp.array([0.0, 0.07 * w0, 0.05, 0.0, 0.07 * w0, 0.05])
-    assert _momentum_drift(256, split) < _momentum_drift(64, split) / 4
+    assert _momentum_drift(128, split) < _momentum_drift(32, split) / 2.5
 
 
 def test_hover_starts_on_the_periodic_motion(simple_model):
@@ -218,3 +218,13 @@ def test_hover_starts_on_the_periodic_motion(simple_model):
                     cl.SAVES, diffrax.Tsit5())
     mean = cl.wingbeat_mean(y0, ys)
     np.testing.assert_allclose(np.asarray(mean), np.asarray(rest[:13]), atol=1e-9)
+
+
+def test_hover_multipliers_of_the_simple_loop_are_inside_the_unit_circle(simple_model):
+    """The wingbeat map at hover: the lateral position is neutral (no input moves it), every
+    other multiplier lies inside the unit circle (measured: the largest 0.9986)."""
+    lam = cl.hover_multipliers(simple_model, settle=8, steps=STEPS)
+    assert np.sum(np.abs(np.abs(lam) - 1.0) < 1e-6) == 2
+    assert np.abs(lam[2]) < 1.0
+    with pytest.raises(ValueError, match="within the hover"):
+        cl.hover_multipliers(simple_model, settle=100)

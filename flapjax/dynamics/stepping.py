@@ -13,6 +13,7 @@ from collections.abc import Callable
 from typing import ClassVar
 
 import diffrax
+import jax.numpy as jnp
 import numpy as np
 
 
@@ -32,21 +33,31 @@ class ClassicalRK4(diffrax.AbstractERK):
         return 4
 
 
-def held_steps(field, y0, args, t0, dt, substeps: int = 1, saves: int = 1, solver=None):
+def held_steps(field, y0, args, t0, dt, substeps: int = 1, saves: int = 1, solver=None,
+               controller=None, max_steps: int | None = None, throw: bool = True):
     """States at ``saves`` equally spaced times of ``(t0, t0 + dt]`` (s), ``args`` held.
 
     ``field(t, y, args)``; ``substeps`` fixed steps of ``solver`` (default
     :class:`ClassicalRK4`) over the period; shape ``(saves, *y0.shape)``.  With
-    ``saves=1`` the state is the last step's end point itself.
+    ``saves=1`` the state is the last step's end point itself.  ``controller``: a
+    diffrax step-size controller instead of the fixed steps (a ``PIDController``
+    refines where the field has kinks), starting from ``dt / substeps``, at most
+    ``max_steps`` steps (default ``16 substeps``).  ``throw=False``: a solve that fails
+    (the step budget spent) returns NaN states instead of raising.
     """
     save = (diffrax.SaveAt(t1=True) if saves == 1 else
             diffrax.SaveAt(ts=t0 + dt * np.arange(1, saves + 1) / saves))
+    fixed = controller is None
     sol = diffrax.diffeqsolve(
         diffrax.ODETerm(field), solver or ClassicalRK4(), t0, t0 + dt, dt / substeps, y0,
-        args=args, stepsize_controller=diffrax.ConstantStepSize(), saveat=save,
-        max_steps=int(substeps) + 2, adjoint=diffrax.ForwardMode(),
+        args=args, stepsize_controller=diffrax.ConstantStepSize() if fixed else controller,
+        saveat=save, adjoint=diffrax.ForwardMode(),
+        max_steps=int(substeps) + 2 if fixed else int(max_steps or 16 * substeps),
+        throw=throw,
     )
-    return sol.ys
+    if throw:
+        return sol.ys
+    return jnp.where(sol.result == diffrax.RESULTS.successful, sol.ys, jnp.nan)
 
 
 def held_step(field, y0, args, dt, substeps: int = 1, solver=None):

@@ -23,7 +23,8 @@ PRESET = register(Preset(name="split_cycle_mav",
 
 _LAZY = ("DEFAULTS", "INPUTS", "MODELS", "R_BP", "hover_omega", "omega_estimate",
          "simple_coefficients", "vehicle")
-_LOOP = ("saturation_study", "evaluation_cases", "fly", "measures", "model_for")
+_LOOP = ("saturation_study", "evaluation_cases", "fly", "measures", "model_for", "hover_multipliers",
+         "periodic_start")
 
 __all__ = ["PRESET", "SECTIONS", "TITLE", *_LAZY, *_LOOP]
 

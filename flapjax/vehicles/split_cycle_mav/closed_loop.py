@@ -4,11 +4,11 @@ Evaluation cases (each the within-wingbeat model of :mod:`~flapjax.vehicles.spli
 
 =================  ===============================================================
 ``simple``         ``L = k_L φ̇²``, ``D = k_D φ̇²``, massless wings, ideal drive
-``wing_inertia``   ``simple`` with 0.1 g wings (their inertia on the body), 128 steps per wingbeat
+``wing_inertia``   ``simple`` with 0.1 g wings (their inertia on the body), adaptive steps
 ``motor``          ``simple`` + DC motor, gear and four-bar per wing at a supply limit, the
                    0.1 g wing's inertia and drag moment acting back on the motor
 ``flexible``       blade-element aerodynamics with 0.1 g wings and a passive pitch hinge on
-                   each wing, ideal drive, 128 steps per wingbeat
+                   each wing, ideal drive, adaptive steps
 =================  ===============================================================
 
 Every run starts hovering on the wingbeat's periodic motion (:func:`periodic_start`).
@@ -48,17 +48,23 @@ from flapjax.dynamics import rigid_body as rb
 from flapjax.dynamics.stepping import held_steps
 from flapjax.frames import quat_to_rotmat, rot_z
 from flapjax.vehicles.split_cycle_mav.loop import closed_loop_model
-from flapjax.vehicles.split_cycle_mav.manoeuvre import DURATION, controller, reference
+from flapjax.vehicles.split_cycle_mav.manoeuvre import DURATION, SEGMENTS, controller, reference
 from flapjax.vehicles.split_cycle_mav.preset import WING_MASS, vehicle
 
+#: relative tolerance of the adaptive steps of the cases with wing inertia: their body
+#: acceleration jumps at the stroke reversals (the split cycle's φ̈ does), which fixed
+#: steps integrate to first order only (``tests/test_split_cycle_loop.py``)
+RTOL = 1e-8
 CASES = {
-    "simple": dict(model="simple", motor=False, flexible=False, steps=32),
-    "wing_inertia": dict(model="simple", motor=False, flexible=False, wing_mass=WING_MASS, steps=128),
-    "motor": dict(model="simple", motor=True, flexible=False, steps=32),
-    "flexible": dict(model="blade_element", motor=False, flexible=True, steps=128),
+    "simple": dict(model="simple", motor=False, flexible=False),
+    "wing_inertia": dict(model="simple", motor=False, flexible=False, wing_mass=WING_MASS,
+                         rtol=RTOL),
+    "motor": dict(model="simple", motor=True, flexible=False),
+    "flexible": dict(model="blade_element", motor=False, flexible=True, rtol=RTOL),
 }
-STEPS = 32  # Tsit5 steps per wingbeat, where the case does not say
+STEPS = 32  # Tsit5 steps per wingbeat (fixed; the first step of an adaptive solve)
 SAVES = 8  # saved samples per wingbeat
+MAX_STEPS = 4096  # adaptive steps per wingbeat before a run is declared failed
 CHUNK = 20  # wingbeats per jitted scan
 
 
@@ -68,13 +74,22 @@ def check_case(case: str) -> dict:
     return CASES[case]
 
 
-def model_for(case: str = "simple", *, n_strips: int = 8, n_samples: int = 64):
-    """The closed-loop model of ``case`` (its controller allocated at the case's preset's hover)."""
+def model_for(case: str = "simple", *, n_strips: int = 8, n_samples: int = 64,
+              wing_mass: float | None = None):
+    """The closed-loop model of ``case`` (its controller allocated at the case's preset's hover).
+
+    ``wing_mass`` (kg, each wing) replaces the case's own, for the cases with wing inertia.
+    """
     c = check_case(case)
+    if wing_mass is not None:
+        if "wing_mass" not in c and c["model"] == "simple":
+            raise ValueError(f"split_cycle_mav closed loop: case {case!r} has massless wings; "
+                             "wing_mass applies to 'wing_inertia' and 'flexible'")
+        c = {**c, "wing_mass": float(wing_mass)}
     v = vehicle(c["model"], n_strips=n_strips, **({"wing_mass": c["wing_mass"]} if "wing_mass" in c else {}))
     return closed_loop_model(v, controller(v, n_samples=n_samples), motor=c["motor"],
                              flexible=c["flexible"], body_airflow=c["model"] != "simple",
-                             steps=c["steps"])
+                             rtol=c.get("rtol"))
 
 
 def wingbeat_mean(y0, ys):
@@ -87,6 +102,16 @@ def wingbeat_mean(y0, ys):
     return mean.at[rb.QUAT].set(q / jnp.linalg.norm(q))
 
 
+def _solve_beat(model, y, args, t_k, steps, saves):
+    """States at ``saves`` instants of the wingbeat from ``t_k``: fixed Tsit5 steps, or
+    adaptive ones from ``T₀/steps`` when the model has a tolerance (NaN if they fail)."""
+    if model.rtol is None:
+        return held_steps(model.field, y, args, t_k, model.period, steps, saves, diffrax.Tsit5())
+    pid = diffrax.PIDController(rtol=model.rtol, atol=1e-2 * model.rtol)
+    return held_steps(model.field, y, args, t_k, model.period, steps, saves, diffrax.Tsit5(),
+                      controller=pid, max_steps=MAX_STEPS, throw=False)
+
+
 @eqx.filter_jit
 def _start_residual(model, y_rest, x, steps, saves):
     """Chart (12,) of the first wingbeat's mean rigid state (trim held) from the start
@@ -94,12 +119,11 @@ def _start_residual(model, y_rest, x, steps, saves):
     target = y_rest[:rb.RIGID_SIZE]
     y = y_rest.at[:rb.RIGID_SIZE].set(rb.boxplus(target, x))
     u = model.controller.u_trim
-    ys = held_steps(model.field, y, (u, u, 0.0, jnp.inf), 0.0, model.period, steps, saves,
-                    diffrax.Tsit5())
+    ys = _solve_beat(model, y, (u, u, 0.0, jnp.inf), 0.0, steps, saves)
     return rb.boxminus(wingbeat_mean(y, ys), target)
 
 
-def periodic_start(model, *, steps: int | None = None, saves: int = SAVES, tol: float = 1e-9,
+def periodic_start(model, *, steps: int = STEPS, saves: int = SAVES, tol: float = 1e-9,
                    max_iterations: int = 12):
     """Hover on the wingbeat's periodic motion: the state at the first reversal whose
     first-wingbeat mean (trim held) is the rest state of :meth:`ClosedLoopModel.initial_state`.
@@ -113,7 +137,6 @@ def periodic_start(model, *, steps: int | None = None, saves: int = SAVES, tol: 
     if ``|r|`` (SI, chart units) stays above ``tol``.
     """
     y_rest = model.initial_state()
-    steps = model.steps if steps is None else int(steps)
     x = jnp.zeros(12)
     for _ in range(max_iterations):
         r = _start_residual(model, y_rest, x, int(steps), int(saves))
@@ -124,14 +147,17 @@ def periodic_start(model, *, steps: int | None = None, saves: int = SAVES, tol: 
                      f"from rest after {max_iterations} iterations (tolerance {tol:g})")
 
 
-def _beat(model, steps, saves, carry, k):
+def _beat(model, steps, saves, rest, carry, k):
     y, u_prev, volts, meas, t_meas = carry
     period = model.period
     t_k = k * period
     u_k, clipped = model.controller(t_meas, meas)
     ts = t_k + period * jnp.arange(1, saves + 1) / saves
     args = (u_k, u_prev, t_k, volts)
-    ys = held_steps(model.field, y, args, t_k, period, steps, saves, diffrax.Tsit5())
+    # a run that has failed (non-finite) integrates a benign stand-in, reported as NaN
+    alive = jnp.all(jnp.isfinite(y))
+    ys = _solve_beat(model, jnp.where(alive, y, rest), args, t_k, steps, saves)
+    ys = jnp.where(alive, ys, jnp.nan)
     if model.motor:
         v = jax.vmap(lambda t, Y: jnp.stack([model.voltage(t, Y, args, s) for s in (0, 1)]))(ts, ys)
     else:
@@ -142,11 +168,44 @@ def _beat(model, steps, saves, carry, k):
 
 
 @eqx.filter_jit
-def _chunk(model, carry, ks, steps, saves):
+def _chunk(model, carry, ks, steps, saves, rest):
     def scan(c):
-        return jax.lax.scan(lambda cc, k: _beat(model, steps, saves, cc, k), c, ks)
+        return jax.lax.scan(lambda cc, k: _beat(model, steps, saves, rest, cc, k), c, ks)
 
     return jax.vmap(scan)(carry)
+
+
+def hover_multipliers(model, *, settle: int = 30, steps: int = STEPS, saves: int = SAVES):
+    """Floquet multipliers of the closed loop at hover: the eigenvalues, largest modulus first,
+    of the Jacobian (``jax.jacfwd``) of one wingbeat's map of the loop's state (flight and wing
+    states, the held command, the sampled wingbeat mean), taken after ``settle`` wingbeats of
+    hover from :func:`periodic_start`, while the reference still rests (``t < 1 s``).
+
+    ``|λ| > 1``: the sampled loop does not hold the hover, whatever the averaged model says.
+    The lateral position (no input moves it) is neutral: a pair ``λ = 1``.  The hover is not
+    exactly periodic (the wing phases drift against the controller's clock), so the multipliers
+    are those of the wingbeat map at the settled state.
+    """
+    t_rest = SEGMENTS[0][0]
+    if not 0 < settle * model.period < t_rest:
+        raise ValueError(f"hover_multipliers: settle = {settle} wingbeats must end within the "
+                         f"hover before {t_rest:g} s ({t_rest / model.period:.0f} wingbeats)")
+    rest = model.initial_state()
+    carry = (periodic_start(model, steps=steps, saves=saves), model.controller.u_trim, jnp.inf,
+             rest[:rb.RIGID_SIZE], 0.0)
+    batched = jax.tree.map(lambda x: jnp.asarray(x)[None], carry)
+    batched, _ = _chunk(model, batched, jnp.arange(settle, dtype=float), int(steps), int(saves), rest)
+    carry = jax.tree.map(lambda x: x[0], batched)
+    n = rest.shape[0]
+
+    def beat(x):
+        c = (x[:n], x[n:n + 6], jnp.inf, x[n + 6:], (settle - 0.5) * model.period)
+        (y, u, _, mean, _), _ = _beat(model, steps, saves, rest, c, float(settle))
+        return jnp.concatenate([y, u, mean])
+
+    x = jnp.concatenate([carry[0], carry[1], carry[3]])
+    lam = np.linalg.eigvals(np.asarray(eqx.filter_jit(jax.jacfwd(beat))(x)))
+    return lam[np.argsort(-np.abs(lam))]
 
 
 def _limits(voltages):
@@ -157,7 +216,7 @@ def _limits(voltages):
     return np.asarray(out)
 
 
-def fly(model, duration: float = DURATION, voltages=(None,), *, steps: int | None = None,
+def fly(model, duration: float = DURATION, voltages=(None,), *, steps: int = STEPS,
         saves: int = SAVES, chunk: int = CHUNK, progress=None, y0=None) -> dict:
     """Fly the manoeuvre for ``duration`` s at each supply limit (batched by ``vmap``).
 
@@ -171,7 +230,6 @@ def fly(model, duration: float = DURATION, voltages=(None,), *, steps: int | Non
     if not (np.isfinite(duration) and duration > 0):
         raise ValueError(f"duration must be a positive number of seconds, got {duration!r}")
     lims = _limits(voltages)
-    steps = model.steps if steps is None else int(steps)
     n_beats = math.ceil(duration / model.period - 1e-9)
     n_chunks = math.ceil(n_beats / chunk)
     rest = model.initial_state()
@@ -188,7 +246,7 @@ def fly(model, duration: float = DURATION, voltages=(None,), *, steps: int | Non
     parts = []
     for j in range(n_chunks):
         ks = jnp.arange(j * chunk, (j + 1) * chunk, dtype=float)
-        carry, out = _chunk(model, carry, ks, int(steps), int(saves))
+        carry, out = _chunk(model, carry, ks, int(steps), int(saves), rest)
         parts.append(jax.tree.map(np.asarray, out))
         if progress is not None:
             progress(min((j + 1) * chunk, n_beats) * model.period, n_beats * model.period)
@@ -236,9 +294,11 @@ def evaluation_cases(*, duration: float = DURATION, voltages=(5, 7, 12, None), p
                      **options) -> dict:
     """Measures of every case: ``{label: measures}`` (the motor case once per supply limit)."""
     out = {}
-    for case in ("simple", "wing_inertia", "flexible"):
-        run = fly(model_for(case), duration, progress=progress, **options)
-        out[case] = measures(run)
+    for label, case, mass in (("simple", "simple", None), ("wing_inertia", "wing_inertia", None),
+                              ("wing_inertia 0.05 g", "wing_inertia", 0.5 * WING_MASS),
+                              ("flexible", "flexible", None)):
+        run = fly(model_for(case, wing_mass=mass), duration, progress=progress, **options)
+        out[label] = measures(run)
     for v, m in saturation_study(voltages, duration=duration, progress=progress, **options).items():
         out[f"motor {'unsaturated' if v is None else f'{v:g} V'}"] = m
     return out

@@ -37,9 +37,9 @@ The states behind the wing angles are integrated here, after the flight states:
 
 Controls are updated once per hover wingbeat ``T₀`` by
 :class:`~flapjax.vehicles.split_cycle_mav.manoeuvre.WingbeatPD` and held over it.
-Integration: fixed-step Tsit5 (diffrax), ``steps`` per wingbeat (a model's own
-``steps``: 32 where the wings are massless, 128 with wing inertia, whose flip and
-joins 32 steps do not resolve), ``lax.scan`` over wingbeats in jitted chunks
+Integration: Tsit5 (diffrax), fixed ``steps`` per wingbeat where the wings are
+massless, adaptive (``rtol``) with wing inertia, whose body acceleration jumps at the
+split cycle's reversals; ``lax.scan`` over wingbeats in jitted chunks
 (:mod:`~flapjax.vehicles.split_cycle_mav.closed_loop`).
 """
 
@@ -133,7 +133,7 @@ class ClosedLoopModel(eqx.Module):
     front: float
     turn: float
     phase_map: tuple = (jnp.zeros((2, 1)), 0.0)  # crank phase map (drive.crank_phase_map)
-    steps: int = eqx.field(static=True, default=32)  # fixed Tsit5 steps per wingbeat
+    rtol: float | None = eqx.field(static=True, default=None)  # adaptive steps' tolerance (None: fixed)
 
     @property
     def n_flight(self) -> int:
@@ -243,7 +243,7 @@ class ClosedLoopModel(eqx.Module):
 
 def closed_loop_model(vehicle, controller: WingbeatPD, *, motor: bool = False,
                       flexible: bool = False, wing_inertia: bool = True,
-                      body_airflow: bool = True, steps: int = 32) -> ClosedLoopModel:
+                      body_airflow: bool = True, rtol: float | None = None) -> ClosedLoopModel:
     """The within-wingbeat closed loop of ``vehicle`` (a split-cycle preset) under ``controller``."""
     omega0 = float(vehicle.controls.b_left[1])
     dyn = FlightDynamics(jet_vehicle(vehicle, flexible), bool(wing_inertia),
@@ -259,4 +259,4 @@ def closed_loop_model(vehicle, controller: WingbeatPD, *, motor: bool = False,
         phase_map = (jnp.asarray(coefficients), mean)
     return ClosedLoopModel(vehicle=vehicle, dyn=dyn, controller=controller,
                            period=TWO_PI / omega0, drive=act, load=load, front=front, turn=turn,
-                           phase_map=phase_map, steps=int(steps))
+                           phase_map=phase_map, rtol=None if rtol is None else float(rtol))
