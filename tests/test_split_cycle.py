@@ -446,3 +446,28 @@ def test_generic_commands_serve_the_preset(capsys, full):
     np.testing.assert_allclose(doc["values"], np.deg2rad([-1000, 0, 1000]))
     fx = np.array(doc["wrench"])[:, 0]
     assert fx[0] > 0 > fx[2]  # a faster aft-going first half (δ < 0) pushes the vehicle forward
+
+
+# --- the reduced flexible wing: pitch on a torsional spring ------------------------------------
+
+
+def test_flexible_wing_loses_lift_and_pitch_control_near_its_natural_frequency(full, simple):
+    """The flip as the rest of a pitch spring (natural frequency r ω₀, ζ = 0.2): stiff, it is
+    the rigid wing; nearer the wingbeat frequency the air's pitching moment twists the wing
+    to lower angles of attack, and lift and its frequency derivative fall."""
+    from flapjax.vehicles.split_cycle_mav import flexible as fx
+
+    study = fx.flexibility_study(full, ratios=(20.0, 5.0, 3.0))
+    lift = {r: s["wrench"][2] for r, s in study.items()}
+    dlift = {r: s["matrix"][2, 0] for r, s in study.items()}
+    assert lift[20.0] == pytest.approx(lift["rigid"], rel=0.03)
+    assert dlift[20.0] == pytest.approx(dlift["rigid"], rel=0.03)
+    assert lift["rigid"] > lift[20.0] > lift[5.0] > lift[3.0] > 0.5 * lift["rigid"]
+    assert dlift[5.0] < 0.8 * dlift["rigid"] and dlift[3.0] < 0.2 * dlift["rigid"]
+    for s in study.values():  # mirror images: the left bias's column mirrors the right's
+        np.testing.assert_allclose(s["matrix"][:, 2], MIRROR * s["matrix"][:, 1],
+                                   atol=1e-9 * np.abs(s["matrix"]).max())
+    with pytest.raises(ValueError, match="frequency ratio"):
+        fx.flexible_vehicle(full, 0.0)
+    with pytest.raises(ValueError, match="massless"):
+        fx.flexible_vehicle(simple, 3.0)

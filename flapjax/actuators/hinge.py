@@ -39,3 +39,20 @@ class PassiveHinge(AbstractInertialActuator):
     def initial_state(self, params):
         rest = self.rest_angle(params)
         return jnp.stack([rest, jnp.zeros_like(rest)])
+
+
+class FollowingHinge(PassiveHinge):
+    """A passive hinge whose rest angle follows the surface's own prescribed angle.
+
+    ``q_rest(t)`` is the angle that ``kinematics`` (the surface's family) gives its
+    coordinate at ``t`` from the side's whole parameter vector (``params`` must span it):
+    a rigid flip becomes the rest of a torsional spring, the reduced flexible wing whose
+    pitch lags, overshoots or resonates as the wingbeat frequency nears the spring's
+    natural frequency ``√(k / I)``.
+    """
+
+    kinematics: eqx.Module = None
+
+    def command(self, t, params):
+        phase = t * self.kinematics.frequency(params)
+        return self.kinematics.angles(phase, params)[self.index][None]

@@ -25,8 +25,9 @@ _LAZY = ("DEFAULTS", "INPUTS", "MODELS", "R_BP", "hover_omega", "omega_estimate"
          "simple_coefficients", "vehicle")
 _LOOP = ("saturation_study", "evaluation_cases", "fly", "measures", "model_for", "hover_multipliers",
          "periodic_start")
+_FLEX = ("flexible_vehicle", "flexibility_study")
 
-__all__ = ["PRESET", "SECTIONS", "TITLE", *_LAZY, *_LOOP]
+__all__ = ["PRESET", "SECTIONS", "TITLE", *_LAZY, *_LOOP, *_FLEX]
 
 
 def __getattr__(name):
@@ -34,4 +35,6 @@ def __getattr__(name):
         return getattr(importlib.import_module("flapjax.vehicles.split_cycle_mav.preset"), name)
     if name in _LOOP:
         return getattr(importlib.import_module("flapjax.vehicles.split_cycle_mav.closed_loop"), name)
+    if name in _FLEX:
+        return getattr(importlib.import_module("flapjax.vehicles.split_cycle_mav.flexible"), name)
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
