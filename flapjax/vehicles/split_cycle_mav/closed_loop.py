@@ -20,15 +20,17 @@ rotation angle from the reference attitude (level, reference yaw), and
 ``saturated_fraction`` the fraction of the motor samples (``SAVES`` per
 wingbeat and wing) at which the inner loop's voltage sits at the supply limit.
 
-Measured (full 20 s; :func:`evaluation_cases`, 146 s on two cores): ``simple`` rms
-26.9 mm, max 35.6 mm, attitude 0.12°; ``motor`` at 5 V and 7 V loses the hover (the
-vehicle falls; voltage at the limit 100 % and 84 % of the time), at 12 V rms 27.5 mm,
-max 37.5 mm, never at the limit, equal to the unlimited motor.  With the wings' inertia on
-the body (``wing_inertia``) the hover and the first segment are held (24 mm at 2 s) but
-the loop diverges in the turn (after about 4 s); ``flexible`` falls within a second:
-the passive pitch lowers the lift by about a third at the rigid trim.
+Measured (full 20 s; :func:`evaluation_cases`): ``simple`` rms 26.9 mm, max 35.6 mm,
+attitude 0.12°; ``motor`` at 5 V and 7 V loses the hover (the vehicle falls; voltage at the
+limit 100 % and 84 % of the time), at 12 V rms 27.5 mm, max 37.5 mm, never at the limit,
+equal to the unlimited motor.  With 0.05 g wings on the body (``wing_inertia``,
+``wing_mass=5e-5``) rms 32.3 mm, max 44.6 mm, attitude 1.1°; with the preset's 0.1 g wings
+the loop loses the hover (a real multiplier 1.08 of the wingbeat map,
+:func:`hover_multipliers`; critical near 0.062 g) and the vehicle falls after about 6 s;
+``flexible`` (pitch frequency 3 ω₀) falls within a second: at the rigid trim the flexing
+wing keeps 60 % of the lift (:mod:`~flapjax.vehicles.split_cycle_mav.flexible`).
 
-Integration: fixed-step Tsit5 (diffrax, ``STEPS`` per wingbeat) in a
+Integration: Tsit5 (diffrax; fixed ``STEPS`` per wingbeat, adaptive with wing inertia) in a
 ``lax.scan`` over wingbeats, jitted in chunks of ``CHUNK`` wingbeats (a
 progress report after each); the supply limits of a study are one ``vmap``.
 """
@@ -123,7 +125,7 @@ def _start_residual(model, y_rest, x, steps, saves):
     return rb.boxminus(wingbeat_mean(y, ys), target)
 
 
-def periodic_start(model, *, steps: int = STEPS, saves: int = SAVES, tol: float = 1e-9,
+def periodic_start(model, *, steps: int = STEPS, saves: int = SAVES, tol: float | None = None,
                    max_iterations: int = 12):
     """Hover on the wingbeat's periodic motion: the state at the first reversal whose
     first-wingbeat mean (trim held) is the rest state of :meth:`ClosedLoopModel.initial_state`.
@@ -134,8 +136,10 @@ def periodic_start(model, *, steps: int = STEPS, saves: int = SAVES, tol: float 
     by fixed-point iteration ``x ← x − r(x)`` on the chart offsets ``x`` (position,
     rotation vector, velocity, rate) and the mean's offsets ``r``; the map is within a few
     per cent of the identity, so each iteration gains more than a digit.  ``ValueError``
-    if ``|r|`` (SI, chart units) stays above ``tol``.
+    if ``|r|`` (SI, chart units) stays above ``tol`` (default 1e-9 with fixed steps, ten times
+    the tolerance of adaptive ones, which bounds what the iteration can reach).
     """
+    tol = (1e-9 if model.rtol is None else 10.0 * model.rtol) if tol is None else float(tol)
     y_rest = model.initial_state()
     x = jnp.zeros(12)
     for _ in range(max_iterations):
