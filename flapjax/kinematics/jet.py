@@ -18,11 +18,24 @@ from __future__ import annotations
 
 from typing import ClassVar
 
+import jax
 import jax.numpy as jnp
 
 from flapjax.kinematics.base import AbstractKinematics
 
 JET_SIZE = 9
+
+
+def time_jet(fn, *moving):
+    """``(f, ḟ, f̈)`` at ``τ = 0`` of ``fn(x₁(τ), …)``, each ``x(τ) = x + ẋτ + ½ẍτ²`` given as
+    its jet ``(x, ẋ, ẍ)``: exact derivatives by nested ``jax.jvp`` (how the builder of a jet
+    carries states and moving parameters through a function of them)."""
+    def at(tau):
+        return fn(*(x + dx * tau + 0.5 * ddx * tau * tau for x, dx, ddx in moving))
+
+    zero, one = jnp.zeros(()), jnp.ones(())
+    (f, df), (_, ddf) = jax.jvp(lambda x: jax.jvp(at, (x,), (one,)), (zero,), (one,))
+    return f, df, ddf
 
 
 class JetKinematics(AbstractKinematics):

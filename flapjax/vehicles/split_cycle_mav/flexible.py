@@ -41,9 +41,10 @@ COLUMNS = ("d_omega_sym", "eta_r", "eta_l")
 _DIRECTIONS = np.array([[1.0, 0, 0, 1.0, 0, 0], [0, 0, 1.0, 0, 0, 0], [0, 0, 0, 0, 0, 1.0]])
 
 
-def flexible_vehicle(vehicle, ratio: float, damping: float = PITCH_DAMPING):
-    """``vehicle`` (a split-cycle preset with wing mass) with its pitch on a spring of natural
-    frequency ``ratio`` times the hover wingbeat frequency and damping ratio ``damping``."""
+def pitch_spring(vehicle, ratio: float, damping: float = PITCH_DAMPING):
+    """``(k, c)`` (N·m/rad, N·m·s/rad) of the pitch spring of ``vehicle``'s wing (module
+    docstring): natural frequency ``ratio`` times the hover wingbeat frequency, damping
+    ratio ``damping``, the wing's own pitch inertia."""
     if not (np.isfinite(ratio) and ratio > 0):
         raise ValueError(f"flexible wing: frequency ratio must be positive, got {ratio!r}")
     if not (np.isfinite(damping) and damping > 0):
@@ -54,10 +55,16 @@ def flexible_vehicle(vehicle, ratio: float, damping: float = PITCH_DAMPING):
                          "massless); use the blade-element model or give wing_mass")
     inertia = float(wing_mass_properties(s.planform, s.mass).inertia_g[1, 1])
     w = float(ratio) * float(vehicle.controls.b_left[1])
-    n = len(s.kinematics.param_names)
-    hinge = FollowingHinge(stiffness=as_array(inertia * w * w),
-                           damping=as_array(2.0 * damping * inertia * w), surface=0,
-                           coordinate="pitch", params=(0, n), kinematics=s.kinematics)
+    return as_array(inertia * w * w), as_array(2.0 * damping * inertia * w)
+
+
+def flexible_vehicle(vehicle, ratio: float, damping: float = PITCH_DAMPING):
+    """``vehicle`` (a split-cycle preset with wing mass) with its pitch on a spring of natural
+    frequency ``ratio`` times the hover wingbeat frequency and damping ratio ``damping``."""
+    k, c = pitch_spring(vehicle, ratio, damping)
+    kin = vehicle.surface.kinematics
+    hinge = FollowingHinge(stiffness=k, damping=c, surface=0, coordinate="pitch",
+                           params=(0, len(kin.param_names)), kinematics=kin)
     return dataclasses.replace(vehicle, actuators=(hinge,))
 
 

@@ -12,7 +12,7 @@ The states behind the wing angles are integrated here, after the flight states:
   integrate it without the first-order error a jumping rate would leave; the jets of
   ``u`` and of the pitch flip (smooth in time,
   :func:`~flapjax.kinematics.split_cycle.feathering`) come from nested ``jax.jvp``
-  (:func:`time_jet`) with the blended parameters moving;
+  (:func:`flapjax.kinematics.jet.time_jet`) with the blended parameters moving;
 * the controller's command is held over the wingbeat; the wing's parameters
   ``(ω, δ, η)`` move from the last wingbeat's values to the held ones over it,
   ``p = p₋ + (p − p₋)(1 − cos πτ)/2``, ``τ = (t − t_k)/T₀``, so stroke angle and
@@ -31,9 +31,9 @@ The states behind the wing angles are integrated here, after the flight states:
   rotation (the body's rates are far below the crank's);
 * *flexible wing* (``flexible=True``): the pitch is a passive hinge
   (:class:`flapjax.actuators.hinge.PassiveHinge`) about the rigid flip
-  ``α(s)``, natural frequency ``PITCH_FREQUENCY_RATIO`` wingbeats and damping
-  ratio ``PITCH_DAMPING``; the body and hinge accelerations are solved
-  together.
+  ``α(s)``, natural frequency ``PITCH_FREQUENCY_RATIO`` wingbeats and the damping
+  ratio of :func:`~flapjax.vehicles.split_cycle_mav.flexible.pitch_spring`; the body
+  and hinge accelerations are solved together.
 
 Controls are updated once per hover wingbeat ``T₀`` by
 :class:`~flapjax.vehicles.split_cycle_mav.manoeuvre.WingbeatPD` and held over it.
@@ -56,8 +56,7 @@ from flapjax.actuators.hinge import PassiveHinge
 from flapjax.actuators.motor import MotorLinkage, WingLoad
 from flapjax.controls import ControlSpace
 from flapjax.dynamics.vehicle import FlightDynamics
-from flapjax.dynamics.wings import wing_mass_properties
-from flapjax.kinematics.jet import JET_SIZE, JetKinematics
+from flapjax.kinematics.jet import JET_SIZE, JetKinematics, time_jet
 from flapjax.kinematics.split_cycle import feathering
 from flapjax.vehicle import as_array
 from flapjax.vehicles.split_cycle_mav.drive import (
@@ -67,12 +66,12 @@ from flapjax.vehicles.split_cycle_mav.drive import (
     drive,
     wing_load,
 )
+from flapjax.vehicles.split_cycle_mav.flexible import pitch_spring
 from flapjax.vehicles.split_cycle_mav.manoeuvre import WingbeatPD
 from flapjax.vehicles.split_cycle_mav.preset import WING_MASS
 
 TWO_PI = 2.0 * np.pi
 PITCH_FREQUENCY_RATIO = 3.0  # flexible wing: pitch natural frequency / hover wingbeat frequency
-PITCH_DAMPING = 0.2
 #: the free-flight drive's motor (overrides of drive.MOTOR): the harmonic crank reference
 #: ``h(u)`` speeds and slows the crank within each half-stroke, and with the tethered
 #: study's armature (1e-8 kg·m²) its inertia alone would ask 19 V at the peak; with
@@ -94,24 +93,10 @@ def jet_vehicle(vehicle, flexible: bool = False):
     surface = eqx.tree_at(lambda s: s.kinematics, vehicle.surface, JetKinematics())
     actuators = ()
     if flexible:
-        omega0 = float(vehicle.controls.b_left[1])
-        inertia = float(wing_mass_properties(surface.planform, surface.mass).inertia_g[1, 1])
-        w = PITCH_FREQUENCY_RATIO * omega0
-        actuators = (PassiveHinge(stiffness=as_array(inertia * w * w),
-                                  damping=as_array(2 * PITCH_DAMPING * inertia * w), surface=0,
-                                  coordinate="pitch", params=(JET_SIZE, JET_SIZE + 1)),)
+        k, c = pitch_spring(vehicle, PITCH_FREQUENCY_RATIO)
+        actuators = (PassiveHinge(stiffness=k, damping=c, surface=0, coordinate="pitch",
+                                  params=(JET_SIZE, JET_SIZE + 1)),)
     return dataclasses.replace(vehicle, surfaces=(surface,), controls=controls, actuators=actuators)
-
-
-def time_jet(fn, *moving):
-    """``(f, ḟ, f̈)`` at ``τ = 0`` of ``fn(x₁(τ), …)``, each ``x(τ) = x + ẋτ + ½ẍτ²`` given as
-    its jet ``(x, ẋ, ẍ)``: exact derivatives by nested ``jax.jvp``."""
-    def at(tau):
-        return fn(*(x + dx * tau + 0.5 * ddx * tau * tau for x, dx, ddx in moving))
-
-    zero, one = jnp.zeros(()), jnp.ones(())
-    (f, df), (_, ddf) = jax.jvp(lambda x: jax.jvp(at, (x,), (one,)), (zero,), (one,))
-    return f, df, ddf
 
 
 def _blend(tau, period):
@@ -157,13 +142,8 @@ class ClosedLoopModel(eqx.Module):
         """``(θ_ref, θ̇_ref, θ̈_ref)``: the crank phase ``h(u)`` that makes the stroke ``A cos 2πu``."""
         k = self.turn * TWO_PI
         a, b = self.phase_map
-
-        def h(x):
-            return crank_phase(x, a, b)
-
-        (hu, h1), (_, h2) = jax.jvp(lambda x: jax.jvp(h, (x,), (jnp.ones_like(x),)),
-                                    (jnp.asarray(u, float),), (jnp.ones_like(jnp.asarray(u, float)),))
-        return self.front + k * hu, k * h1 * du, k * (h2 * du * du + h1 * ddu)
+        h, dh, ddh = time_jet(lambda x: crank_phase(x, a, b), (jnp.asarray(u, float), du, ddu))
+        return self.front + k * h, k * dh, k * ddh
 
     def params_at(self, t, args, side):
         """Wing ``side``'s parameters at ``t`` and their rates: the held command blended in."""
