@@ -114,13 +114,13 @@ def main(argv=None):
 
     dyn = flight_dynamics(bee)
     field = eqx.filter_jit(lambda d, t, y, uu: d(t, y, uu))
-    law = eqx.filter_jit(lambda c, y, m: c(0.0, y, m))
+    law = eqx.filter_jit(lambda c, y, m: c(0.0, y, None, m)[:2])
     y = np.asarray(tr.y[0])
     np.asarray(field(dyn, 0.0, jnp.asarray(y), jnp.asarray(u)))  # warm-up
-    law(ctrl, jnp.asarray(y), ctrl.initial_memory(jnp.asarray(y)))
+    law(ctrl, jnp.asarray(y), ctrl.init(0.0, jnp.asarray(y), None))
 
     def baseline():
-        yk, mem, dt = y.copy(), ctrl.initial_memory(jnp.asarray(y)), ctrl.dt
+        yk, mem, dt = y.copy(), ctrl.init(0.0, jnp.asarray(y), None), ctrl.dt
         n = int(round(args.duration / dt))
         for k in range(n):
             uk, mem = law(ctrl, jnp.asarray(yk), mem)

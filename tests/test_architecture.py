@@ -27,7 +27,7 @@ LAYERS = (
     ("flapjax.dynamics",),
     ("flapjax.analysis",),
     ("flapjax.control",),
-    ("flapjax.simulate",),
+    ("flapjax.flight", "flapjax.simulate"),
     ("flapjax.figures",),  # the one figure style; presets draw their own figures with it
     ("flapjax.vehicles",),
     ("flapjax.report",),

@@ -33,6 +33,7 @@ def test_readme_python_snippets_run_as_written():
     assert namespace["big"].shape == (4, 6)
     assert namespace["traj"].converged and namespace["orbit"].converged
     assert namespace["flight"].converged and namespace["trim"].converged
+    assert bool(namespace["run"].converged) and namespace["run"].y.shape[1] == 13
 
 
 def test_readme_quotes_the_error_the_command_prints(capsys):

@@ -1,7 +1,7 @@
 """A cascaded hover controller (Ma et al. 2013's structure for the RoboBee), for any vehicle.
 
 Three loops, sampled once per control interval ``dt`` (s) with the controls
-held in between (as :func:`flapjax.simulate` applies them):
+held in between (as :func:`flapjax.fly` applies them):
 
 * altitude PID → desired lift
   ``F = m (g + ω_z² e_z − 2 ζ_z ω_z ż + k_i ∫e_z dt) / (cos φ cos θ)``;
@@ -18,9 +18,10 @@ held in between (as :func:`flapjax.simulate` applies them):
 The demanded ``(F − W, M_x, M_y)`` becomes the controls through the inverse of
 the control-effectiveness rows ``(Fz, Mx, My)`` at the trim
 (``allocation``).  Controls beyond the inputs' limits are held at the limit and
-counted (memory entry ``"saturated"``), never passed on.  The memory is
-``(∫e_z dt, roll_lp, pitch_lp, saturated intervals)``;
-:meth:`CascadedHover.initial_memory` gives it for a starting state.
+flagged (per-sample info ``"saturated"``), never passed on.  The memory is
+``(∫e_z dt, roll_lp, pitch_lp)``; :meth:`CascadedHover.init` gives it for a
+starting state.  A ``reference`` (world position, m, or ``reference(t)``) replaces
+``position_ref``.
 
 :func:`sampled_closed_loop` linearises the law by ``jax.jacfwd`` and closes it
 on the averaged linear model discretised with a zero-order hold: the
@@ -35,6 +36,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from flapjax.control.base import AbstractController, evaluate
 from flapjax.control.feedback import twelve_state, zoh
 from flapjax.frames import euler_zyx_to_rotmat
 
@@ -54,8 +56,8 @@ class CascadedGains(eqx.Module):
     filter_rate: float = 150.0
 
 
-class CascadedHover(eqx.Module):
-    """``controller(t, y, memory) -> (u, memory)`` for :func:`flapjax.simulate` (module docstring)."""
+class CascadedHover(AbstractController):
+    """The cascaded hover law, a controller for :func:`flapjax.fly` (module docstring)."""
 
     u_trim: jnp.ndarray  # (n_u,)
     allocation: jnp.ndarray  # (n_u, 3): δu = allocation @ (δF_z, M_x, M_y)
@@ -68,17 +70,18 @@ class CascadedHover(eqx.Module):
     dt: float  # s, control interval
     gains: CascadedGains
 
-    def initial_memory(self, y0=None):
+    def init(self, t0=0.0, y0=None, reference=None):
         """Memory for a start at ``y0`` (the filter's low-pass state at the starting angles)."""
         roll, pitch = (0.0, 0.0) if y0 is None else tuple(twelve_state(jnp.asarray(y0))[3:5])
-        return jnp.stack([jnp.zeros(()), jnp.asarray(roll), jnp.asarray(pitch), jnp.zeros(())])
+        return jnp.stack([jnp.zeros(()), jnp.asarray(roll), jnp.asarray(pitch)])
 
-    def demand(self, x, memory):
-        """``((F_z − W, M_x, M_y), next memory without the saturation count)`` from the 12-state."""
+    def demand(self, x, memory, position_ref=None):
+        """``((F_z − W, M_x, M_y), next memory)`` from the 12-state (set point ``position_ref``,
+        default the controller's own)."""
         g, k = self.gravity, self.gains
         roll, pitch, yaw = x[3], x[4], x[5]
         v_w = euler_zyx_to_rotmat(yaw, pitch, roll) @ x[6:9]
-        e = self.position_ref - x[:3]
+        e = (self.position_ref if position_ref is None else position_ref) - x[:3]
         c, s = jnp.cos(yaw), jnp.sin(yaw)
         e_h = jnp.stack([c * e[0] + s * e[1], -s * e[0] + c * e[1]])
         v_h = jnp.stack([c * v_w[0] + s * v_w[1], -s * v_w[0] + c * v_w[1]])
@@ -96,16 +99,17 @@ class CascadedHover(eqx.Module):
         nxt = jnp.concatenate([memory[:1] + e[2] * self.dt, lowpass])
         return jnp.concatenate([(lift - self.mass * g)[None], torque]), nxt
 
-    def unsaturated(self, x, memory):
+    def unsaturated(self, x, memory, position_ref=None):
         """``(u before the limits, next memory)`` from the 12-state (linear analysis uses this)."""
-        wrench, nxt = self.demand(x, memory)
+        wrench, nxt = self.demand(x, memory, position_ref)
         return self.u_trim + self.allocation @ wrench, nxt
 
-    def __call__(self, t, y, memory):
-        u, nxt = self.unsaturated(twelve_state(y), memory)
+    def __call__(self, t, y, reference, memory):
+        r = evaluate(reference, t)
+        u, nxt = self.unsaturated(twelve_state(y), memory,
+                                  None if r is None else jnp.asarray(r, dtype=float))
         held = jnp.clip(u, self.u_low, self.u_high)
-        hit = jnp.any(held != u).astype(float)
-        return held, jnp.concatenate([nxt, memory[3:4] + hit])
+        return held, nxt, {"saturated": jnp.any(held != u)}
 
 
 def cascaded_hover(vehicle, trim, effectiveness, *, gains=None, position_ref=(0.0, 0.0, 0.0),
@@ -156,7 +160,7 @@ def sampled_closed_loop(controller: CascadedHover, model, delay: float = 0.0) ->
     a_early, b_old = zoh(model.A, model.B, delay)
     a_d, b_old = a_late @ a_early, a_late @ b_old
     x0 = jnp.asarray(model.x_trim, dtype=float)
-    c0 = controller.initial_memory()[:3].at[1:3].set(x0[3:5])
+    c0 = controller.init().at[1:3].set(x0[3:5])
     # ((∂u/∂x, ∂u/∂c), (∂c⁺/∂x, ∂c⁺/∂c)) of the law at the trim
     (hx, hc), (gx, gc) = jax.tree.map(np.asarray,
                                       jax.jacfwd(controller.unsaturated, argnums=(0, 1))(x0, c0))

@@ -1,14 +1,13 @@
-"""State feedback for :func:`flapjax.simulate`: the sampled-data LQR about a hover trim.
+"""State feedback for :func:`flapjax.fly`: the sampled-data LQR about a hover trim.
 
-A controller is a pure function ``controller(t, y, memory) -> (u, memory)``
-(:class:`StateFeedback`: ``u = u_ref − K (x ⊖ x_ref)`` on the 12-state chart of
-the rigid body), its gain the discrete LQR of the averaged model linearised at
-the trim for controls held over one control interval (zero-order hold).
+:class:`StateFeedback` (a controller of :mod:`flapjax.control.base`):
+``u = u_ref − K (x ⊖ x_ref)`` on the 12-state chart of the rigid body, its gain
+the discrete LQR of the averaged model linearised at the trim for controls held
+over one control interval (zero-order hold).
 """
 
 from __future__ import annotations
 
-import equinox as eqx
 import jax.numpy as jnp
 import numpy as np
 import scipy.linalg
@@ -16,6 +15,7 @@ import scipy.linalg
 from flapjax.analysis.linearize import linearize
 from flapjax.analysis.scales import bryson_weights
 from flapjax.analysis.trim import hover_trim
+from flapjax.control.base import AbstractController, evaluate
 from flapjax.dynamics import rigid_body as rb
 from flapjax.frames import rotmat_to_euler_zyx
 
@@ -30,22 +30,29 @@ def _wrap(a):
     return jnp.mod(a + jnp.pi, 2.0 * jnp.pi) - jnp.pi
 
 
-class StateFeedback(eqx.Module):
+class StateFeedback(AbstractController):
     """``u = u_trim − K δx`` on the 12-state error (``δx = twelve_state(y) − x_trim``, angles wrapped).
 
-    A controller for :func:`simulate`: ``(t, y, memory) -> (u, memory)``; the
-    attitude error is the difference of the ZYX Euler angles computed from the
-    quaternion, the coordinates the averaged linear model is written in.
+    A memoryless controller for :func:`flapjax.fly`; the attitude error is the
+    difference of the ZYX Euler angles computed from the quaternion, the
+    coordinates the averaged linear model is written in.  A ``reference``
+    (world position, m, ``(3,)`` or ``reference(t)``) moves the position set
+    point by that much; ``None`` holds ``x_trim``.  ``K`` is an array leaf: the
+    gains can be differentiated through a flight.
     """
 
     u_trim: jnp.ndarray
     K: jnp.ndarray
     x_trim: jnp.ndarray
 
-    def __call__(self, t, y, memory):
-        dx = twelve_state(y) - self.x_trim
+    def __call__(self, t, y, reference, memory):
+        x_ref = self.x_trim
+        r = evaluate(reference, t)
+        if r is not None:
+            x_ref = x_ref.at[:3].add(jnp.asarray(r, dtype=float))
+        dx = twelve_state(y) - x_ref
         dx = jnp.concatenate([dx[:3], _wrap(dx[3:6]), dx[6:]])
-        return self.u_trim - self.K @ dx, memory
+        return self.u_trim - self.K @ dx, memory, {}
 
 
 def zoh(a, b, t):
@@ -83,9 +90,9 @@ def discrete_lqr(model, dt, Q=None, R=None, *, inputs=None):
 
 
 def lqr_controller(vehicle, trim=None, **options) -> StateFeedback:
-    """The sampled LQR :class:`StateFeedback` about ``trim``, for :func:`flapjax.simulate`.
+    """The sampled LQR :class:`StateFeedback` about ``trim``, for :func:`flapjax.fly`.
 
-    ``flapjax.simulate(vehicle, None, t1, controller=lqr_controller(vehicle, trim))``;
+    ``flapjax.fly(vehicle, lqr_controller(vehicle, trim), None, t1)``;
     options and design as :func:`lqr_design`, which also returns the linear
     model and the closed-loop multipliers.
     """
@@ -94,10 +101,10 @@ def lqr_controller(vehicle, trim=None, **options) -> StateFeedback:
 
 def lqr_design(vehicle, trim=None, *, Q=None, R=None, inputs=None, control_dt=None,
                reference=None):
-    """:class:`StateFeedback` for :func:`simulate` from the averaged model linearised at ``trim``.
+    """:class:`StateFeedback` for :func:`flapjax.fly` from the averaged model linearised at ``trim``.
 
     The gain is the sampled-data LQR (:func:`discrete_lqr`) for controls held
-    over ``control_dt`` (default one wingbeat, the :func:`simulate` default).
+    over ``control_dt`` (default one wingbeat, the :func:`flapjax.fly` default).
     ``reference``: a :class:`~flapjax.analysis.periodic.PeriodicOrbit`; then the
     set point is the orbit's state at phase 0 and its controls, so a controller
     sampled once per wingbeat sees zero error on the orbit (stroboscopic

@@ -29,7 +29,6 @@ from __future__ import annotations
 import json
 import time
 
-import diffrax
 import equinox as eqx
 import jax
 import jax.numpy as jnp
@@ -39,6 +38,7 @@ from flapjax import status as st
 from flapjax.dynamics import articulated as ar
 from flapjax.dynamics import lagrangian as lg
 from flapjax.dynamics import rigid_body as rb
+from flapjax.flight import fly
 from flapjax.frames import vee
 from flapjax.text import table
 from flapjax.vehicles.bat.loads import segment_loads
@@ -129,18 +129,12 @@ def level_flight_state(vehicle, speed=None):
     return rb.rigid_state(velocity_b=v)
 
 
-@eqx.filter_jit
 def forward_run(vehicle, y0, t1, u, n_save: int = 16, rtol=1e-7, atol=1e-9, max_steps=8192):
-    """One forward run on ``[0, t1]``: ``(times (n_save,), states (n_save, 13), Status)``."""
-    field = ar.ArticulatedFlight(vehicle)
-    ts = t1 * jnp.arange(1, n_save + 1) / n_save
-    sol = diffrax.diffeqsolve(
-        diffrax.ODETerm(lambda t, y, a: field(t, y, a)), diffrax.Tsit5(), 0.0, t1, None, y0,
-        args=u, saveat=diffrax.SaveAt(ts=ts), max_steps=max_steps, throw=False,
-        stepsize_controller=diffrax.PIDController(rtol=rtol, atol=atol))
-    status = st.where_ok(st.from_solver(sol.result), ~jnp.all(jnp.isfinite(sol.ys)),
-                         st.Status.nonfinite)
-    return ts, sol.ys, status
+    """One open-loop forward run on ``[0, t1]`` (:func:`flapjax.fly`, one control interval):
+    ``(times (n_save,), states (n_save, 13), Status)``."""
+    f = fly(vehicle, None, y0, t1, u=u, control_dt=t1, saves=n_save, rtol=rtol, atol=atol,
+            max_steps=max_steps, throw=False)
+    return f.t[1:], f.y[1:], f.status
 
 
 def _draw_run(vehicle, key, t1, u, n_save, uncertainty):
