@@ -32,7 +32,9 @@ not integrated and their saved states repeat the last good one.  ``throw=True``
 The model is a :class:`~flapjax.Vehicle` (its :class:`~flapjax.dynamics.FlightDynamics`
 with the ``wing_inertia``, ``aerodynamics``, ``gravity`` switches, or the
 articulated Lagrangian body + wings where the vehicle has ``wing_masses``) or any
-callable ``model(t, y, u) -> ẏ`` (an equinox Module, so that its arrays are traced).
+callable ``model(t, y, u) -> ẏ`` (an equinox Module, so that its arrays are traced); a
+model with a ``project(y)`` method (e.g. renormalising a quaternion) has it applied to
+the saved states of every interval, so each interval starts on the constraint.
 :func:`flapjax.simulate` is the host-side driver over the same intervals (chunks,
 progress, error messages that name the interval).
 """
@@ -196,6 +198,9 @@ def interval(model, setup: Setup, controller, reference, u_fun, carry, times):
         return jnp.broadcast_to(y, (setup.n_save,) + y.shape), status, jnp.zeros((), int)
 
     ys, s, steps = jax.lax.cond(alive, run, skip, y)
+    project = getattr(model, "project", None)
+    if project is not None:
+        ys = jax.vmap(project)(ys)
     good = alive & st.ok(s)
     ys = jnp.where(good, ys, y)
     us = jax.vmap(uf)(ta + (tb - ta) * jnp.arange(1, setup.n_save + 1) / setup.n_save)

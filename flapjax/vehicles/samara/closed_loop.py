@@ -17,11 +17,12 @@ import jax.numpy as jnp
 import numpy as np
 import scipy.linalg
 
-from flapjax.dynamics.stepping import held_step
-from flapjax.simulate import check_horizon
+from flapjax.dynamics.stepping import ClassicalRK4, held_step
+from flapjax.simulate import check_horizon, simulate
 from flapjax.vehicles.samara.controller import (
     CONTROL_DT,
     ControllerMemory,
+    NDIController,
     NDIGains,
     _averaged_matrices,
     averaged_plant,
@@ -30,6 +31,8 @@ from flapjax.vehicles.samara.controller import (
 )
 from flapjax.vehicles.samara.dynamics import (
     FlightParameters,
+    LumpedModel,
+    StepReference,
     flight_parameters,
     hover_state,
     vector_field,
@@ -50,12 +53,6 @@ def _loop_step(prm, gains, carry, ref):
     return (_step(prm, y, thrusts, gains.dt), mem), (y, thrusts, f, sat)
 
 
-@eqx.filter_jit
-def _closed_loop(prm, gains, y0, mem0, refs):
-    carry, out = jax.lax.scan(lambda c, r: _loop_step(prm, gains, c, r), (y0, mem0), refs)
-    return carry[0], carry[1], out
-
-
 def _check_run(altitude, t_step, t_final, step):
     for name, value in (("altitude", altitude), ("t_step", t_step), ("t_final", t_final)):
         if not np.isfinite(value) or value < 0:
@@ -70,10 +67,13 @@ def lateral_step(prm: FlightParameters, gains: NDIGains | None = None, *, altitu
                  step=(0.2, 0.0), t_step=1.0, t_final=10.0, chunk_s=None, progress=None):
     """Full spinning model from hover at ``altitude`` (m), lateral reference step at ``t_step``.
 
-    Integrates in jitted chunks of ``chunk_s`` seconds (default: one chunk),
-    calling ``progress(t_done, t_final)`` after each.  Returns a dict of NumPy
-    arrays: ``t`` (s), ``y`` (n, 13) states, ``thrusts`` (n, 2) N, ``force``
-    (n, 2) the virtual input, ``saturated`` (n,) bool, ``reference`` (n, 3) m.
+    :func:`flapjax.simulate` of the :class:`~flapjax.vehicles.samara.dynamics.LumpedModel`
+    under the :class:`~flapjax.vehicles.samara.controller.NDIController`, thrusts held over
+    each control period, two classical RK4 steps per period, in jitted chunks of ``chunk_s``
+    seconds (default: one chunk), calling ``progress(t_done, t_final)`` after each.  Returns a
+    dict of NumPy arrays at the sample instants: ``t`` (s), ``y`` (n, 13) states,
+    ``thrusts`` (n, 2) N, ``force`` (n, 2) the virtual input, ``saturated`` (n,) bool,
+    ``reference`` (n, 3) m.
     """
     gains = NDIGains() if gains is None else gains
     step = _check_run(altitude, t_step, t_final, step)
@@ -81,24 +81,18 @@ def lateral_step(prm: FlightParameters, gains: NDIGains | None = None, *, altitu
     if n < 1:
         raise ValueError(f"lateral_step: t_final = {t_final!r} s is shorter than one period")
     t = np.arange(n) * gains.dt
+    ref = StepReference(float(altitude), jnp.asarray(step), float(t_step))
+    y0, _ = hover_state(prm, (0.0, 0.0, altitude))
+    tr = simulate(LumpedModel(prm), y0, n * gains.dt, controller=NDIController(prm, gains),
+                  reference=ref, control_dt=gains.dt, saves_per_interval=1,
+                  solver=ClassicalRK4(), steps=2, chunk_time=n * gains.dt if chunk_s is None
+                  else chunk_s, progress=progress)
     refs = np.zeros((n, 3))
     refs[:, 2] = altitude
     refs[t >= t_step, 0:2] = step
-    y, _ = hover_state(prm, (0.0, 0.0, altitude))
-    mem = ControllerMemory.zeros()
-    per = n if chunk_s is None else max(1, int(round(chunk_s / gains.dt)))
-    parts = []
-    for k in range(0, n, per):
-        block = refs[k:k + per]
-        if block.shape[0] < per:  # pad the last chunk: one compiled shape
-            block = np.concatenate([block, np.repeat(block[-1:], per - block.shape[0], 0)])
-        y, mem, out = _closed_loop(prm, gains, y, mem, jnp.asarray(block))
-        parts.append([np.asarray(o) for o in out])
-        if progress is not None:
-            progress(min((k + per) * gains.dt, t_final), t_final)
-    ys, thrusts, force, sat = (np.concatenate(p)[:n] for p in zip(*parts, strict=True))
-    return {"t": t, "y": ys, "thrusts": thrusts, "force": force, "saturated": sat,
-            "reference": refs, "t_step": float(t_step), "gains": gains.to_dict()}
+    return {"t": t, "y": tr.y[:-1], "thrusts": tr.u[1:], "force": tr.info["force"],
+            "saturated": tr.info["saturated"], "reference": refs, "t_step": float(t_step),
+            "gains": gains.to_dict()}
 
 
 @eqx.filter_jit

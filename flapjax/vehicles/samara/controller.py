@@ -82,6 +82,7 @@ import jax.numpy as jnp
 import numpy as np
 import scipy.linalg
 
+from flapjax.control.base import AbstractController, evaluate
 from flapjax.frames import quat_to_rotmat
 from flapjax.vehicles.samara.dynamics import FlightParameters
 from flapjax.vehicles.samara.reduced import I_CROSS
@@ -296,3 +297,21 @@ def control(prm: FlightParameters, gains: NDIGains, y, reference, memory: Contro
     saturated = (jnp.abs(diff_cmd) > limit) | (total < 0.0)
     return thrusts, memory.push(f), f, saturated
 
+
+class NDIController(AbstractController):
+    """The NDI altitude / INDI lateral law (:func:`control`) as a controller of :func:`flapjax.fly`.
+
+    ``reference``: the desired position ``(x, y, z)_d`` (m, world), an array or
+    ``reference(t)``; memory: the last three force commands; info: the virtual
+    input ``force`` (2,) N and ``saturated``.  Controls: the two tip thrusts (N).
+    """
+
+    prm: FlightParameters
+    gains: NDIGains
+
+    def init(self, t0, y0, reference):
+        return ControllerMemory.zeros()
+
+    def __call__(self, t, y, reference, memory):
+        thrusts, memory, f, sat = control(self.prm, self.gains, y, evaluate(reference, t), memory)
+        return thrusts, memory, {"force": f, "saturated": sat}

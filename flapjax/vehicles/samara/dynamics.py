@@ -145,6 +145,38 @@ def vector_field(t, y, args):
     return jnp.concatenate([v_w, acc, quat_rate(q, w), dw])
 
 
+#: the full model's state: world position and velocity (m, m/s), q_wc (scalar first), Ω_c (rad/s)
+STATE_NAMES = ("x", "y", "z", "vx_w", "vy_w", "vz_w", "qw", "qx", "qy", "qz", "p", "q", "r")
+
+
+class LumpedModel(eqx.Module):
+    """The full spinning model as a model of :func:`flapjax.fly`: ``(t, y, thrusts) -> ẏ``.
+
+    ``project`` renormalises the quaternion at the end of every control interval.
+    """
+
+    prm: FlightParameters
+    state_names: tuple[str, ...] = eqx.field(static=True, default=STATE_NAMES)
+
+    def __call__(self, t, y, thrusts):
+        return vector_field(t, y, (self.prm, thrusts))
+
+    def project(self, y):
+        return y.at[6:10].set(y[6:10] / jnp.linalg.norm(y[6:10]))
+
+
+class StepReference(eqx.Module):
+    """Hover at ``altitude`` (m), the horizontal set point stepping by ``step`` (2,) m at ``t_step`` (s)."""
+
+    altitude: float
+    step: jnp.ndarray
+    t_step: float
+
+    def __call__(self, t):
+        xy = jnp.where(t >= self.t_step, self.step, jnp.zeros(2))
+        return jnp.concatenate([xy, jnp.atleast_1d(jnp.asarray(self.altitude, dtype=float))])
+
+
 def hover_state(prm: FlightParameters, position_w=(0.0, 0.0, 0.0)):
     """Relative-equilibrium state (13,) and thrusts (2,) of the hover."""
     y = jnp.concatenate([jnp.asarray(position_w, dtype=float), jnp.zeros(3),
