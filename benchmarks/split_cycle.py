@@ -110,7 +110,7 @@ def scipy_fly(model, duration):
     from flapjax.vehicles.split_cycle_mav import closed_loop as cl
 
     field = jax.jit(lambda t, x, a: model.field(t, x, a))
-    ctrl = jax.jit(lambda t, x: model.controller(t, x))
+    ctrl = jax.jit(lambda t, x: model.controller(t, x, cl.MANOEUVRE, None)[0])
     mean = jax.jit(cl.wingbeat_mean)
     T = model.period
     n = int(np.ceil(duration / T - 1e-9))
@@ -119,7 +119,7 @@ def scipy_fly(model, duration):
     u_prev = np.asarray(model.controller.u_trim)
     states, times, n_eval = [], [], 0
     for k in range(n):
-        u, _ = ctrl(t_meas, jnp.asarray(meas))
+        u = ctrl(t_meas, jnp.asarray(meas))
         args = (u, jnp.asarray(u_prev), k * T, jnp.inf)
         ts = np.linspace(k * T, (k + 1) * T, cl.SAVES + 1)
         sol = solve_ivp(lambda t, x, a=args: np.asarray(field(t, jnp.asarray(x), a)),

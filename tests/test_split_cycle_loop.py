@@ -11,7 +11,7 @@ from flapjax.analysis.effectiveness import WRENCH_NAMES, control_effectiveness
 from flapjax.control.pd import AxisGains, allocation
 from flapjax.vehicles.split_cycle_mav import closed_loop as cl
 from flapjax.vehicles.split_cycle_mav import loop
-from flapjax.vehicles.split_cycle_mav.manoeuvre import AXES, controller, min_jerk, reference
+from flapjax.vehicles.split_cycle_mav.manoeuvre import AXES, Manoeuvre, controller, min_jerk, reference
 from flapjax.vehicles.split_cycle_mav.preset import vehicle
 
 STEPS = 16  # per wingbeat, enough for these short runs (the default is 32)
@@ -77,8 +77,8 @@ def test_controls_are_held_once_per_wingbeat(simple_model):
     # the mean state of wingbeat k − 1, timed at its middle
     np.testing.assert_allclose(t_s[1:], (np.arange(5) + 0.5) * m.period, rtol=1e-12)
     for k in range(6):
-        np.testing.assert_allclose(np.asarray(m.controller(t_s[k], jnp.asarray(states[k]))[0]),
-                                   u[k], rtol=1e-12, atol=1e-15)
+        u_k = m.controller(t_s[k], jnp.asarray(states[k]), Manoeuvre(), None)[0]
+        np.testing.assert_allclose(np.asarray(u_k), u[k], rtol=1e-12, atol=1e-15)
     # within the wingbeat the wing's parameters go from the last command to the held one
     y = m.initial_state()
     args = (jnp.asarray(u[3]), jnp.asarray(u[2]), 3 * m.period, jnp.inf)

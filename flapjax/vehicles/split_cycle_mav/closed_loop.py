@@ -50,7 +50,13 @@ from flapjax.dynamics import rigid_body as rb
 from flapjax.dynamics.stepping import held_steps
 from flapjax.frames import quat_to_rotmat, rot_z
 from flapjax.vehicles.split_cycle_mav.loop import closed_loop_model
-from flapjax.vehicles.split_cycle_mav.manoeuvre import DURATION, SEGMENTS, controller, reference
+from flapjax.vehicles.split_cycle_mav.manoeuvre import (
+    DURATION,
+    SEGMENTS,
+    Manoeuvre,
+    controller,
+    reference,
+)
 from flapjax.vehicles.split_cycle_mav.preset import WING_MASS, vehicle
 
 #: relative tolerance of the adaptive steps of the cases with wing inertia: their body
@@ -68,6 +74,8 @@ STEPS = 32  # Tsit5 steps per wingbeat (fixed; the first step of an adaptive sol
 SAVES = 8  # saved samples per wingbeat
 MAX_STEPS = 4096  # adaptive steps per wingbeat before a run is declared failed
 CHUNK = 20  # wingbeats per jitted scan
+
+MANOEUVRE = Manoeuvre()
 
 
 def check_case(case: str) -> dict:
@@ -155,7 +163,8 @@ def _beat(model, steps, saves, rest, carry, k):
     y, u_prev, volts, meas, t_meas = carry
     period = model.period
     t_k = k * period
-    u_k, clipped = model.controller(t_meas, meas)
+    u_k, _, info = model.controller(t_meas, meas, MANOEUVRE, None)
+    clipped = info["clipped"]
     ts = t_k + period * jnp.arange(1, saves + 1) / saves
     args = (u_k, u_prev, t_k, volts)
     # a run that has failed (non-finite) integrates a benign stand-in, reported as NaN

@@ -38,6 +38,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from flapjax.analysis.effectiveness import WRENCH_NAMES, control_effectiveness
+from flapjax.control.base import AbstractController
 from flapjax.control.pd import AxisGains, allocation, pd_demand
 from flapjax.dynamics import rigid_body as rb
 from flapjax.frames import rotmat_to_euler_zyx
@@ -78,12 +79,25 @@ def reference(t, segments=SEGMENTS):
     return tuple(pos), tuple(yaw)
 
 
+class Manoeuvre(eqx.Module):
+    """The reference manoeuvre as a Module: ``manoeuvre(t)`` is :func:`reference` of its segments."""
+
+    segments: tuple = eqx.field(static=True, default=SEGMENTS)
+
+    def __call__(self, t):
+        return reference(t, self.segments)
+
+
 def _wrap(a):
     return jnp.arctan2(jnp.sin(a), jnp.cos(a))
 
 
-class WingbeatPD(eqx.Module):
-    """``controller(t, y_body) -> (u, clipped)``: the per-axis PD and allocation (module docstring)."""
+class WingbeatPD(AbstractController):
+    """The per-axis PD and allocation (module docstring), a controller of the one interface.
+
+    ``reference``: a :class:`Manoeuvre` (or any ``reference(t) -> ((p, ṗ, p̈), (ψ, ψ̇, ψ̈))``);
+    ``None`` holds the hover at the origin.  Memoryless; info: ``clipped``.
+    """
 
     allocation: jnp.ndarray  # (6, 5): Δu = allocation @ (F_x, ΔF_z, M_x, M_y, M_z)
     gains: AxisGains
@@ -94,9 +108,10 @@ class WingbeatPD(eqx.Module):
     u_high: jnp.ndarray
     u_trim: jnp.ndarray
 
-    def demand(self, t, y):
+    def demand(self, t, y, manoeuvre=None):
         """``(F_x, ΔF_z, M_x, M_y, M_z)`` (N, N·m) from the rigid state ``y`` (13,) at ``t``."""
-        (p_r, v_r, a_r), (psi_r, dpsi_r, ddpsi_r) = reference(t)
+        ref = reference(t, ()) if manoeuvre is None else manoeuvre(t)
+        (p_r, v_r, a_r), (psi_r, dpsi_r, ddpsi_r) = ref
         R = rb.rotation(y[rb.QUAT])
         yaw, pitch, roll = rotmat_to_euler_zyx(R)
         v_w = R @ y[rb.VELOCITY]
@@ -110,10 +125,10 @@ class WingbeatPD(eqx.Module):
         d = pd_demand(self.gains, scale, error, rate, acc)
         return d.at[1].set((d[1] + m * g) / R[2, 2] - m * g)
 
-    def __call__(self, t, y):
-        u = self.u_trim + self.allocation @ self.demand(t, y)
+    def __call__(self, t, y, reference, memory):
+        u = self.u_trim + self.allocation @ self.demand(t, y, reference)
         held = jnp.clip(u, self.u_low, self.u_high)
-        return held, jnp.any(held != u)
+        return held, memory, {"clipped": jnp.any(held != u)}
 
 
 def controller(vehicle, effectiveness=None, u_trim=None, n_samples: int = 64) -> WingbeatPD:
