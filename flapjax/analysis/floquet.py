@@ -18,12 +18,18 @@ import numpy as np
 import scipy.optimize
 
 from flapjax import text as rp
+from flapjax.analysis.periodic_map import eigenvalues
 
 
 def floquet(monodromy, period):
     """Multipliers ``eig M`` and exponents ``log μ / T`` (1/s), sorted by decreasing real exponent."""
-    mu = np.linalg.eigvals(np.asarray(monodromy))
-    lam = np.log(mu.astype(complex)) / period
+    return exponents(np.asarray(eigenvalues(monodromy)), period)
+
+
+def exponents(multipliers, period):
+    """``(μ, λ = log μ / T)`` (1/s) of the multipliers ``μ``, sorted by decreasing real exponent."""
+    mu = np.asarray(multipliers).astype(complex)
+    lam = np.log(mu) / period
     order = np.argsort(-lam.real, kind="stable")
     return mu[order], lam[order]
 

@@ -11,21 +11,18 @@ Hover limit cycle (:func:`periodic_orbit`)
     inputs at a left–right symmetric operating point of a mirror-paired vehicle,
     the lateral equations hold by symmetry and the longitudinal ones
     ``(x, z, θ_y, u, w, q)`` are solved with unknowns ``(u, w, q)`` — the
-    periodic counterpart of the averaged hover trim.  Newton's method whose
-    Jacobian ``[(M − 1)_free columns, ∂Φ_T/∂u_free]`` comes, with the monodromy
-    ``M``, from one ``jax.jacfwd`` through ``diffeqsolve``
-    (``adjoint=diffrax.ForwardMode()``) per iteration.  The closure ``‖Φ_T(y₀) ⊖ y₀‖`` is
-    checked on all components; a non-converged solve raises
-    :class:`ShootingError` with that residual (``throw=False``: the orbit's
-    ``status`` says why).  The Newton loop runs in NumPy around the jitted
-    flow map and its Jacobians (:func:`_shoot`): one ``jacfwd`` gives both the
-    Newton matrix and the monodromy.
+    periodic counterpart of the averaged hover trim.  The fixed point and the
+    monodromy ``M`` come from :mod:`flapjax.analysis.periodic_map` (Newton by
+    ``optimistix.root_find`` on the scaled unknowns and equations, Jacobians by
+    forward mode through ``diffeqsolve``, ``adjoint=diffrax.ForwardMode()``),
+    in one jitted solve (:func:`_solve_orbit`).  The closure
+    ``‖Φ_T(y₀) ⊖ y₀‖`` is checked on all components; a non-converged solve
+    raises :class:`ShootingError` with that residual (``throw=False``: the
+    orbit's ``status`` says why).
 
 Floquet analysis and the comparison with the averaged model are in
 :mod:`flapjax.analysis.floquet`; the tethered steady state of the wings' own
 actuator states in :mod:`flapjax.analysis.steady_state` (both re-exported here).
-
-Floquet analysis
 """
 
 from __future__ import annotations
@@ -39,11 +36,13 @@ import jax.numpy as jnp
 import numpy as np
 
 from flapjax import status as st
+from flapjax.analysis import periodic_map as pm
 from flapjax.analysis.averaging import checked_controls
 from flapjax.analysis.floquet import (  # noqa: F401  (re-exported)
     AveragingComparison,
     _c,
     _relative,
+    exponents,
     floquet,
     match,
 )
@@ -108,6 +107,16 @@ class OrbitProblem:
     n_z: int
     input_scale: tuple[float, ...] = ()  # typical magnitude of each free input
 
+    @property
+    def columns(self) -> np.ndarray:
+        """Chart components of ``y₀`` that are unknowns: free rates, then every wing state."""
+        return np.array([6 + i for i in self.rate_index] + list(range(12, 12 + self.n_z)), int)
+
+    @property
+    def rows(self) -> np.ndarray:
+        """Chart components of the closure residual solved: the equations, every wing state."""
+        return np.array(self.equations + tuple(range(12, 12 + self.n_z)), dtype=int)
+
 
 class PeriodicOrbit(eqx.Module):
     """A periodic orbit and its Floquet analysis (SI; chart coordinates of ``rigid_body``).
@@ -116,8 +125,9 @@ class PeriodicOrbit(eqx.Module):
     ``residual``: ``Φ_T(y₀) ⊖ y₀`` (all components); ``monodromy`` (n × n);
     ``multipliers``; ``exponents`` (1/s); ``status``
     (:class:`~flapjax.status.Status`): ``successful``, the flow map's diffrax
-    failure (e.g. ``max_steps_reached``), ``nonfinite``, or
-    ``nonlinear_max_steps_reached`` when Newton ran out of iterations.
+    failure (e.g. ``max_steps_reached``), ``nonfinite``, or above ``tol``
+    Newton's failure (``nonlinear_max_steps_reached``: out of iterations) or
+    ``residual_too_large``.
     """
 
     y0: np.ndarray
@@ -146,37 +156,6 @@ class PeriodicOrbit(eqx.Module):
         return rb.CHART_NAMES + tuple(f"z{i}" for i in range(n_z))
 
 
-def chart_flow(dyn: FlightDynamics, y_ref, u, period, setup):
-    """``δ ↦ Φ_T(y_ref ⊞ δ) ⊖ y_ref`` (chart coordinates, wing states appended)."""
-    n_r = rb.RIGID_SIZE
-
-    def g(delta):
-        y0 = jnp.concatenate([rb.boxplus(y_ref[:n_r], delta[:12]), y_ref[n_r:] + delta[12:]])
-        y1, _ = flow(dyn, y0, u, 0.0, period, setup)
-        return jnp.concatenate([rb.boxminus(y1[:n_r], y_ref[:n_r]), y1[n_r:] - y_ref[n_r:]])
-
-    return g
-
-
-@eqx.filter_jit
-def _shoot(dyn, y_ref, u, input_index, setup):
-    """Closure residual ``Φ_T(y_ref) ⊖ y_ref`` with its Jacobians in ``δ`` (monodromy) and free ``u``.
-
-    Returns ``(residual, M, B, status)``, ``status`` the flow map's.
-    """
-    n = 12 + dyn.n_z
-    idx = jnp.asarray(input_index, dtype=int)
-
-    def g(delta, du):
-        uu = u.at[idx].add(du)
-        y1, status = flow(dyn, _plus(y_ref, delta), uu, 0.0, dyn.period(uu), setup)
-        return _minus(y1, y_ref), (_minus(y1, y_ref), status)
-
-    (m, b), (res, status) = jax.jacfwd(g, argnums=(0, 1), has_aux=True)(
-        jnp.zeros(n), jnp.zeros(len(input_index)))
-    return res, m, b, status
-
-
 def _plus(y_ref, delta):
     n_r = rb.RIGID_SIZE
     return jnp.concatenate([rb.boxplus(y_ref[:n_r], delta[:12]), y_ref[n_r:] + delta[12:]])
@@ -196,44 +175,80 @@ def newton_fraction(history, tol) -> float:
     return float(np.clip(done, 0.0, 0.99))
 
 
-def _newton(problem, dyn, y0, u, setup, tol, max_iter, progress=None):
-    """Newton iterations on the closure residual; Jacobian ``[(M − 1)_cols, B]`` per step.
+class _OrbitMap(eqx.Module):
+    """The one-period map ``(y₀, u) ↦ Φ_T(y₀)`` (``T`` the period at ``u``)."""
 
-    The unknowns are the free rate components (and wing states) of ``y0`` and
-    the free inputs; position and attitude at ``t = 0`` stay fixed.  Returns
-    ``(y0, u, residual, monodromy, status, iterations, residual history)``.
-    """
+    dyn: FlightDynamics
+    setup: FlowSetup
+
+    def __call__(self, y, u):
+        y1, _ = flow(self.dyn, y, u, 0.0, self.dyn.period(u), self.setup)
+        return y1
+
+
+def _embed(problem, y_start, u_start, theta, scale, in_scale):
+    """Start ``(y₀, u)`` of the scaled unknowns ``θ`` (free rates and wing states, free inputs)."""
     n = 12 + problem.n_z
-    cols = np.array([6 + i for i in problem.rate_index] + list(range(12, n)), dtype=int)
-    rows = np.array(problem.equations + tuple(range(12, n)), dtype=int)
+    cols = problem.columns
+    delta = jnp.zeros(n).at[cols].set(theta[:len(cols)] * scale[cols])
+    u = u_start.at[jnp.asarray(problem.input_index, dtype=int)].add(theta[len(cols):] * in_scale)
+    return _plus(y_start, delta), u
+
+
+@eqx.filter_jit
+def _solve_orbit(problem, dyn, y_start, u_start, setup, scale, in_scale, tol, max_iter):
+    """Newton on the closure residual, then the monodromy at the orbit (:mod:`periodic_map`).
+
+    The unknowns are the free rate components (and wing states) of ``y₀`` and
+    the free inputs, each scaled by its typical size; position and attitude at
+    ``t = 0`` stay fixed.  The equations are the solved chart components of
+    ``Φ_T(y₀) ⊖ y₀``, each scaled.  Returns ``(y₀, u, fixed point, Floquet
+    analysis, flow status)``: the Floquet analysis of the chart map
+    ``δ ↦ Φ_T(y₀ ⊞ δ) ⊖ y₀`` at ``δ = 0`` gives the full residual (its image)
+    and the monodromy in one forward-mode pass.
+    """
+    P = _OrbitMap(dyn, setup)
+
+    def residual(P, theta, _):
+        y, u = _embed(problem, y_start, u_start, theta, scale, in_scale)
+        return _minus(P(y, u), y)[problem.rows] / scale[problem.rows]
+
+    n_theta = len(problem.columns) + len(problem.input_index)
+    fp = pm.fixed_point(P, jnp.zeros(n_theta), residual=residual, rtol=tol, atol=tol,
+                        max_steps=max_iter, throw=False, monitor=True)
+    y0, u = _embed(problem, y_start, u_start, fp.value, scale, in_scale)
+    mult = pm.floquet_multipliers(lambda delta, _: _minus(P(_plus(y0, delta), u), y0),
+                                  jnp.zeros(12 + problem.n_z))
+    _, flow_status = flow(dyn, y0, u, 0.0, dyn.period(u), setup)
+    return y0, u, fp, mult, flow_status
+
+
+def _newton(problem, dyn, y0, u, setup, tol, max_iter, progress=None):
+    """:func:`_solve_orbit` with its status and residual history (2-norms, SI, per iterate).
+
+    Returns ``(y0, u, residual, Floquet analysis, status, iterations, history, flow failed)``.
+    """
     scale = state_scale(dyn.vehicle, u, dyn.n_z)
     in_scale = np.asarray(problem.input_scale)
-    y0, u = jnp.asarray(y0), jnp.asarray(u)
+    rows = problem.rows
     history = []
-    for it in range(max_iter + 1):
-        res, m, b, flow_status = _shoot(dyn, y0, u, problem.input_index, setup)
-        res, m, b = np.asarray(res), np.asarray(m), np.asarray(b)
-        if not bool(st.ok(flow_status)):
-            return y0, u, res, m, flow_status, it, history
-        if not np.all(np.isfinite(res)):
-            return y0, u, res, m, Status.nonfinite, it, history
-        norm = float(np.linalg.norm(res))
-        history.append(norm)
+
+    def sink(r):
+        history.append(float(np.linalg.norm(np.asarray(r) * scale[rows])))
         if progress is not None:
             progress(newton_fraction(history, tol))
-        stalled = len(history) > 1 and norm > 0.25 * history[-2]
-        if (norm <= tol and (norm <= 1e-3 * tol or stalled)) or it == max_iter:
-            status = Status.successful if norm <= tol else Status.nonlinear_max_steps_reached
-            return y0, u, res, m, status, it, history
-        jac = np.concatenate([(m - np.eye(n))[np.ix_(rows, cols)], b[rows]], axis=1)
-        jac_s = jac / scale[rows, None] * np.concatenate([scale[cols], in_scale])
-        step = np.linalg.lstsq(jac_s, -res[rows] / scale[rows], rcond=None)[0]
-        step = step * np.concatenate([scale[cols], in_scale])
-        delta = np.zeros(n)
-        delta[cols] = step[:len(cols)]
-        y0 = _plus(y0, jnp.asarray(delta))
-        u = u.at[jnp.asarray(problem.input_index)].add(jnp.asarray(step[len(cols):]))
-    raise AssertionError("unreachable")
+
+    with pm.monitoring(sink):
+        y0, u, fp, mult, flow_status = _solve_orbit(
+            problem, dyn, jnp.asarray(y0), jnp.asarray(u), setup, scale, in_scale, float(tol),
+            int(max_iter))
+        jax.block_until_ready(mult)
+    res = np.asarray(mult.image)
+    flowed = st.ok(flow_status)
+    status = st.first(pm.solve_status(fp.status, res, tol, norm=np.linalg.norm),
+                      (~flowed, flow_status))
+    history.append(float(np.linalg.norm(res)))
+    return y0, u, res, mult, status, int(fp.iterations), history, not bool(flowed)
 
 
 def _orbit_problem(vehicle, free, u_base, n_z):
@@ -256,11 +271,6 @@ def _orbit_problem(vehicle, free, u_base, n_z):
             "operating point (then only the longitudinal equations are solved); give 6 inputs"
         )
     raise ValueError(f"free must name 6 inputs (or 3 symmetric ones), got {len(free)}: {free}")
-
-
-def _default_free(vehicle):
-
-    return default_free(vehicle)
 
 
 def check_attitude(attitude_wb, name: str = "attitude_wb") -> np.ndarray:
@@ -320,7 +330,7 @@ def periodic_orbit(
 
     dyn = FlightDynamics(vehicle, bool(wing_inertia), bool(aerodynamics), bool(gravity))
     u_base = jnp.asarray(checked_controls(vehicle, u0))
-    free = _default_free(vehicle) if free is None else ((free,) if isinstance(free, str)
+    free = default_free(vehicle) if free is None else ((free,) if isinstance(free, str)
                                                        else tuple(free))
     problem = _orbit_problem(vehicle, free, u_base, dyn.n_z)
     att = vehicle.attitude_wb if attitude_wb is None else check_attitude(attitude_wb)
@@ -328,21 +338,23 @@ def periodic_orbit(
     z_start = jnp.zeros(dyn.n_z) if z0 is None else jnp.asarray(check_wing_states(dyn, z0))
     y_start = jnp.concatenate([y_start, z_start])
     setup = flow_setup(solver or diffrax.Tsit5(), rtol, atol, steps, max_steps)
-    y0, u, res, mono, status, iters, history = _newton(problem, dyn, y_start, u_base, setup, tol,
-                                                       max_iter, progress)
+    y0, u, res, mult, status, iters, history, flow_failed = _newton(
+        problem, dyn, y_start, u_base, setup, tol, max_iter, progress)
     period = float(dyn.period(u))
-    mu, lam = floquet(mono, period) if np.all(np.isfinite(mono)) else (None, None)
+    mono = np.asarray(mult.monodromy)
+    mu, lam = (exponents(mult.multipliers, period) if np.all(np.isfinite(mono))
+               else (None, None))
     orbit = PeriodicOrbit(np.asarray(y0), np.asarray(u), period, res, iters, mono, mu, lam,
                           free, bool(wing_inertia), status)
     if throw and not orbit.converged:
-        raise ShootingError(_orbit_failure(res, status, iters, tol, free, max_steps, history),
-                            orbit)
+        raise ShootingError(_orbit_failure(res, status, iters, tol, free, max_steps, history,
+                                           flow_failed), orbit)
     return orbit
 
 
-def _orbit_failure(full, status, iters, tol, free, max_steps, history):
+def _orbit_failure(full, status, iters, tol, free, max_steps, history, flow_failed):
     names = rb.CHART_NAMES + tuple(f"z{i}" for i in range(full.shape[0] - 12))
-    if st.name(status) not in ("nonfinite", "nonlinear_max_steps_reached"):
+    if flow_failed:
         why = (f"the one-period integration failed ({st.name(status)}; max_steps={max_steps}): "
                "raise max_steps, or use fixed steps (steps=256)")
     elif not np.all(np.isfinite(full)):
