@@ -8,11 +8,11 @@ the samara's :func:`~flapjax.vehicles.samara.closed_loop.floquet_exponents`), th
 wing's tethered steady state (:mod:`flapjax.analysis.steady_state`).
 
 :func:`fixed_point`
-    ``x* = P(x*, args)`` by ``optimistix.root_find`` (Newton, Jacobian by forward
-    mode).  The unknowns need not be the state: a ``residual(P, z, args)`` maps
-    unknowns ``z`` to the equations solved (the hover orbit solves chart
-    residuals ``P(y ⊞ δ) ⊖ (y ⊞ δ)`` with free control inputs as extra
-    unknowns).  The result carries a :class:`~flapjax.status.Status` and the
+    ``x* = P(x*, args)`` by ``optimistix.root_find`` (Newton, Jacobian and residual
+    from one ``jax.jacfwd`` pass: :class:`JacobianNewton`).  The unknowns need not
+    be the state: a ``residual(P, z, args)`` maps unknowns ``z`` to the equations
+    solved (the hover orbit solves chart residuals ``P(y ⊞ δ) ⊖ (y ⊞ δ)`` with free
+    control inputs as extra unknowns).  The result carries a :class:`~flapjax.status.Status` and the
     residual at the solution; ``throw=True`` raises
     :class:`~flapjax.status.ShootingError` naming the residual (an in-trace
     error under ``jit``).  optimistix's implicit adjoint differentiates the
@@ -35,6 +35,7 @@ from collections.abc import Callable
 import equinox as eqx
 import jax
 import jax.numpy as jnp
+import lineax as lx
 import numpy as np
 import optimistix as optx
 
@@ -119,6 +120,52 @@ def monitoring(callback):
 # --- fixed point -------------------------------------------------------------------------------
 
 
+class _NewtonState(eqx.Module):
+    f: jnp.ndarray
+    diff: jnp.ndarray
+    result: optx.RESULTS
+
+
+class JacobianNewton(optx.AbstractRootFinder):
+    """Newton's method whose Jacobian is one ``jax.jacfwd`` pass (the value comes with it).
+
+    For maps that integrate an ODE (``diffeqsolve`` with ``diffrax.ForwardMode``) one
+    forward pass of ``n`` tangents gives the residual and its Jacobian together;
+    ``optx.Newton`` linearises first (a primal solve) and then pushes the tangents
+    through a second one.  Termination as ``optx.Newton``'s Cauchy test: the last step
+    below ``atol + rtol |y|`` and the residual before it below ``atol``.  One-dimensional
+    ``y`` and residual.
+    """
+
+    rtol: float
+    atol: float
+    norm: Callable = optx.max_norm
+    linear_solver: lx.AbstractLinearSolver = lx.AutoLinearSolver(well_posed=None)
+
+    def init(self, fn, y, args, options, f_struct, aux_struct, tags):
+        return _NewtonState(jnp.full(f_struct.shape, jnp.inf, f_struct.dtype),
+                            jnp.full_like(y, jnp.inf), optx.RESULTS.successful)
+
+    def step(self, fn, y, args, options, state, tags):
+        def f(z):
+            out, aux = fn(z, args)
+            return out, (out, aux)
+
+        jac, (fx, aux) = jax.jacfwd(f, has_aux=True)(y)
+        sol = lx.linear_solve(lx.MatrixLinearOperator(jac, tags), fx, self.linear_solver,
+                              throw=False)
+        return y - sol.value, _NewtonState(fx, sol.value, optx.RESULTS.promote(sol.result)), aux
+
+    def terminate(self, fn, y, args, options, state, tags):
+        small_y = self.norm(jnp.abs(state.diff) / (self.atol + self.rtol * jnp.abs(y))) < 1
+        small_f = self.norm(jnp.abs(state.f) / self.atol) < 1
+        failed = state.result != optx.RESULTS.successful
+        return failed | (small_y & small_f), state.result
+
+    def postprocess(self, fn, y, aux, args, options, state, tags, result):
+        return y, aux, {}
+
+
 def solve_status(solver_result, residual, tol=None, norm=None) -> Status:
     """Status of a solve from its solver's result and the residual at the solution.
 
@@ -138,7 +185,7 @@ def solve_status(solver_result, residual, tol=None, norm=None) -> Status:
 
 
 def failure_message(fp: FixedPoint, tol=None, *, what: str = "periodic map fixed point",
-                    names=None, advice: str = ADVICE) -> str:
+                    names=None, advice: str = ADVICE, steps: str = "Newton iterations") -> str:
     """The message of a failed (concrete) :class:`FixedPoint`: status, iterations, residual."""
     res = np.asarray(fp.residual, dtype=float).ravel()
     names = tuple(names) if names is not None else tuple(f"r[{i}]" for i in range(res.size))
@@ -147,7 +194,7 @@ def failure_message(fp: FixedPoint, tol=None, *, what: str = "periodic map fixed
     bound = "" if tol is None else f" > tol {tol:.1e}"
     largest = f" (largest component {names[worst]} = {res[worst]:.3e})" if res.size else ""
     return (f"{what} did not converge (status {st.name(fp.status)}) after "
-            f"{int(fp.iterations)} Newton iterations: max |residual| = {np.max(finite):.3e}"
+            f"{int(fp.iterations)} {steps}: max |residual| = {np.max(finite):.3e}"
             f"{bound}{largest}; {advice}")
 
 
@@ -165,7 +212,11 @@ def fixed_point(P, x0, args=None, *, residual=None, tol: float | None = None,
     ``atol + rtol |z|`` and the residual before it below ``atol``; at most
     ``max_steps`` steps.  ``tol``: bound on ``max |residual|`` at the
     solution for ``status`` (module docstring; default: the solver's result).
-    ``solver``: another optimistix root finder (default ``optx.Newton(rtol, atol)``).
+    ``solver``: another optimistix root finder (default :class:`JacobianNewton`,
+    ``optx.Newton`` with its Jacobian from one ``jax.jacfwd`` pass), or a fixed-point
+    solver (``optx.FixedPointIteration``: ``x ← P(x)``, no Jacobian, for a map near
+    a contraction whose Jacobian costs more to compile than the iterations it saves;
+    no ``residual`` then).
 
     ``throw=True``: a failed solve raises :class:`~flapjax.status.ShootingError`
     whose message names ``what``, the residual and its largest component (of
@@ -184,8 +235,18 @@ def fixed_point(P, x0, args=None, *, residual=None, tol: float | None = None,
             jax.debug.callback(_report, r)
         return r
 
-    solver = optx.Newton(rtol=rtol, atol=atol) if solver is None else solver
-    sol = optx.root_find(fn, solver, x0, args, max_steps=int(max_steps), throw=False)
+    solver = JacobianNewton(rtol=rtol, atol=atol) if solver is None else solver
+    if isinstance(solver, optx.AbstractFixedPointSolver):
+        if residual is not None:
+            raise ValueError("fixed_point: a fixed-point solver iterates the map itself; "
+                             "give a root finder (the default Newton) with residual=")
+
+        def step(z, a):
+            return z + fn(z, a)
+
+        sol = optx.fixed_point(step, solver, x0, args, max_steps=int(max_steps), throw=False)
+    else:
+        sol = optx.root_find(fn, solver, x0, args, max_steps=int(max_steps), throw=False)
     r = res_fn(P, sol.value, args)
     fp = FixedPoint(sol.value, r, sol.stats["num_steps"], solve_status(sol.result, r, tol))
     return check(fp, tol, throw=throw, what=what, names=names, advice=advice)

@@ -17,6 +17,7 @@ import jax.numpy as jnp
 import numpy as np
 import scipy.linalg
 
+from flapjax.analysis import periodic_map as pm
 from flapjax.dynamics.stepping import held_step
 from flapjax.simulate import check_horizon
 from flapjax.vehicles.samara.controller import (
@@ -103,19 +104,25 @@ def lateral_step(prm: FlightParameters, gains: NDIGains | None = None, *, altitu
 
 @eqx.filter_jit
 def _monodromy(prm, gains, n):
+    """Floquet analysis (:func:`flapjax.analysis.periodic_map.floquet_multipliers`) of one
+    revolution of the sampled loop at the hover at 1 m, state ``(y, f₁, f₂, f₃)``.
+
+    A full turn maps the quaternion to ``±q``; the map returns it with the start's sign
+    (``jnp.sign`` has zero derivative, so the monodromy's quaternion rows take that sign).
+    """
     y0, _ = hover_state(prm, (0.0, 0.0, 1.0))
     ref = jnp.array([0.0, 0.0, 1.0])
 
-    def revolution(z):
+    def revolution(z, _):
         def body(z, _):
             mem = ControllerMemory(z[13:15], z[15:17], z[17:19])
             (y, mem), _ = _loop_step(prm, gains, (z[:13], mem), ref)
             return jnp.concatenate([y, mem.f1, mem.f2, mem.f3]), None
 
-        return jax.lax.scan(body, z, None, length=n)[0]
+        z1 = jax.lax.scan(body, z, None, length=n)[0]
+        return z1.at[6:10].multiply(jnp.sign(z1[6] / z[6]))
 
-    z0 = jnp.concatenate([y0, jnp.zeros(6)])
-    return z0, revolution(z0), jax.jacfwd(revolution)(z0)
+    return pm.floquet_multipliers(revolution, jnp.concatenate([y0, jnp.zeros(6)]))
 
 
 def floquet_exponents(prm: FlightParameters, gains: NDIGains | None = None, *,
@@ -125,7 +132,8 @@ def floquet_exponents(prm: FlightParameters, gains: NDIGains | None = None, *,
     The hover at 1 m is a periodic orbit of the loop; with the control period
     set to one revolution ``2π/|Ω*|`` over ``steps_per_revolution`` (the gains'
     ``dt`` is replaced), the Jacobian of one revolution of the discrete loop
-    (``jax.jacfwd`` through controller and integrator) is its monodromy
+    (``jax.jacfwd`` through controller and integrator,
+    :func:`flapjax.analysis.periodic_map.floquet_multipliers`) is its monodromy
     matrix, and ``log(μ)/T`` its exponents.  Returned sorted by real part,
     without the neutral spin-phase exponent (``|λ| < 1e-7``) and the
     quaternion-norm direction the normalisation removes (``μ = 0``).  The loop
@@ -137,10 +145,7 @@ def floquet_exponents(prm: FlightParameters, gains: NDIGains | None = None, *,
         raise ValueError(f"floquet_exponents: steps_per_revolution must be ≥ 8, got {n}")
     period = 2.0 * np.pi / abs(float(prm.hover_spin))
     gains = NDIGains(gains.altitude, gains.lateral, gains.output_height, period / n)
-    z0, z1, jac = _monodromy(prm, gains, n)
-    sign = np.ones(z0.shape[0])
-    sign[6:10] = np.sign(float(z1[6]) / float(z0[6]))  # a full turn maps q to ±q
-    mu = np.linalg.eigvals(sign[:, None] * np.asarray(jac))
+    mu = np.asarray(_monodromy(prm, gains, n).multipliers)
     mu = mu[np.abs(mu) > 1e-12].astype(complex)
     lam = np.log(mu) / period
     lam = lam[np.abs(lam) > 1e-7]

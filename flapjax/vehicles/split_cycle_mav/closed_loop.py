@@ -44,8 +44,10 @@ import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
+import optimistix as optx
 
 from flapjax.actuators.motor import check_voltage
+from flapjax.analysis import periodic_map as pm
 from flapjax.dynamics import rigid_body as rb
 from flapjax.dynamics.stepping import held_steps
 from flapjax.frames import quat_to_rotmat, rot_z
@@ -114,7 +116,6 @@ def _solve_beat(model, y, args, t_k, steps, saves):
                       controller=pid, max_steps=MAX_STEPS, throw=False)
 
 
-@eqx.filter_jit
 def _start_residual(model, y_rest, x, steps, saves):
     """Chart (12,) of the first wingbeat's mean rigid state (trim held) from the start
     ``boxplus(rest, x)``, relative to the rest state."""
@@ -125,6 +126,16 @@ def _start_residual(model, y_rest, x, steps, saves):
     return rb.boxminus(wingbeat_mean(y, ys), target)
 
 
+@eqx.filter_jit
+def _start(model, y_rest, steps, saves, tol, max_iterations):
+    """The start's chart offsets: the fixed point of ``x ↦ x − r(x)`` (:mod:`periodic_map`)."""
+    def start_map(x, _):
+        return x - _start_residual(model, y_rest, x, steps, saves)
+
+    return pm.fixed_point(start_map, jnp.zeros(12), tol=tol, max_steps=max_iterations,
+                          solver=optx.FixedPointIteration(rtol=0.0, atol=tol), throw=False)
+
+
 def periodic_start(model, *, steps: int = STEPS, saves: int = SAVES, tol: float | None = None,
                    max_iterations: int = 12):
     """Hover on the wingbeat's periodic motion: the state at the first reversal whose
@@ -132,23 +143,26 @@ def periodic_start(model, *, steps: int = STEPS, saves: int = SAVES, tol: float 
 
     Starting the flapping wings with the body at rest would be a start-up impulse: the
     wings' momentum recoils on the body (about 0.1 m/s and 4.5 rad/s of pitch rate with
-    the 0.1 g wings), which the controller would first have to undo.  The start is found
-    by fixed-point iteration ``x ← x − r(x)`` on the chart offsets ``x`` (position,
-    rotation vector, velocity, rate) and the mean's offsets ``r``; the map is within a few
-    per cent of the identity, so each iteration gains more than a digit.  ``ValueError``
-    if ``|r|`` (SI, chart units) stays above ``tol`` (default 1e-9 with fixed steps, ten times
-    the tolerance of adaptive ones, which bounds what the iteration can reach).
+    the 0.1 g wings), which the controller would first have to undo.  The start's chart
+    offsets ``x`` (position, rotation vector, velocity, rate) from rest are the fixed point
+    of the map ``x ↦ x − r(x)``, ``r`` the first-wingbeat mean's offsets
+    (:func:`flapjax.analysis.periodic_map.fixed_point`).  The map is within a few per cent of
+    the identity, so its own iteration (``optx.FixedPointIteration``) gains more than a digit
+    a step; Newton would need the wingbeat's ``jacfwd``, whose compilation costs three times
+    the iterations it saves.  ``ValueError`` (the command line's one-line errors) naming the residual if
+    ``|r|`` (SI, chart units) stays above ``tol`` after ``max_iterations`` Newton steps
+    (default 1e-9 with fixed steps, ten times the tolerance of adaptive ones, which bounds
+    what Newton can reach).
     """
     tol = (1e-9 if model.rtol is None else 10.0 * model.rtol) if tol is None else float(tol)
     y_rest = model.initial_state()
-    x = jnp.zeros(12)
-    for _ in range(max_iterations):
-        r = _start_residual(model, y_rest, x, int(steps), int(saves))
-        if float(jnp.max(jnp.abs(r))) <= tol:
-            return y_rest.at[:rb.RIGID_SIZE].set(rb.boxplus(y_rest[:rb.RIGID_SIZE], x))
-        x = x - r
-    raise ValueError(f"periodic_start: the first wingbeat's mean stays {float(jnp.max(jnp.abs(r))):.3g} "
-                     f"from rest after {max_iterations} iterations (tolerance {tol:g})")
+    fp = _start(model, y_rest, int(steps), int(saves), tol, int(max_iterations))
+    if not fp.converged:
+        raise ValueError(pm.failure_message(
+            fp, tol, what="periodic_start: the first wingbeat's mean (its offset from rest)",
+            names=rb.CHART_NAMES, advice="raise max_iterations, or check the trim and the model",
+            steps="iterations"))
+    return y_rest.at[:rb.RIGID_SIZE].set(rb.boxplus(y_rest[:rb.RIGID_SIZE], fp.value))
 
 
 def _beat(model, steps, saves, rest, carry, k):
@@ -181,9 +195,10 @@ def _chunk(model, carry, ks, steps, saves, rest):
 
 def hover_multipliers(model, *, settle: int = 30, steps: int = STEPS, saves: int = SAVES):
     """Floquet multipliers of the closed loop at hover: the eigenvalues, largest modulus first,
-    of the Jacobian (``jax.jacfwd``) of one wingbeat's map of the loop's state (flight and wing
-    states, the held command, the sampled wingbeat mean), taken after ``settle`` wingbeats of
-    hover from :func:`periodic_start`, while the reference still rests (``t < 1 s``).
+    of the Jacobian (``jax.jacfwd``, :func:`flapjax.analysis.periodic_map.floquet_multipliers`)
+    of one wingbeat's map of the loop's state (flight and wing states, the held command, the
+    sampled wingbeat mean), taken after ``settle`` wingbeats of hover from
+    :func:`periodic_start`, while the reference still rests (``t < 1 s``).
 
     ``|λ| > 1``: the sampled loop does not hold the hover, whatever the averaged model says.
     The lateral position (no input moves it) is neutral: a pair ``λ = 1``.  The hover is not
@@ -208,8 +223,8 @@ def hover_multipliers(model, *, settle: int = 30, steps: int = STEPS, saves: int
         return jnp.concatenate([y, u, mean])
 
     x = jnp.concatenate([carry[0], carry[1], carry[3]])
-    lam = np.linalg.eigvals(np.asarray(eqx.filter_jit(jax.jacfwd(beat))(x)))
-    return lam[np.argsort(-np.abs(lam))]
+    mult = eqx.filter_jit(pm.floquet_multipliers)(lambda x, _: beat(x), x)
+    return np.asarray(mult.multipliers)
 
 
 def _limits(voltages):
