@@ -4,9 +4,9 @@ With the body held in steady motion (default: at rest), the actuator states
 ``z`` (every actuator, every member; :mod:`flapjax.dynamics.coupled`) obey
 ``ż = tethered_rates(t, z)``, periodic with the wingbeat.  Their periodic
 steady state ``z₀ = Φ_T(z₀)`` is found by Newton shooting on one period
-(optimistix; the flow by diffrax with ``STEPS`` equal Tsit5 steps and the
-forward-mode adjoint).  ``optimistix.root_find``'s implicit adjoint
-differentiates it by the implicit function theorem,
+(:func:`flapjax.analysis.periodic_map.fixed_point` with ``optx.Newton``; the flow
+by diffrax with ``STEPS`` equal Tsit5 steps and the forward-mode adjoint).
+``optimistix.root_find``'s implicit adjoint differentiates it by the implicit function theorem,
 ``dz₀/du = (1 − ∂Φ_T/∂z)⁻¹ ∂Φ_T/∂u``, so ``jax.jacfwd`` of any average built on
 it (effectiveness, trim) is exact.
 
@@ -30,6 +30,7 @@ import numpy as np
 import optimistix as optx
 
 from flapjax import status as st
+from flapjax.analysis import periodic_map as pm
 from flapjax.dynamics import coupled
 from flapjax.status import ShootingError, Status
 
@@ -98,20 +99,16 @@ def solve_steady_state(vehicle, u, v_b=None, w_b=None, *, tol=STEADY_TOL,
     """:class:`SteadyState` with its status (traceable, never raises)."""
     scale = state_scale(vehicle, u)
 
-    def fn(x, args):
-        return (flow(vehicle, x * scale, u, v_b, w_b)[-1] - x * scale) / scale
+    def period_map(z, _):
+        return flow(vehicle, z, u, v_b, w_b)[-1]
 
-    sol = optx.root_find(fn, optx.Newton(rtol=1e-12, atol=1e-12),
-                         initial_guess(vehicle, u) / scale, max_steps=int(newton_steps),
-                         throw=False)
-    res = fn(sol.value, None)
-    z0 = sol.value * scale
-    err = jnp.max(jnp.abs(res))
-    solver = st.from_solver(sol.result)
-    status = st.first(Status.successful,
-                      (~(jnp.all(jnp.isfinite(z0)) & jnp.isfinite(err)), Status.nonfinite),
-                      (~(err <= tol), Status.where(st.ok(solver), Status.residual_too_large,
-                                                   solver)))
+    def residual(P, x, args):  # the closure in states scaled by their typical size
+        return (P(x * scale, args) - x * scale) / scale
+
+    fp = pm.fixed_point(period_map, initial_guess(vehicle, u) / scale, residual=residual,
+                        tol=tol, max_steps=int(newton_steps), throw=False,
+                        solver=optx.Newton(rtol=1e-12, atol=1e-12))
+    res, z0, err, status = fp.residual, fp.value * scale, fp.residual_max, fp.status
     return SteadyState(z0, res * scale, vehicle.period(u), status, err)
 
 
