@@ -216,7 +216,7 @@ def averaged_closed_loop_eigenvalues(prm: FlightParameters, gains: NDIGains | No
     m[8:10] = k
     m[10:12, 8:10] = np.eye(2)
     m[12:14, 10:12] = np.eye(2)
-    z = np.linalg.eigvals(m).astype(complex)
+    z = np.asarray(pm.eigenvalues(m)).astype(complex)  # the multipliers of one control period
     lam = np.log(z[np.abs(z) > 1e-12]) / dt  # z = 0: memory slots the law does not use
     return lam[np.argsort(-lam.real)]
 
