@@ -229,25 +229,23 @@ def _newton(problem, dyn, y0, u, setup, tol, max_iter, progress=None):
     Returns ``(y0, u, residual, Floquet analysis, status, iterations, history, flow failed)``.
     """
     scale = state_scale(dyn.vehicle, u, dyn.n_z)
-    in_scale = np.asarray(problem.input_scale)
-    rows = problem.rows
     history = []
 
-    def sink(r):
-        history.append(float(np.linalg.norm(np.asarray(r) * scale[rows])))
+    def note(norm):  # after each Newton iterate, and at the orbit
+        history.append(float(norm))
         if progress is not None:
             progress(newton_fraction(history, tol))
 
-    with pm.monitoring(sink):
+    with pm.monitoring(lambda r: note(np.linalg.norm(r * scale[problem.rows]))):
         y0, u, fp, mult, flow_status = _solve_orbit(
-            problem, dyn, jnp.asarray(y0), jnp.asarray(u), setup, scale, in_scale, float(tol),
-            int(max_iter))
+            problem, dyn, jnp.asarray(y0), jnp.asarray(u), setup, scale,
+            np.asarray(problem.input_scale), float(tol), int(max_iter))
         jax.block_until_ready(mult)
     res = np.asarray(mult.image)
     flowed = st.ok(flow_status)
     status = st.first(pm.solve_status(fp.status, res, tol, norm=np.linalg.norm),
                       (~flowed, flow_status))
-    history.append(float(np.linalg.norm(res)))
+    note(np.linalg.norm(res))
     return y0, u, res, mult, status, int(fp.iterations), history, not bool(flowed)
 
 
