@@ -148,11 +148,11 @@ def periodic_start(model, *, steps: int = STEPS, saves: int = SAVES, tol: float 
     of the map ``x ↦ x − r(x)``, ``r`` the first-wingbeat mean's offsets
     (:func:`flapjax.analysis.periodic_map.fixed_point`).  The map is within a few per cent of
     the identity, so its own iteration (``optx.FixedPointIteration``) gains more than a digit
-    a step; Newton would need the wingbeat's ``jacfwd``, whose compilation costs three times
-    the iterations it saves.  ``ValueError`` (the command line's one-line errors) naming the residual if
-    ``|r|`` (SI, chart units) stays above ``tol`` after ``max_iterations`` Newton steps
-    (default 1e-9 with fixed steps, ten times the tolerance of adaptive ones, which bounds
-    what Newton can reach).
+    a step; Newton would need the wingbeat's ``jacfwd``, whose compilation takes longer than
+    the iterations it saves (measured: a first start of 50 s against 20 s).  ``ValueError``
+    (the command line's one-line errors) naming the residual if ``|r|`` (SI, chart units)
+    stays above ``tol`` after ``max_iterations`` iterations (default 1e-9 with fixed steps,
+    ten times the tolerance of adaptive ones, which bounds what the iteration can reach).
     """
     tol = (1e-9 if model.rtol is None else 10.0 * model.rtol) if tol is None else float(tol)
     y_rest = model.initial_state()
