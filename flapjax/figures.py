@@ -3,7 +3,8 @@
 Every panel has its axes labelled with units — ``quantity (unit)`` throughout
 — every colour bar says what it shows, annotation text picks black or white
 by the luminance of the cell beneath it, and values below a tolerance of the
-largest one are written ``0`` (round-off is not a number worth printing).
+largest one of the same unit group are written ``0`` and drawn as zero
+(:data:`flapjax.text.ROUNDOFF_TOL`: round-off is not a number worth printing).
 Figure functions return a ``matplotlib.figure.Figure`` drawn under the style;
 :func:`flapjax.report.save_figure` writes it atomically.
 """
@@ -18,14 +19,15 @@ import numpy as np
 
 from flapjax.analysis.effectiveness import WRENCH_NAMES
 from flapjax.controls import display_unit
+from flapjax.text import ROUNDOFF_TOL, unit_groups, zero_roundoff
 
 STYLE = Path(__file__).with_name("flapjax.mplstyle")
 FORCE_UNIT, MOMENT_UNIT = "mN", "mN·mm"
 WRENCH_SCALE = np.array([1e3, 1e3, 1e3, 1e6, 1e6, 1e6])
 WRENCH_LABELS = tuple(f"{n} ({FORCE_UNIT if i < 3 else MOMENT_UNIT})"
                       for i, n in enumerate(WRENCH_NAMES))
-#: relative to the largest magnitude shown: smaller values are written 0
-ZERO_TOL = 1e-9
+#: relative to the largest magnitude of the same unit group: smaller values are written 0
+ZERO_TOL = ROUNDOFF_TOL
 
 
 def pyplot():
@@ -77,16 +79,43 @@ def grid_shape(n: int, max_cols: int = 4) -> tuple[int, int]:
     return int(np.ceil(n / cols)), cols
 
 
+def effectiveness_groups(eff) -> np.ndarray:
+    """Unit group of each entry of an effectiveness matrix: its output's unit and its input's."""
+    return unit_groups(eff.output_units, eff.input_units)
+
+
+def heatmap_data(eff) -> tuple[np.ndarray, np.ndarray]:
+    """``(shown, colour)``: the display matrix with round-off written as exact zeros
+    (:data:`flapjax.text.ROUNDOFF_TOL`), and each entry over the largest |entry| of its unit
+    group (forces together and moments together, per input unit), in [-1, 1]."""
+    groups = effectiveness_groups(eff)
+    shown = zero_roundoff(eff.display_matrix(), groups)
+    colour = np.zeros_like(shown)
+    for g in np.unique(groups):
+        sel = groups == g
+        scale = np.max(np.abs(shown[sel]), initial=0.0)
+        colour[sel] = shown[sel] / scale if scale > 0 else 0.0
+    return shown, colour
+
+
+def _group_scales(shown, groups):
+    out = np.zeros_like(shown)
+    for g in np.unique(groups):
+        sel = groups == g
+        out[sel] = np.max(np.abs(shown[sel]), initial=0.0)
+    return out
+
+
 @styled
 def heatmap_figure(eff, title=""):
-    """Effectiveness matrix: colour per row scaled by the row's largest |entry|, numbers as is."""
+    """Effectiveness matrix coloured on one scale per unit group (forces together, moments
+    together, per input unit), never row by row; round-off drawn and written as 0."""
     plt = pyplot()
-    m = eff.display_matrix()
-    scale = np.max(np.abs(m), axis=1, keepdims=True)
-    scale[scale == 0] = 1.0
+    m, colour = heatmap_data(eff)
+    scale = _group_scales(m, effectiveness_groups(eff))
     width = 1.6 + 0.62 * m.shape[1]
     fig, ax = plt.subplots(figsize=(width, 3.6))
-    im = ax.imshow(m / scale, cmap="RdBu_r", vmin=-1, vmax=1, aspect="auto")
+    im = ax.imshow(colour, cmap="RdBu_r", vmin=-1, vmax=1, aspect="auto")
     labels = [f"{n} (per {display_unit(u)[0]})" for n, u in
               zip(eff.inputs, eff.input_units, strict=True)]
     ax.set_xticks(range(m.shape[1]), labels, rotation=50, ha="right", rotation_mode="anchor")
@@ -94,54 +123,77 @@ def heatmap_figure(eff, title=""):
     ax.set_xlabel("input moved (each column per the unit shown)")
     ax.set_ylabel("averaged output about the CoM (unit on each row)")
     ax.grid(False)
+    ax.axhline(2.5, color="0.3", lw=0.8)  # forces above, moments below: two colour scales
     for i in range(m.shape[0]):
         for j in range(m.shape[1]):
-            ax.text(j, i, cell_text(m[i, j], scale[i, 0]), ha="center", va="center",
-                    fontsize=7, color=text_colour(im.cmap(im.norm(m[i, j] / scale[i, 0]))))
+            ax.text(j, i, cell_text(m[i, j], scale[i, j]), ha="center", va="center",
+                    fontsize=7, color=text_colour(im.cmap(im.norm(colour[i, j]))))
     bar = fig.colorbar(im, ax=ax, shrink=0.9)
-    bar.set_label("entry / largest |entry| of its row (-)")
+    bar.set_label("entry / largest |entry| of its unit group:\nforces together, moments "
+                  "together (-)")
     ax.set_title(wrap(title or "control effectiveness at nominal controls", width))
     return fig
 
 
-def _sweep_panel(ax, name, unit, values, w):
+FORCE_COLOURS, MOMENT_COLOURS = ("C0", "C1", "C2"), ("C3", "C4", "C5")
+WRENCH_GROUPS = np.array([0, 0, 0, 1, 1, 1])  # forces, moments
+
+
+def sweep_data(values, w) -> np.ndarray:
+    """A sweep's wrench in mN and mN·mm, round-off (:data:`flapjax.text.ROUNDOFF_TOL` of the
+    largest force, or moment, of the sweep) written as exact zeros."""
+    return zero_roundoff(np.asarray(w) * WRENCH_SCALE, WRENCH_GROUPS[None, :])
+
+
+def _zero_note(ax, names):
+    if names:
+        ax.text(0.98, 0.04, "≡ 0: " + ", ".join(names), transform=ax.transAxes, ha="right",
+                va="bottom", fontsize=7, color="0.35")
+
+
+def _sweep_panels(ax_f, ax_m, name, unit, values, w, weight):
     hu, k = display_unit(unit)
-    wh = np.asarray(w) * WRENCH_SCALE
+    wh = sweep_data(values, w)
     x = np.asarray(values) * k
-    colours = ("C0", "C1", "C2")
+    zero = [WRENCH_NAMES[c] for c in range(6) if not np.any(wh[:, c])]
     for c in range(3):
-        ax.plot(x, wh[:, c], "-", color=colours[c], label=WRENCH_LABELS[c])
-    ax.set_xlabel(f"{name} ({hu})")
-    ax.set_ylabel(f"force ({FORCE_UNIT}), solid")
-    twin = ax.twinx()
-    for c in range(3, 6):
-        twin.plot(x, wh[:, c], "--", color=colours[c - 3], label=WRENCH_LABELS[c])
-    twin.set_ylabel(f"moment ({MOMENT_UNIT}), dashed")
-    twin.grid(False)
-    twin.spines["right"].set_visible(True)
-    return ax, twin
+        ax_f.plot(x, wh[:, c], "-", color=FORCE_COLOURS[c], label=WRENCH_LABELS[c])
+        ax_m.plot(x, wh[:, 3 + c], "--", color=MOMENT_COLOURS[c], label=WRENCH_LABELS[3 + c])
+    if weight is not None:
+        ax_f.axhline(weight * 1e3, color="0.3", lw=0.9, ls=":", label="weight (compare Fz)")
+    ax_f.set_ylabel(f"force ({FORCE_UNIT})")
+    ax_m.set_ylabel(f"moment ({MOMENT_UNIT})")
+    ax_m.set_xlabel(f"{name} ({hu})")
+    ax_f.tick_params(labelbottom=False)
+    _zero_note(ax_f, [n for n in zero if n.startswith("F")])
+    _zero_note(ax_m, [n for n in zero if n.startswith("M")])
 
 
 @styled
-def sweep_grid_figure(sweeps, title=""):
-    """One panel per input: averaged forces (left axis) and moments (right axis) against it."""
+def sweep_grid_figure(sweeps, title="", weight=None):
+    """Per input, a force panel (with the weight line, N, where given) above a moment panel."""
     plt = pyplot()
     rows, cols = grid_shape(len(sweeps))
     width = 4.0 * cols + (1.0 if cols == 1 else 0.0)
-    fig, axes = plt.subplots(rows, cols, figsize=(width, 3.0 * rows + 0.6), squeeze=False)
-    panels = [_sweep_panel(ax, *s) for ax, s in zip(axes.flat, sweeps, strict=False)]
-    for ax in list(axes.flat)[len(sweeps):]:
-        ax.set_visible(False)
-    lines = [h for a in panels[0] for h in a.get_lines()]
+    fig, axes = plt.subplots(2 * rows, cols, figsize=(width, 4.4 * rows + 0.8), squeeze=False)
+    for k in range(rows * cols):
+        ax_f, ax_m = axes[2 * (k // cols), k % cols], axes[2 * (k // cols) + 1, k % cols]
+        if k >= len(sweeps):
+            ax_f.set_visible(False)
+            ax_m.set_visible(False)
+            continue
+        ax_m.sharex(ax_f)
+        _sweep_panels(ax_f, ax_m, *sweeps[k], weight)
+    lines = axes[0, 0].get_lines() + axes[1, 0].get_lines()
     fig.legend(lines, [h.get_label() for h in lines], loc="outside lower center",
-               ncols=6 if cols > 1 else 3)
+               ncols=min(7, len(lines)) if cols > 1 else 4)
     fig.suptitle(wrap(title or "cycle-averaged wrench against each input, the others at nominal",
                       width))
     return fig
 
 
-def sweep_figure(name, unit, values, wrenches, title=""):
-    return sweep_grid_figure([(name, unit, np.asarray(values), wrenches)], title)
+def sweep_figure(name, unit, values, wrenches, title="", weight=None):
+    return sweep_grid_figure([(name, unit, np.asarray(values), wrenches)], title, weight)
 
 
 def _symlog_limits(x, linthresh):

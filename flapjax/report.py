@@ -1,7 +1,12 @@
 """Human tables, JSON documents, and the atomic writing of files and figures.
 
 Tables show angles in degrees, forces in mN and moments in mN·mm; JSON stays in
-SI with the units named.  The figures are drawn in :mod:`flapjax.figures`
+SI with the units named, strict (a non-finite number is ``null`` with its reason).
+Round-off is zero wherever a person reads: an entry below
+:data:`~flapjax.text.ROUNDOFF_TOL` (1e-12) times the largest |entry| of its unit
+group (forces together, moments together, per input unit) is written ``0`` in
+tables and drawn as zero in heat maps and sweeps; the JSON keeps the raw numbers.
+The figures are drawn in :mod:`flapjax.figures`
 (re-exported here).  Every file is written atomically (to a temporary
 file in the same folder, then renamed), so a failure never leaves a
 half-written result; it gets the permissions of any new file (``0666`` less
@@ -14,7 +19,6 @@ from __future__ import annotations
 
 import contextlib
 import errno
-import json
 import os
 import tempfile
 from pathlib import Path
@@ -30,7 +34,12 @@ from flapjax.figures import (  # noqa: F401  (re-exported: the report's figures)
     sweep_grid_figure,
 )
 from flapjax.figures import pyplot as _plt  # noqa: F401  (kept for callers of report._plt)
-from flapjax.text import table  # re-exported: report.table is the text table
+from flapjax.text import (
+    dumps,
+    table,  # re-exported: report.table is the text table
+    unit_groups,
+    zero_roundoff,
+)
 
 HUMAN_WRENCH_UNITS = ("mN", "mN", "mN", "mN*mm", "mN*mm", "mN*mm")
 HUMAN_WRENCH_SCALE = np.array([1e3, 1e3, 1e3, 1e6, 1e6, 1e6])
@@ -78,7 +87,9 @@ def write_text(path, text: str) -> Path:
 
 
 def write_json(path, doc) -> Path:
-    return write_text(path, json.dumps(doc, indent=2) + "\n")
+    """Strict JSON (:func:`flapjax.text.dumps`): a non-finite number is ``null``, its reason
+    listed under ``"null_reasons"``."""
+    return write_text(path, dumps(doc, indent=2) + "\n")
 
 
 def save_figure(fig, path) -> Path:
@@ -106,8 +117,9 @@ def wrench_table(wrench) -> str:
 
 
 def effectiveness_table(eff) -> str:
-    """Rows: outputs (mN, mN·mm); columns: inputs, per display unit (per degree)."""
-    m = eff.display_matrix()
+    """Rows: outputs (mN, mN·mm); columns: inputs, per display unit (per degree); round-off
+    (below :data:`~flapjax.text.ROUNDOFF_TOL` of its unit group's largest entry) written 0."""
+    m = zero_roundoff(eff.display_matrix(), unit_groups(eff.output_units, eff.input_units))
     pairs = zip(eff.inputs, eff.input_units, strict=True)
     headers = ["d/d"] + [f"{n} [/{display_unit(u)[0]}]" for n, u in pairs]
     rows = [
@@ -138,7 +150,7 @@ def sweep_doc(name, unit, values, wrenches) -> dict:
 
 def sweep_table(name, unit, values, wrenches) -> str:
     hu, k = display_unit(unit)
-    w = np.asarray(wrenches) * HUMAN_WRENCH_SCALE
+    w = zero_roundoff(np.asarray(wrenches) * HUMAN_WRENCH_SCALE, np.array([[0, 0, 0, 1, 1, 1]]))
     units = zip(WRENCH_NAMES, HUMAN_WRENCH_UNITS, strict=True)
     headers = [f"{name} [{hu}]"] + [f"{n} [{u}]" for n, u in units]
     rows = [[float(v * k)] + [float(x) for x in row] for v, row in zip(values, w, strict=True)]

@@ -173,6 +173,17 @@ class Vehicle(eqx.Module):
         return self.mass * self.gravity
 
     @property
+    def reference_velocity_b(self):
+        """Body velocity (m/s, B) of the preset's reference operating point; ``None``: hover,
+        the body at rest (a preset flying forward, the bat, gives its flight velocity)."""
+        return None
+
+    @property
+    def operating_point(self) -> str:
+        """The reference operating point in words (reports and tables name it)."""
+        return "hover (body at rest)"
+
+    @property
     def reference_length(self):
         """Longest surface tip radius from its hinge (m): the length scale of moments."""
         return jnp.max(jnp.stack([s.planform.tip_radius for s in self.surfaces]))

@@ -81,10 +81,42 @@ def _without_units(doc, where=""):
     return missing
 
 
+def _refuse(constant):
+    raise ValueError(f"not strict JSON: {constant}")
+
+
+def strict_files(folder):
+    """Every ``*.json`` of ``folder`` parsed by a strict parser (NaN, Infinity refused)."""
+    docs = {p.name: json.loads(p.read_text(), parse_constant=_refuse)
+            for p in sorted(folder.glob("*.json"))}
+    assert docs, f"no JSON files in {folder}"
+    return docs
+
+
+def test_strict_dumps_writes_null_with_its_reason():
+    from flapjax.text import dumps
+
+    doc = json.loads(dumps({"a": [1.0, float("nan")], "b": {"c": float("inf")},
+                            "d": np.array([2.0])}), parse_constant=_refuse)
+    assert doc["a"] == [1.0, None] and doc["b"]["c"] is None and doc["d"] == [2.0]
+    assert set(doc["null_reasons"]) == {"a[1]", "b.c"}
+    assert "not a number" in doc["null_reasons"]["a[1]"]
+
+
 def test_report_writes_every_artifact(capsys, tmp_path):
+    import warnings
+
     out_dir = tmp_path / "rep"
-    rc, out, _ = run(capsys, "report", "hawkmoth", "--out", str(out_dir), "--samples", "16")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", RuntimeWarning)  # no warning leaks to the terminal
+        rc, out, err = run(capsys, "report", "hawkmoth", "--out", str(out_dir), "--samples", "16")
     assert rc == 0
+    assert "Warning" not in err
+    docs = strict_files(out_dir)
+    sd = docs["stability_derivatives.json"]
+    assert sd["reference"]["U_ref_m_s"] > 0 and "2 Phi f R" in sd["reference"]["U_ref_is"]
+    assert all(x is not None for x in sd["nondimensional_derivatives"].values())
+    assert "hover" in docs["summary.json"]["operating_point"]
     for name in ("effectiveness.csv", "effectiveness.json", "effectiveness.png", "sweeps.png",
                  "sweeps.json", "summary.json"):
         assert (out_dir / name).stat().st_size > 0, name
@@ -102,6 +134,23 @@ def test_report_writes_every_artifact(capsys, tmp_path):
         -np.arcsin(np.clip(trim["attitude_wb"][2][0], -1, 1)), atol=1e-12)
     csv = (out_dir / "effectiveness.csv").read_text().splitlines()
     assert csv[0].startswith("output,unit,phi_amp [rad]") and len(csv) == 7
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("vehicle", ["robobee", "samara", "split_cycle_mav", "bat"])
+def test_every_report_file_is_strict_json(capsys, tmp_path, vehicle):
+    import warnings
+
+    out_dir = tmp_path / vehicle
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", RuntimeWarning)
+        rc, _, err = run(capsys, "report", vehicle, "--out", str(out_dir), "--samples", "16")
+    assert rc == 0, err
+    docs = strict_files(out_dir)
+    assert docs["summary.json"]["operating_point"]
+    for name, doc in docs.items():  # a null says why
+        nulls = [k for k, x in doc.items() if x is None and k != "trim_converged"]
+        assert not nulls or "null_reasons" in doc, (name, nulls)
 
 
 _STARTUP = """

@@ -36,12 +36,80 @@ def test_heatmap_labels_colour_bar_and_writes_round_off_as_zero():
     fig = figures.heatmap_figure(_effectiveness(), "test: control effectiveness")
     fig.canvas.draw()
     _check(fig)
-    bar = [ax for ax in fig.axes if "row" in ax.get_ylabel()]
+    bar = [ax for ax in fig.axes if "unit group" in ax.get_ylabel()]
     assert bar, "colour bar must say what is normalised"
     texts = [t for t in fig.axes[0].texts]
     assert texts[1].get_text() == "0"  # the 1e-19 entry
     colours = {t.get_color() for t in texts}
     assert colours <= {"black", "white"}
+
+
+def _robobee_like():
+    """An effectiveness whose Mz row is round-off (1.8e-16 mN·mm/rad) beside real entries."""
+    m = np.zeros((6, 3))
+    m[2] = [2.1e-3, 0.0, 0.0]  # Fz per phi_p (N/rad)
+    m[3] = [0.0, 0.0, 4.0e-6]  # Mx
+    m[4] = [0.0, 3.3e-6, 0.0]  # My
+    m[5] = [1.8e-22, -1.1e-22, 6e-23]  # Mz: round-off of the 1e-6 N·m moments
+    m[0, 1] = 7e-4
+    return Effectiveness(m, ("phi_p", "phi_0", "phi_r"), tuple(WRENCH_NAMES), ("rad", "rad", "-"),
+                         tuple(WRENCH_UNITS), np.zeros(3), np.zeros(6))
+
+
+def test_heatmap_colours_round_off_as_zero_on_one_scale_per_unit_group():
+    eff = _robobee_like()
+    fig = figures.heatmap_figure(eff, "test: round-off")
+    image = np.asarray(fig.axes[0].get_images()[0].get_array())
+    np.testing.assert_array_equal(image[5], 0.0)  # the Mz row is drawn as zeros
+    assert [t.get_text() for t in fig.axes[0].texts][15:18] == ["0", "0", "0"]
+    # one scale per unit group, not per row: Fx/phi_0 (7e-4 N/rad) is coloured against the
+    # largest force per rad (Fz/phi_p, 2.1e-3), not against its own row (which would give 1)
+    shown, colour = figures.heatmap_data(eff)
+    assert colour[2, 0] == 1.0
+    np.testing.assert_allclose(colour[0, 1], 7e-4 / 2.1e-3)
+    np.testing.assert_allclose(colour[4, 1], 1.0)  # My/phi_0 leads the moments per rad
+    np.testing.assert_allclose(colour[3, 2], 1.0)  # Mx/phi_r: alone in moments per (-)
+    # row-by-row scaling would make the Mz row ±1; a real small entry keeps its size
+    m = eff.matrix.copy()
+    m[1, 0] = 2.1e-5  # Fy, 1 % of Fz on the same unit
+    _, colour = figures.heatmap_data(Effectiveness(m, *[getattr(eff, k) for k in (
+        "inputs", "outputs", "input_units", "output_units", "u0", "wrench0")]))
+    np.testing.assert_allclose(colour[1, 0], 0.01)
+
+
+def test_round_off_rule_is_relative_to_the_unit_group():
+    from flapjax.text import zero_roundoff
+
+    x = np.array([[1.0, 1e-13], [5e-9, 1e-22]])
+    np.testing.assert_array_equal(zero_roundoff(x, np.array([[0, 0], [1, 1]])),
+                                  [[1.0, 0.0], [5e-9, 0.0]])
+    np.testing.assert_array_equal(zero_roundoff(x), [[1.0, 0.0], [5e-9, 0.0]])
+    np.testing.assert_array_equal(zero_roundoff(np.zeros(3)), np.zeros(3))
+
+
+def test_sweeps_draw_forces_and_moments_apart_with_the_weight_and_no_noise():
+    values = np.linspace(-0.3, 0.3, 7)
+    w = np.zeros((7, 6))
+    w[:, 2] = 1e-3 * (10 + values)  # Fz about 10 mN
+    w[:, 4] = 1e-6 * values  # My
+    w[:, 0] = 1e-17 * np.cos(40 * values)  # Fx: round-off noise
+    fig = figures.sweep_grid_figure([("phi_p", "rad", values, w)], "test", weight=0.0115)
+    _check(fig)
+    force, moment = [ax for ax in fig.axes if ax.get_visible()]
+    assert "force" in force.get_ylabel() and "moment" in moment.get_ylabel()
+    labels = [ln.get_label() for ln in force.get_lines()]
+    assert labels[-1].startswith("weight") and all("(mN)" in x for x in labels[:3])
+    assert all("mN·mm" in ln.get_label() for ln in moment.get_lines())
+    fx = force.get_lines()[0].get_ydata()
+    np.testing.assert_array_equal(fx, 0.0)  # noise drawn as exact zero
+    weight = force.get_lines()[-1].get_ydata()
+    np.testing.assert_allclose(weight, 11.5)
+    lo, hi = force.get_ylim()
+    assert lo <= 0.0 and hi >= 11.5  # the weight line and every curve inside
+    assert any("≡ 0: Fx, Fy" in t.get_text() for t in force.texts)
+    legend = fig.legends[0]
+    assert [t.get_text() for t in legend.get_texts()] == [
+        ln.get_label() for ln in force.get_lines() + moment.get_lines()]
 
 
 def test_text_colour_follows_the_cell():
@@ -58,6 +126,7 @@ def test_sweep_layout_fits_the_panel_count(n, shape):
     assert figures.grid_shape(n) == shape
     visible = [ax for ax in fig.axes if ax.get_visible() and "moment" not in ax.get_ylabel()]
     assert len(visible) == n
+    assert sum(ax.get_visible() and "moment" in ax.get_ylabel() for ax in fig.axes) == n
     _check(fig)
     assert any("moment (mN·mm)" in ax.get_ylabel() for ax in fig.axes)
 

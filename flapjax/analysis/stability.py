@@ -24,7 +24,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from flapjax.analysis import dispatch
+from flapjax.analysis import dispatch, steady_state
 from flapjax.analysis.averaging import (
     DEFAULT_SAMPLES,
     averaged_wrench,
@@ -34,11 +34,14 @@ from flapjax.analysis.averaging import (
 )
 from flapjax.analysis.effectiveness import WRENCH_UNITS
 from flapjax.analysis.trim import TrimError, TrimResult, failure_message, hover_trim
-from flapjax.text import table
+from flapjax.dynamics import coupled
+from flapjax.text import table, unit_groups, zero_roundoff
 
 FORCE_SYMBOLS = ("X", "Y", "Z", "L", "M", "N")
 MOTION_SYMBOLS = ("u", "v", "w", "p", "q", "r")
 MOTION_UNITS = ("m/s", "m/s", "m/s", "rad/s", "rad/s", "rad/s")
+U_REF_IS = ("the hover reference speed: the mean wing-tip speed R <|dphi/dt|> = 2 Phi f R "
+            "(Phi the peak-to-peak stroke, f the wingbeat frequency, R the wing length)")
 OUTPUT_UNITS = WRENCH_UNITS
 
 
@@ -56,14 +59,29 @@ def _derivatives(vehicle, u, n_samples, method):
     return jax.jacfwd(wrench)(jnp.zeros(6))
 
 
+def _driven_stroke(vehicle):
+    """The state index of the stroke rate of the first wing when an actuator drives it, else None."""
+    for act, member, start in coupled.layout(vehicle):
+        if act.surface == 0 and member == 0 and act.index == 0:
+            return start + 1
+    return None
+
+
 def _mean_tip_speed(vehicle, u, n_samples, method):
-    """Mean wingtip speed ``R ⟨|φ̇|⟩`` (m/s) of the first wing."""
+    """Mean wingtip speed ``R ⟨|φ̇|⟩ = 2ΦfR`` (m/s) of the first wing (``Φ`` its peak-to-peak
+    stroke): from its kinematics, or, where an actuator drives the stroke (the RoboBee), from
+    the actuators' tethered periodic steady state."""
     phase, weight = rule_for(vehicle, n_samples, method)
-    p_left, _ = vehicle.controls.wing_params(u)
-    first = vehicle.surfaces[0]
-    phase, weight = member_rule(first, first.take(p_left), phase, weight)
-    _, rates, _ = vehicle.kinematics.angle_rates(jnp.asarray(phase), first.take(p_left))
-    return vehicle.wing.tip_radius * (jnp.asarray(weight) @ jnp.abs(rates[0]))
+    driven = _driven_stroke(vehicle)
+    if driven is not None:
+        ss = steady_state.solve_steady_state(vehicle, u)
+        rates = steady_state.states_at(vehicle, ss.z0, u, phase)[:, driven]
+    else:
+        p_left, _ = vehicle.controls.wing_params(u)
+        first = vehicle.surfaces[0]
+        phase, weight = member_rule(first, first.take(p_left), phase, weight)
+        rates = vehicle.kinematics.angle_rates(jnp.asarray(phase), first.take(p_left))[1][0]
+    return vehicle.wing.tip_radius * (jnp.asarray(weight) @ jnp.abs(rates))
 
 
 def _derivatives_and_speed(vehicle, u, n_samples, method):
@@ -129,13 +147,16 @@ class StabilityDerivatives:
             },
             "reference": dict(self.reference),
             "scaling": "forces / (rho U^2 S), moments / (rho U^2 S c_bar), velocities / U, "
-                       "rates / (U / c_bar); U = mean wingtip speed, S = one wing's area, "
-                       "c_bar = S / R",
+                       "rates / (U / c_bar); U = U_ref = 2 Phi f R, the mean wing-tip speed (hover "
+                       "has no flight speed), S = one wing's area, c_bar = S / R",
             "u_trim": self.u_trim.tolist(),
+            **({} if np.all(np.isfinite(self.nondimensional)) else {"nondimensional_null_reason": (
+                "the reference speed U_ref (mean wing-tip speed) is zero: nothing sweeps the wing")}),
         }
 
     def table(self, nondimensional: bool = False) -> str:
         m = self.nondimensional if nondimensional else self.matrix
+        m = zero_roundoff(m, unit_groups(OUTPUT_UNITS, MOTION_UNITS))  # round-off written 0
         rows = [[FORCE_SYMBOLS[i] + ("" if nondimensional else f" [{OUTPUT_UNITS[i]}]")]
                 + [float(x) for x in m[i]] for i in range(6)]
         heads = ["d/d"] + [s + ("+" if nondimensional else f" [{u}]")
@@ -177,10 +198,17 @@ def stability_derivatives(vehicle, trim=None, *, n_samples=None, method=None) ->
     c_bar = area / radius
     rho = float(vehicle.aero.rho)
     p_left, _ = vehicle.controls.wing_params(u)
+    f = float(vehicle.kinematics.frequency(p_left))
     ref = {"U_ref_m_s": float(u_ref), "S_m2": area, "c_bar_m": c_bar, "R_m": radius,
-           "rho_kg_m3": rho, "frequency_Hz": float(vehicle.kinematics.frequency(p_left))}
+           "rho_kg_m3": rho, "frequency_Hz": f,
+           "stroke_peak_to_peak_rad": float(u_ref) / (2 * f * radius),
+           "U_ref_is": U_REF_IS}
     d = np.asarray(d)
+    if not float(u_ref) > 0:  # nothing sweeps the wing: no speed to scale by
+        nondim = np.full((6, 6), np.nan)
+    else:
+        nondim = nondimensionalise(d, float(u_ref), area, c_bar, rho)
     return StabilityDerivatives(
-        matrix=d, nondimensional=nondimensionalise(d, float(u_ref), area, c_bar, rho),
+        matrix=d, nondimensional=nondim,
         reference=ref, u_trim=np.asarray(u), vehicle_name=vehicle.name,
     )

@@ -14,6 +14,7 @@ version along a named input with the others at nominal.
 from __future__ import annotations
 
 import jax
+import jax.numpy as jnp
 import numpy as np
 from jax.sharding import PartitionSpec
 
@@ -22,12 +23,13 @@ from flapjax.analysis.averaging import DEFAULT_SAMPLES, averaged_wrench
 from flapjax.analysis.effectiveness import control_effectiveness
 
 
-def _wrench_fn(vehicle, n_samples, method):
-    return lambda u: averaged_wrench(vehicle, u, n_samples, method=method)
+def _wrench_fn(vehicle, n_samples, method, v_b=None):
+    return lambda u: averaged_wrench(vehicle, u, n_samples, velocity_b=v_b, method=method)
 
 
-def _effectiveness_fn(vehicle, n_samples, method):
-    return lambda u: control_effectiveness(vehicle, u, n_samples, method=method).matrix
+def _effectiveness_fn(vehicle, n_samples, method, v_b=None):
+    return lambda u: control_effectiveness(vehicle, u, n_samples, velocity_b=v_b,
+                                           method=method).matrix
 
 
 _MAKERS = {"wrench": _wrench_fn, "effectiveness": _effectiveness_fn}
@@ -50,9 +52,9 @@ def map_sharded(fn, xs, chunk: int, devices=(), axis: str = "batch"):
     )(xs)
 
 
-def _map_rows(vehicle, us, quantity, n_samples, method, chunk, devices):
+def _map_rows(vehicle, us, v_b, quantity, n_samples, method, chunk, devices):
     """``quantity`` of every row of ``us`` in chunks; over ``devices`` when there are several."""
-    return map_sharded(_MAKERS[quantity](vehicle, n_samples, method), us, chunk, devices)
+    return map_sharded(_MAKERS[quantity](vehicle, n_samples, method, v_b), us, chunk, devices)
 
 
 def check_grid(vehicle, us, name: str = "us") -> np.ndarray:
@@ -77,7 +79,7 @@ def check_grid(vehicle, us, name: str = "us") -> np.ndarray:
 
 def sweep_batch(
     vehicle, us, n_samples: int = DEFAULT_SAMPLES, *, chunk: int | None = None,
-    quantity: str = "wrench", method: str = "auto", devices=None, progress=None,
+    quantity: str = "wrench", method: str = "auto", devices=None, progress=None, velocity_b=None,
 ):
     """``quantity`` ("wrench" → (m, 6), "effectiveness" → (m, 6, n)) for each control row.
 
@@ -86,6 +88,8 @@ def sweep_batch(
     ``devices``: a list of JAX devices to shard the rows over (default: one).
     ``progress``: optional callable ``progress(done, total)``; the grid is then
     evaluated in blocks so the caller can report.
+    ``velocity_b``: the body's steady velocity (m/s, B; default at rest), e.g. the
+    preset's :attr:`~flapjax.vehicle.Vehicle.reference_velocity_b`.
     """
     us = check_grid(vehicle, us)
     if quantity not in _MAKERS:
@@ -102,7 +106,8 @@ def sweep_batch(
         pad = (-part.shape[0]) % (n_dev * min(chunk, part.shape[0]))
         padded = np.concatenate([part, np.repeat(part[-1:], pad, axis=0)]) if pad else part
         per_device = min(chunk, padded.shape[0] // n_dev)
-        res = dispatch.call(_map_rows, vehicle, padded,
+        v_b = None if velocity_b is None else jnp.asarray(velocity_b, dtype=float)
+        res = dispatch.call(_map_rows, vehicle, padded, v_b,
                             static=(quantity, int(n_samples), method, per_device, devices))
         out.append(np.asarray(res)[: part.shape[0]])
         if progress is not None:

@@ -9,7 +9,6 @@ at their bounds).  The analysis modules are imported inside the commands
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import numpy as np
@@ -22,6 +21,7 @@ from flapjax.cli.common import (
     output_file,
     progress_bar,
 )
+from flapjax.text import dumps as strict_dumps
 
 
 def _add_trim_args(p):
@@ -94,7 +94,7 @@ def _fail(args, v, r, command):
     from flapjax.analysis.trim import failure_message
 
     if args.json:
-        print(json.dumps({**trim_doc(v, r), "error": failure_message(r, v)}, indent=2))
+        print(strict_dumps({**trim_doc(v, r), "error": failure_message(r, v)}, indent=2))
     raise CLIError(short_failure(args, v, r))
 
 
@@ -139,7 +139,7 @@ def cmd_trim(args):
     if not bool(r.converged):
         return _fail(args, v, r, "trim")
     if args.json:
-        print(json.dumps(trim_doc(v, r), indent=2))
+        print(strict_dumps(trim_doc(v, r), indent=2))
     else:
         print(trim_text(v, r))
     return 0
@@ -169,7 +169,7 @@ def cmd_linearize(args):
     if args.plot is not None:
         rp.save_figure(eigenvalue_figure(md, _eig_title(v, r)), args.plot)
     if args.json:
-        print(json.dumps({"trim": trim_doc(v, r), "model": model.to_dict(), "modes": md.to_dict(),
+        print(strict_dumps({"trim": trim_doc(v, r), "model": model.to_dict(), "modes": md.to_dict(),
                           "stability_derivatives": sd.to_dict()}, indent=2))
         return 0
     print(f"{v.name}: cycle-averaged model about hover trim "

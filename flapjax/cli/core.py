@@ -6,7 +6,6 @@ that use them, so that ``flapjax --help`` and ``flapjax vehicles`` start fast.
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import numpy as np
@@ -20,6 +19,7 @@ from flapjax.cli.common import (
     output_file,
     progress_bar,
 )
+from flapjax.text import dumps as strict_dumps
 from flapjax.text import table
 from flapjax.vehicles import registry
 
@@ -29,8 +29,10 @@ def register(sub):
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_vehicles)
 
-    p = sub.add_parser("effectiveness", help="control-effectiveness matrix at nominal controls")
+    p = sub.add_parser("effectiveness", help="control-effectiveness matrix at nominal controls, "
+                                             "at the preset's operating point")
     add_vehicle_arg(p)
+    add_plot_arg(p, "the heat map")
     p.set_defaults(func=cmd_effectiveness)
 
     p = sub.add_parser("sweep", help="averaged wrench as one input sweeps its range")
@@ -51,7 +53,7 @@ def register(sub):
 def cmd_vehicles(args):
     rows = [(p.name, p.title) for p in registry.presets()]
     if args.json:
-        print(json.dumps({"vehicles": [{"name": n, "title": t} for n, t in rows]}, indent=2))
+        print(strict_dumps({"vehicles": [{"name": n, "title": t} for n, t in rows]}, indent=2))
     else:
         print(table(["vehicle", "description"], rows))
     return 0
@@ -61,20 +63,42 @@ def cmd_effectiveness(args):
     from flapjax import report as rp
     from flapjax.analysis.effectiveness import control_effectiveness
 
+    output_file(args.plot, "--plot")
     v = load_vehicle(args)
     with progress_bar(1, f"{v.name} effectiveness", "step") as bar:
         bar.stage("averages and their derivatives (first run compiles)")
-        eff = control_effectiveness(v, n_samples=args.samples)
+        eff = control_effectiveness(v, n_samples=args.samples, velocity_b=v.reference_velocity_b)
         bar.update()
+    if args.plot is not None:
+        rp.save_figure(rp.heatmap_figure(eff, _heatmap_title(v, args.samples)), args.plot)
+    lw = lift_and_weight(v, eff.wrench0)
     if args.json:
-        print(json.dumps({"vehicle": v.name, "frame": v.body_axes, **eff.to_dict()}, indent=2))
+        print(strict_dumps({"vehicle": v.name, "frame": v.body_axes, **_point_doc(v), **lw,
+                            **eff.to_dict()}, indent=2))
         return 0
-    print(f"{v.name}: control effectiveness at nominal controls ({args.samples} samples/beat)")
+    print(f"{v.name}: control effectiveness at nominal controls, {v.operating_point} "
+          f"({args.samples} samples/beat)")
     print(rp.effectiveness_table(eff))
     print()
-    print(f"averaged wrench at nominal, about the CoM, in {v.body_axes}:")
+    print(f"averaged wrench at nominal, {v.operating_point}, about the CoM, in {v.body_axes}:")
     print(rp.wrench_table(eff.wrench0))
+    print(f"lift / weight {lw['lift_to_weight']:.4g} (vertical force {lw['lift_N'] * 1e3:.4g} mN, "
+          f"weight {lw['weight_N'] * 1e3:.4g} mN), {v.operating_point}")
+    if args.plot is not None:
+        print(f"figure: {args.plot}")
     return 0
+
+
+def _point_doc(v) -> dict:
+    """The operating point a document was computed at."""
+    vel = v.reference_velocity_b
+    return {"operating_point": v.operating_point,
+            "body_velocity_m_s": [0.0, 0.0, 0.0] if vel is None else np.asarray(vel).tolist()}
+
+
+def _heatmap_title(v, samples):
+    return (f"{v.name}: control effectiveness at nominal controls, {v.operating_point}, "
+            f"{v.body_axes} ({samples} samples per wingbeat)")
 
 
 def _sweep_values(v, name, values_display):
@@ -107,16 +131,17 @@ def cmd_sweep(args):
     values = _sweep_values(v, name, args.values)
     with progress_bar(1, f"{v.name} sweep", "step") as bar:
         bar.stage(f"{len(values)} averages (first run compiles)")
-        w = sweep(v, name, values, n_samples=args.samples)
+        w = sweep(v, name, values, n_samples=args.samples, velocity_b=v.reference_velocity_b)
         bar.update()
     unit = v.controls.units[j]
     if args.plot is not None:
-        rp.save_figure(rp.sweep_figure(name, unit, values, w, title=_sweep_title(v, name)),
-                       args.plot)
+        rp.save_figure(rp.sweep_figure(name, unit, values, w, title=_sweep_title(v, name),
+                                       weight=float(v.weight)), args.plot)
     if args.json:
-        print(json.dumps({"vehicle": v.name, **rp.sweep_doc(name, unit, values, w)}, indent=2))
+        print(strict_dumps({"vehicle": v.name, **_point_doc(v),
+                            **rp.sweep_doc(name, unit, values, w)}, indent=2))
     else:
-        print(f"{v.name}: averaged wrench against {name}")
+        print(f"{v.name}: averaged wrench against {name}, {v.operating_point}")
         print(rp.sweep_table(name, unit, values, w))
         if args.plot is not None:
             print(f"figure: {args.plot}")
@@ -125,13 +150,15 @@ def cmd_sweep(args):
 
 def _sweep_title(v, what):
     return (f"{v.name}: cycle-averaged wrench about the CoM against {what},\n"
-            f"the other inputs at nominal; {v.body_axes}")
+            f"the other inputs at nominal, {v.operating_point}; {v.body_axes}")
 
 
 def lift_and_weight(v, wrench_b) -> dict:
-    """World-frame vertical force at the hover attitude beside the weight."""
+    """World-frame vertical force at the reference attitude beside the weight, at the preset's
+    operating point (named in the document)."""
     f_w = np.asarray(v.attitude_wb) @ np.asarray(wrench_b)[:3]
     return {
+        "lift_operating_point": v.operating_point,
         "wrench_frame": v.body_axes,
         "lift_N": float(f_w[2]),
         "horizontal_force_N": float(np.hypot(f_w[0], f_w[1])),
@@ -146,17 +173,18 @@ def _report_files(v, eff, sweeps, out, samples):
     return {
         "matrix_csv": rp.write_text(out / "effectiveness.csv", rp.effectiveness_csv(eff)),
         "matrix_json": rp.write_json(out / "effectiveness.json",
-                                     {"vehicle": v.name, "frame": v.body_axes, **eff.to_dict()}),
-        "heatmap": rp.save_figure(rp.heatmap_figure(
-            eff, f"{v.name}: control effectiveness at nominal controls, {v.body_axes} "
-                 f"({samples} samples per wingbeat)"), out / "effectiveness.png"),
+                                     {"vehicle": v.name, "frame": v.body_axes, **_point_doc(v),
+                                      **eff.to_dict()}),
+        "heatmap": rp.save_figure(rp.heatmap_figure(eff, _heatmap_title(v, samples)),
+                                  out / "effectiveness.png"),
         "sweeps_figure": rp.save_figure(
-            rp.sweep_grid_figure(sweeps, _sweep_title(v, "each input over its published range")),
+            rp.sweep_grid_figure(sweeps, _sweep_title(v, "each input over its published range"),
+                                 weight=float(v.weight)),
             out / "sweeps.png"
         ),
         "sweeps_json": rp.write_json(
             out / "sweeps.json",
-            {"vehicle": v.name, "sweeps": [rp.sweep_doc(*s) for s in sweeps]},
+            {"vehicle": v.name, **_point_doc(v), "sweeps": [rp.sweep_doc(*s) for s in sweeps]},
         ),
     }
 
@@ -174,12 +202,13 @@ def cmd_report(args):
     total = 3 + sum(len(g) for _, g in grids)  # effectiveness, each sweep point, figures, trim
     with progress_bar(total, f"{v.name} report", "step") as bar:
         bar.stage("control effectiveness")
-        eff = control_effectiveness(v, n_samples=args.samples)
+        eff = control_effectiveness(v, n_samples=args.samples, velocity_b=v.reference_velocity_b)
         bar.update()
         bar.stage("sweeps")
         sweeps = []
         for name, values in grids:
-            w = sweep_batch(v, one_at_a_time(v, name, values), args.samples)
+            w = sweep_batch(v, one_at_a_time(v, name, values), args.samples,
+                            velocity_b=v.reference_velocity_b)
             sweeps.append((name, v.controls.units[v.controls.index(name)], values, w))
             bar.update(len(values))
         bar.stage("files and figures")
@@ -207,7 +236,8 @@ def cmd_report(args):
     if own is not None:
         extra_doc, extra_files, extra_text = own(v, out, args)
         files.update({pth.stem: pth for pth in extra_files})
-    summary = {"vehicle": v.name, "samples_per_beat": args.samples, **lw, **extra_doc,
+    summary = {"vehicle": v.name, "samples_per_beat": args.samples, **_point_doc(v), **lw,
+               **extra_doc,
                "wrench_nominal": eff.wrench0.tolist(),
                "wrench_nominal_units": ["N", "N", "N", "N*m", "N*m", "N*m"],
                "wrench_nominal_names": list(eff.outputs), "trim": trim_doc,
@@ -215,15 +245,16 @@ def cmd_report(args):
     files["summary"] = rp.write_json(out / "summary.json", summary)
     if args.json:
         summary["files"]["summary"] = str(files["summary"])
-        print(json.dumps(summary, indent=2))
+        print(strict_dumps(summary, indent=2))
         return 0
-    print(f"{v.name}: report in {out}/")
-    print(f"control effectiveness at nominal controls, wrench about the CoM in {v.body_axes}:")
+    print(f"{v.name}: report in {out}/, computed at {v.operating_point}")
+    print(f"control effectiveness at nominal controls, {v.operating_point}, wrench about the CoM "
+          f"in {v.body_axes}:")
     print(rp.effectiveness_table(eff))
     print()
     print(table(
         ["quantity", "value", "unit"],
-        [("nominal lift (vertical force at the hover attitude)", lw["lift_N"] * 1e3, "mN"),
+        [(f"nominal lift (vertical force), {v.operating_point}", lw["lift_N"] * 1e3, "mN"),
          ("weight", lw["weight_N"] * 1e3, "mN"),
          ("lift / weight", lw["lift_to_weight"], "-"),
          ("horizontal force", lw["horizontal_force_N"] * 1e3, "mN")],

@@ -10,7 +10,6 @@ orbit beside the averaged model's eigenvalues, with wing inertia on and off.
 
 from __future__ import annotations
 
-import json
 import math
 
 import numpy as np
@@ -26,6 +25,7 @@ from flapjax.cli.common import (
     require_section,
     time_progress,
 )
+from flapjax.text import dumps as strict_dumps
 
 
 def register(sub):
@@ -142,7 +142,7 @@ def generic_simulate(args):
     if args.plot:
         rp.save_figure(_figure(tr, v.name, args.controller, wi), args.plot)
     if args.json:
-        print(json.dumps({"vehicle": v.name, "controller": args.controller,
+        print(strict_dumps({"vehicle": v.name, "controller": args.controller,
                           "wing_inertia": wi, **tr.to_dict(),
                           "control_names": list(v.controls.names),
                           "controls_units": list(v.controls.units)}))
@@ -186,7 +186,7 @@ def cmd_floquet(args):
 
     cmp = _errors_as_value_errors(run)
     if args.json:
-        print(json.dumps({"vehicle": v.name, **cmp.to_dict()}, indent=2))
+        print(strict_dumps({"vehicle": v.name, **cmp.to_dict()}, indent=2))
         return 0
     print(f"{v.name}: Floquet exponents of the hover orbit vs averaged eigenvalues (1/s)")
     print(cmp.table())

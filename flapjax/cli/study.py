@@ -17,6 +17,7 @@ import sys
 from pathlib import Path
 
 from flapjax.cli.common import CLIError, add_vehicle_arg, load_vehicle, positive_int, progress_bar
+from flapjax.text import dumps as strict_dumps
 from flapjax.text import table
 
 ANALYSES = ("wrench", "effectiveness", "trim")
@@ -149,7 +150,7 @@ def _info(path: Path, as_json: bool):
 
 def _print(doc: dict, as_json: bool) -> None:
     if as_json:
-        print(json.dumps(doc, indent=2))
+        print(strict_dumps(doc, indent=2))
         return
     rows = [(k, json.dumps(v) if isinstance(v, (dict, list)) else v) for k, v in doc.items()
             if k != "coordinates"]

@@ -13,9 +13,8 @@ registering them loads no JAX.
 
 from __future__ import annotations
 
-import json
-
 from flapjax.cli.common import positive_int, progress_bar
+from flapjax.text import dumps as strict_dumps
 from flapjax.text import table
 
 CHUNK = 50
@@ -65,7 +64,7 @@ def cmd_montecarlo(args):
     v = get("bat")
     r = run_monte_carlo(v, args.samples, args.seed, args.cycle_samples, "bat montecarlo")
     if args.json:
-        print(json.dumps({"vehicle": "bat", **{k: x for k, x in r.items() if k != "wrenches"},
+        print(strict_dumps({"vehicle": "bat", **{k: x for k, x in r.items() if k != "wrenches"},
                           "wrenches": r["wrenches"].tolist()}))
         return 0
     inp = r["inputs"]

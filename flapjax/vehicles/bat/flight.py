@@ -26,7 +26,6 @@ segments).
 
 from __future__ import annotations
 
-import json
 import time
 
 import diffrax
@@ -40,6 +39,7 @@ from flapjax.dynamics import articulated as ar
 from flapjax.dynamics import lagrangian as lg
 from flapjax.dynamics import rigid_body as rb
 from flapjax.frames import vee
+from flapjax.text import dumps as strict_dumps
 from flapjax.text import table
 from flapjax.vehicles.bat.loads import segment_loads
 from flapjax.vehicles.bat.preset import flight_velocity
@@ -220,7 +220,7 @@ def simulate_command(args, vehicle, save_figure) -> int:
                                             f"{float(vehicle.flight_speed):.2f} m/s, open loop "
                                             f"({model})"), args.plot)
     if getattr(args, "json", False):
-        print(json.dumps({"vehicle": vehicle.name, "model": model, "summary": summary,
+        print(strict_dumps({"vehicle": vehicle.name, "model": model, "summary": summary,
                           **traj.to_dict()}))
         return 0
     print(f"{vehicle.name}: {duration:g} s ({summary['wingbeats']:.3g} wingbeats) of open-loop "

@@ -78,6 +78,15 @@ class BatVehicle(Vehicle):
 
     flight_speed: jnp.ndarray = 4.75
 
+    @property
+    def reference_velocity_b(self):
+        """Level forward flight at the reference speed, ``(V, 0, 0)`` m/s (:func:`flight_velocity`)."""
+        return flight_velocity(self)
+
+    @property
+    def operating_point(self) -> str:
+        return f"level forward flight at {float(self.flight_speed):.2f} m/s"
+
 
 def _check(p):
     q = with_defaults(DEFAULTS, p, "bat")

@@ -12,11 +12,10 @@ that registering them loads no JAX.
 
 from __future__ import annotations
 
-import json
-
 import numpy as np
 
 from flapjax.cli.common import load_vehicle, output_file, progress_bar, time_progress
+from flapjax.text import dumps as strict_dumps
 from flapjax.text import table
 
 CONTROLLERS = ("pid", "lqr", "none")
@@ -69,7 +68,7 @@ def cmd_simulate(args):
     if plot is not None:
         rp.save_figure(flight_figure({controller: tr}, v.name), plot)
     if args.json:
-        print(json.dumps({"vehicle": v.name, "controller": controller, "summary": summary,
+        print(strict_dumps({"vehicle": v.name, "controller": controller, "summary": summary,
                           **tr.to_dict()}))
         return 0
     print(f"{v.name}: {duration:g} s from hover, controller {controller}, "

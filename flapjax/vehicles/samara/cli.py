@@ -11,11 +11,10 @@ imported inside the commands, so that registering them loads no JAX.
 
 from __future__ import annotations
 
-import json
-
 import numpy as np
 
 from flapjax.cli.common import add_plot_arg, output_file, progress_bar
+from flapjax.text import dumps as strict_dumps
 from flapjax.text import table
 
 NAME = "samara"
@@ -46,7 +45,7 @@ def cmd_stability(args):
     if args.plot is not None:
         doc["figure"] = str(args.plot)
     if args.json:
-        print(json.dumps(doc, indent=2))
+        print(strict_dumps(doc, indent=2))
         return 0
     rows = [("C_T (BEMT, inflow)", doc["C_T"], doc["C_T"] / doc["C_T_published"]),
             ("C_Q (BEMT, inflow)", doc["C_Q"], doc["C_Q"] / doc["C_Q_published"]),
@@ -103,7 +102,7 @@ def cmd_simulate(args):
         rp.save_figure(step_figure(run), args.plot)
         doc["figure"] = str(args.plot)
     if args.json:
-        print(json.dumps(doc))
+        print(strict_dumps(doc))
         return 0
     g = doc["gains"]
     print(f"samara: NDI/INDI on the full spinning model, hover at {SIM_ALTITUDE:g} m, "

@@ -10,10 +10,10 @@ adds the manoeuvre figure and the saturation table.  Heavy modules load inside t
 
 from __future__ import annotations
 
-import json
 import math
 
 from flapjax.cli.common import CLIError, output_file, progress_bar, time_progress
+from flapjax.text import dumps as strict_dumps
 
 
 def _voltage(value):
@@ -57,7 +57,7 @@ def cmd_simulate(args):
     if plot is not None:
         rp.save_figure(manoeuvre_figure({label: run}, title=f"split-cycle MAV ({label})"), plot)
     if args.json:
-        print(json.dumps({"vehicle": "split_cycle_mav", "case": case, "voltage_limit_V": limit,
+        print(strict_dumps({"vehicle": "split_cycle_mav", "case": case, "voltage_limit_V": limit,
                           "duration_s": duration, "measures": m,
                           "t_s": run["t_state"][0].tolist(),
                           "position_w_m": run["state"][0][:, :3].tolist(),
