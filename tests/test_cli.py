@@ -280,3 +280,76 @@ def test_public_functions_survive_their_submodules_loading():
 
     assert callable(flapjax.simulate) and callable(flapjax.vehicle)
     assert flapjax.simulate.__name__ == "simulate" and flapjax.vehicle.__name__ == "get"
+
+
+def _startup(argv):
+    """``main(argv)`` in a fresh process: (stderr, whether JAX was imported)."""
+    import os
+    import subprocess
+    import sys
+
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(sys.path)}
+    proc = subprocess.run([sys.executable, "-c", _STARTUP.format(argv=argv)], env=env,
+                          capture_output=True, text=True, check=True)
+    return proc.stderr, json.loads(proc.stdout.strip().splitlines()[-1])["jax"]
+
+
+@pytest.mark.parametrize("argv", [
+    ["effectiveness", "hawkmoth", "--plot", "x.jpeg2"],
+    ["sweep", "hawkmoth", "--input", "alpha0", "--plot", "fig.pnj"],
+    ["simulate", "hawkmoth", "--plot", "run.jpeg2"],
+    ["linearize", "hawkmoth", "--plot", "eig.tex"],
+])
+def test_an_unknown_figure_format_is_refused_before_jax_loads(argv):
+    err, jax_loaded = _startup(argv)
+    assert "unknown figure format" in err and argv[-1] in err and len(err.strip().splitlines()) == 1
+    assert not jax_loaded
+
+
+def test_repeated_grid_options_add_their_axes(tmp_path):
+    from flapjax.cli import build_parser
+    from flapjax.cli.study import _design
+
+    argv = ["study", "hawkmoth", "--grid", "phi_amp=0.6:1.3:5", "--grid", "alpha0=-0.4:0.4:5",
+            "--out", str(tmp_path / "F")]
+    design = _design(build_parser().parse_args(argv), None)
+    assert design.size == 25 and set(design.names) == {"phi_amp", "alpha0"}
+    one = build_parser().parse_args(["study", "--grid", "phi_amp=0.6:1.3:5", "alpha0=-0.4:0.4:5"])
+    assert one.grid == ["phi_amp=0.6:1.3:5", "alpha0=-0.4:0.4:5"]
+
+
+def test_resume_of_a_missing_store_is_refused_naming_it(capsys, tmp_path):
+    store = tmp_path / "nothing.zarr"
+    rc, _, err = run(capsys, "study", "hawkmoth", "--grid", "phi_amp=0.6:1.3:3", "--out",
+                     str(store), "--resume")
+    assert rc == 2 and f"no study store at {store}" in err and not store.exists()
+    rc, _, err = run(capsys, "study", "hawkmoth", "--grid", "phi_amp=0.6:1.3:3", "--grid",
+                     "phi_amp=0.1:0.2:3", "--out", str(store))
+    assert rc == 2 and "--grid names phi_amp twice" in err
+
+
+@pytest.mark.slow
+def test_two_grid_options_run_the_product(capsys, tmp_path):
+    rc, out, _ = run(capsys, "study", "hawkmoth", "--grid", "phi_amp=0.6:1.3:5", "--grid",
+                     "alpha0=-0.4:0.4:5", "--out", str(tmp_path / "F"), "--samples", "16", "--json")
+    doc = json.loads(out)
+    assert rc == 0 and doc["points_done"] == 25 and doc["dims"] == {"phi_amp": 5, "alpha0": 5}
+
+
+@pytest.mark.parametrize("argv,needle", [
+    (["sweep", "hawkmoth", "--input", "alpha0", "--values", "190"], "alpha0 = 190 deg is outside"),
+    (["sweep", "split_cycle_mav", "--input", "delta_l", "--values", "9000"],
+     "delta_l = 9000 deg/s is outside"),
+])
+def test_values_are_checked_in_the_unit_the_cli_reads(capsys, argv, needle):
+    rc, _, err = run(capsys, *argv)
+    assert rc == 2 and needle in err and len(err.strip().splitlines()) == 1, err
+
+
+def test_help_states_the_unit_of_each_option(capsys):
+    from flapjax.cli import build_parser
+
+    sweep = build_parser()._subparsers._group_actions[0].choices["sweep"].format_help()
+    assert "deg/s" in " ".join(sweep.split()) and "for rates (rad/s inputs)" in " ".join(sweep.split())
+    study = build_parser()._subparsers._group_actions[0].choices["study"].format_help()
+    assert "SI, radians for angles" in " ".join(study.split())

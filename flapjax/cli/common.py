@@ -35,10 +35,27 @@ def positive_int(text):
     return n
 
 
+#: figure formats the writer knows by suffix (matplotlib's Agg canvas); no suffix: PNG
+FIGURE_FORMATS = ("png", "pdf", "svg", "svgz", "eps", "ps", "jpg", "jpeg", "tif", "tiff", "webp",
+                  "pgf", "raw", "rgba")
+
+
+def figure_file(text) -> Path:
+    """``--plot``'s type: a path whose suffix names a figure format (checked while parsing)."""
+    path = Path(text)
+    suffix = path.suffix[1:].lower()
+    if suffix and suffix not in FIGURE_FORMATS:
+        raise argparse.ArgumentTypeError(
+            f"{text}: unknown figure format {path.suffix!r}; use one of "
+            f"{', '.join('.' + f for f in FIGURE_FORMATS)} (no suffix: PNG)")
+    return path
+
+
 def add_plot_arg(p, what: str = "a figure"):
     """``--plot FILE``: write ``what`` to FILE (the format from its suffix; the folder must exist)."""
-    p.add_argument("--plot", type=Path, default=None, metavar="FILE",
-                   help=f"write {what} to this file (PNG, PDF, SVG; the folder must exist)")
+    p.add_argument("--plot", type=figure_file, default=None, metavar="FILE",
+                   help=f"write {what} to this file (format from the suffix: .png, .pdf, .svg, "
+                        "…; the folder must exist)")
 
 
 def add_vehicle_arg(p, default="hawkmoth"):

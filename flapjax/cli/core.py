@@ -39,7 +39,9 @@ def register(sub):
     add_vehicle_arg(p)
     p.add_argument("--input", required=True, help="input name (see `flapjax effectiveness`)")
     p.add_argument("--values", type=float, nargs="+", default=None,
-                   help="values in display units (degrees for angles); default: published range")
+                   help="values in the unit the tables show: deg for angles (rad inputs), deg/s "
+                        "for rates (rad/s inputs), SI otherwise; checked against the model's "
+                        "hard limits; default: the published range")
     add_plot_arg(p, "a figure of the sweep")
     p.set_defaults(func=cmd_sweep)
 
@@ -124,6 +126,7 @@ def cmd_sweep(args):
     output_file(args.plot, "--plot")
     from flapjax import report as rp
     from flapjax.analysis.sweep import sweep
+    from flapjax.controls import display_unit
 
     v = load_vehicle(args)
     name = args.input
@@ -138,8 +141,11 @@ def cmd_sweep(args):
         rp.save_figure(rp.sweep_figure(name, unit, values, w, title=_sweep_title(v, name),
                                        weight=float(v.weight)), args.plot)
     if args.json:
+        hu, k = display_unit(unit)
         print(strict_dumps({"vehicle": v.name, **_point_doc(v),
-                            **rp.sweep_doc(name, unit, values, w)}, indent=2))
+                            **rp.sweep_doc(name, unit, values, w),
+                            "values_as_read": (values * k).tolist(),
+                            "values_as_read_units": hu}, indent=2))
     else:
         print(f"{v.name}: averaged wrench against {name}, {v.operating_point}")
         print(rp.sweep_table(name, unit, values, w))

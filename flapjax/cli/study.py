@@ -2,7 +2,9 @@
 
 ``flapjax study VEHICLE --grid NAME=START:STOP:COUNT … --analysis wrench --out FILE`` or
 ``--random N --names NAME … [--range NAME=LO:HI …]``; values in SI (radians for
-angles); ``--resume`` continues a store, ``--info FILE`` summarises one.
+angles).  Grid axes may follow one ``--grid`` or each its own ``--grid`` (they add up;
+a name given twice is refused).  ``--resume`` continues a store and is refused when
+the store does not exist; ``--info FILE`` summarises one.
 Several processes: ``--num-processes P --process-id I --coordinator HOST:PORT``
 (or ``FLAPJAX_NUM_PROCESSES``, ``FLAPJAX_PROCESS_ID``, ``FLAPJAX_COORDINATOR``),
 one command per process, all with the same arguments.  JAX is imported only
@@ -27,8 +29,11 @@ def register(sub):
     p = sub.add_parser("study", help="an analysis over a grid or random design, into a zarr store")
     add_vehicle_arg(p)
     what = p.add_mutually_exclusive_group()
-    what.add_argument("--grid", nargs="+", default=None, metavar="NAME=START:STOP:COUNT",
-                      help="grid axes (SI, radians for angles): controls or preset parameters")
+    what.add_argument("--grid", nargs="+", action="extend", default=None,
+                      metavar="NAME=START:STOP:COUNT",
+                      help="grid axes (SI, radians for angles): controls or preset parameters; "
+                           "several axes after one --grid or each after its own (the full "
+                           "product is run)")
     what.add_argument("--random", type=positive_int, default=None, metavar="N",
                       help="N random points over --names")
     what.add_argument("--info", type=Path, default=None, metavar="FILE",
@@ -44,7 +49,8 @@ def register(sub):
     p.add_argument("--free", nargs="+", default=None, metavar="NAME",
                    help="trim: free inputs (default: the preset's)")
     p.add_argument("--out", type=Path, default=None, metavar="FILE", help="zarr store to write")
-    p.add_argument("--resume", action="store_true", help="continue an existing store")
+    p.add_argument("--resume", action="store_true",
+                   help="continue an existing store (refused if --out does not exist)")
     p.add_argument("--chunk", type=positive_int, default=None,
                    help="points per committed chunk (default: measured, see README)")
     p.add_argument("--cpu-devices", type=positive_int, default=None, metavar="N",
@@ -108,6 +114,9 @@ def cmd_study(args):
         raise CLIError("--out FILE is required (the zarr store to write)")
     if args.out.exists() and not args.resume:
         raise CLIError(f"--out {args.out}: exists; add --resume to continue it")
+    if args.resume and not args.out.exists():
+        raise CLIError(f"--resume: no study store at {args.out} to continue (drop --resume to "
+                       "start a new one)")
     if not args.out.parent.is_dir():
         raise CLIError(f"--out {args.out}: folder {args.out.parent} does not exist")
     n_proc, pid, coord = _distributed(args)

@@ -13,7 +13,7 @@ registering them loads no JAX.
 
 from __future__ import annotations
 
-from flapjax.cli.common import positive_int, progress_bar
+from flapjax.cli.common import output_file, positive_int, progress_bar
 from flapjax.text import dumps as strict_dumps
 from flapjax.text import table
 
@@ -79,8 +79,9 @@ def cmd_simulate(args):
     if args.strips is not None:
         raise ValueError(f"--strips {args.strips}: the bat's strips are its wing segments, "
                          "set by its kinematics")
+    if args.plot is not None:  # before any import or computation
+        args.plot = output_file(args.plot, "--plot")
     from flapjax import report as rp
-    from flapjax.cli.common import output_file
     from flapjax.vehicles.registry import get
 
     try:
@@ -88,8 +89,6 @@ def cmd_simulate(args):
     except ModuleNotFoundError:
         raise ValueError("the bat's free flight (flapjax.vehicles.bat.flight) is not available "
                          "in this build") from None
-    if args.plot is not None:
-        args.plot = output_file(args.plot, "--plot")
     return simulate_command(args, get(args.vehicle), rp.save_figure)
 
 

@@ -40,13 +40,13 @@ def cmd_simulate(args):
     if args.step is not None:
         raise CLIError("--step is the samara's; the split-cycle manoeuvre is fixed")
     case, limit = _voltage(args.voltage)
+    plot = None if args.plot is None else output_file(args.plot, "--plot")
     from flapjax import report as rp
     from flapjax.vehicles.split_cycle_mav.closed_loop import fly, measures, model_for
     from flapjax.vehicles.split_cycle_mav.flight import manoeuvre_figure, voltage_label
     from flapjax.vehicles.split_cycle_mav.manoeuvre import DURATION
 
     duration = DURATION if args.duration is None else float(args.duration)
-    plot = None if args.plot is None else output_file(args.plot, "--plot")
     with progress_bar(round(duration * 1000), "split_cycle_mav manoeuvre", "ms") as bar:
         bar.stage("hover trim, effectiveness and allocation")
         model = model_for(case)
