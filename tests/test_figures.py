@@ -200,3 +200,20 @@ def test_robobee_figures_are_labelled(tmp_path):
     fig = response_figure(f, resp, np.array([0.3, 0.6, 0.4]))
     _check(fig)
     fig.savefig(tmp_path / "response.png")
+
+
+def test_results_print_as_short_tables(trim):
+    a = np.diag([0.0, 0.0, -3.0, 4.0, -20.0, -1.0, -2.0, -5.0, -6.0, -7.0, -8.0, -9.0])
+    a[0, 1], a[1, 0] = 5.0, -5.0
+    md = modes(LinearModel(a, np.zeros((12, 1))))
+    text = repr(md)
+    assert "eigenvalue (1/s)" in text and "verdict: unstable (largest Re λ: 4 1/s)" in text
+    assert len(text.splitlines()) < 20 and "e-01j" not in text  # no raw eigenvectors
+    assert repr(md[0]).startswith("Mode(") and len(repr(md[0])) < 120
+    eff = _robobee_like()
+    text = repr(eff)
+    assert text.startswith("Effectiveness (SI):") and "Mz [N*m]" in text
+    assert text.splitlines()[-1].split()[2:] == ["0", "0", "0"]  # round-off written 0
+    text = repr(trim)
+    assert text.startswith("TrimResult(hawkmoth") and "phi_amp" in text and "residual" in text
+    assert len(text.splitlines()) < 20

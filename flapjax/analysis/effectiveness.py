@@ -32,6 +32,7 @@ from flapjax.analysis.averaging import (
     side_average,
 )
 from flapjax.controls import display_unit
+from flapjax.text import table, unit_groups, zero_roundoff
 
 WRENCH_NAMES = ("Fx", "Fy", "Fz", "Mx", "My", "Mz")
 WRENCH_UNITS = ("N", "N", "N", "N*m", "N*m", "N*m")
@@ -48,6 +49,21 @@ class Effectiveness:
     output_units: tuple[str, ...]
     u0: np.ndarray
     wrench0: np.ndarray  # averaged wrench at u0
+
+    def __repr__(self) -> str:
+        """A short table in SI per SI input unit, round-off written 0
+        (:data:`flapjax.text.ROUNDOFF_TOL` of its unit group)."""
+        try:
+            m = zero_roundoff(np.asarray(self.matrix),
+                              unit_groups(self.output_units, self.input_units))
+        except Exception:  # traced: no values to show
+            return f"Effectiveness({len(self.outputs)} x {len(self.inputs)}, traced)"
+        heads = ["d/d"] + [f"{n} [/{u}]" for n, u in zip(self.inputs, self.input_units, strict=True)]
+        rows = [[f"{o} [{u}]"] + [float(x) for x in m[i]]
+                for i, (o, u) in enumerate(zip(self.outputs, self.output_units, strict=True))]
+        return "Effectiveness (SI):\n" + table(heads, rows, floatfmt="{:.4g}")
+
+    __str__ = __repr__
 
     def column(self, name: str) -> np.ndarray:
         return self.matrix[:, self.inputs.index(name)]

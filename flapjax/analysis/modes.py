@@ -32,6 +32,10 @@ class Mode:
     group: str  # "longitudinal" or "lateral"
     kind: str  # "neutral", "stable/unstable real", "stable/unstable oscillatory"
 
+    def __repr__(self) -> str:
+        return (f"Mode({_eig_text(self.eigenvalue)} 1/s, {self.kind}, {self.group}, "
+                f"damping ratio {self.damping_ratio:.3g})")
+
     def to_dict(self) -> dict:
         inf = lambda t: None if not np.isfinite(t) else float(t)
         return {
@@ -52,6 +56,12 @@ class Modes:
 
     modes: tuple[Mode, ...]
     state_names: tuple[str, ...]
+
+    def __repr__(self) -> str:
+        """The modes table (one row per real root or conjugate pair) and the verdict."""
+        return f"{self.table()}\nverdict: {self.verdict()}"
+
+    __str__ = __repr__
 
     def __iter__(self):
         return iter(self.modes)
@@ -77,6 +87,22 @@ class Modes:
     @property
     def stable(self) -> bool:
         return bool(np.all(self.eigenvalues.real < 0))
+
+    def verdict(self) -> str:
+        """``unstable``, ``neutrally stable`` (neutral roots, none unstable) or ``stable``, with
+        the least-damped non-neutral mode."""
+        moving = [m for m in self.modes if m.kind != "neutral"]
+        worst = max(moving, key=lambda m: m.eigenvalue.real) if moving else None
+        lead = "" if worst is None else f" (largest Re λ: {_eig_text(worst.eigenvalue)} 1/s)"
+        if any(m.kind.startswith("unstable") for m in self.modes):
+            return "unstable" + lead
+        n_neutral = len(self.modes) - len(moving)
+        return (f"neutrally stable: {n_neutral} neutral roots" if n_neutral else "stable") + lead
+
+    def max_real(self) -> float | None:
+        """Largest real part (1/s) of the non-neutral modes; ``None`` if every mode is neutral."""
+        moving = [m.eigenvalue.real for m in self.modes if m.kind != "neutral"]
+        return float(max(moving)) if moving else None
 
     def rows(self):
         """Table rows, one per real root or conjugate pair (Im ≥ 0)."""

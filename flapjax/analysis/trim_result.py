@@ -19,6 +19,7 @@ from flapjax.analysis.effectiveness import WRENCH_NAMES, WRENCH_UNITS
 from flapjax.controls import display_unit
 from flapjax.frames import rotmat_to_euler_zyx
 from flapjax.status import Status, TrimError
+from flapjax.text import table
 
 ATTITUDE_NAMES = ("pitch", "roll")
 
@@ -63,6 +64,27 @@ class TrimResult(eqx.Module):
     def solver_success(self):
         """Did the solver itself report success (it may still stop above ``tol``)?"""
         return st.ok(self.solver_status)
+
+    def __repr__(self) -> str:
+        """A short table (free values, residual); a batch says its shape and how many converged."""
+        try:
+            batch = np.shape(np.asarray(self.converged))
+            ok = np.asarray(self.converged)
+        except Exception:  # traced: no values to show
+            return f"TrimResult({self.vehicle_name}, traced)"
+        head = f"TrimResult({self.vehicle_name}, {self.solver}, solved {', '.join(self.equations)})"
+        if batch:
+            return f"{head}: batch {batch}, {int(ok.sum())} of {ok.size} converged"
+        rows = [(n, float(x), "rad" if n in ATTITUDE_NAMES else "SI")
+                for n, x in zip(self.free, np.asarray(self.x), strict=True)]
+        res = [(n, float(x), u) for n, x, u in zip(WRENCH_NAMES, np.asarray(self.residual),
+                                                   WRENCH_UNITS, strict=True)]
+        return "\n".join([
+            f"{head}: {st.name(self.status)} after {int(self.iterations)} iterations",
+            table(["free", "value", "unit"], rows),
+            table(["residual", "value", "unit"], res)])
+
+    __str__ = __repr__
 
     def value(self, name: str):
         """Trimmed value of one free variable (SI / rad)."""

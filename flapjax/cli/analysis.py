@@ -170,11 +170,14 @@ def cmd_linearize(args):
         rp.save_figure(eigenvalue_figure(md, _eig_title(v, r)), args.plot)
     if args.json:
         print(strict_dumps({"trim": trim_doc(v, r), "model": model.to_dict(), "modes": md.to_dict(),
+                            "stability_verdict": {"model": "averaged", "description": AVERAGED_MODEL,
+                                                  "verdict": md.verdict()},
                           "stability_derivatives": sd.to_dict()}, indent=2))
         return 0
-    print(f"{v.name}: cycle-averaged model about hover trim "
-          f"({', '.join(f'{n}' for n in r.free)} free)")
+    print(f"{v.name}: averaged model ({AVERAGED_MODEL}; {', '.join(f'{n}' for n in r.free)} "
+          "free)")
     print(md.table())
+    print(f"averaged model: {md.verdict()}")
     print()
     print("stability derivatives (SI):")
     print(sd.table())
@@ -199,6 +202,10 @@ def _eig_title(v, r):
             f"({', '.join(r.free)} free)")
 
 
+AVERAGED_MODEL = ("cycle-averaged blade-element 6-DOF model about hover trim, wings lumped at "
+                  "their hinges")
+
+
 def report_trim_section(vehicle, out_dir, n_samples):
     """Trim, stability derivatives, modes and an eigenvalue figure for ``flapjax report``.
 
@@ -217,18 +224,24 @@ def report_trim_section(vehicle, out_dir, n_samples):
         rp.save_figure(eigenvalue_figure(md, _eig_title(vehicle, r)),
                        out_dir / "eigenvalues.png"),
     ]
+    verdict = {"model": "averaged", "description": AVERAGED_MODEL, "verdict": md.verdict(),
+               "stable": md.stable, "max_real_1_s": md.max_real()}
     summary = {
         "trim_converged": True,
+        "stability_verdicts": [verdict],
         "trim_free": dict(zip(r.free, np.asarray(r.x).tolist(), strict=True)),
         "trim_free_units": dict(zip(r.free, trim_doc(vehicle, r)["free_units"], strict=True)),
         "trim_residual_max": float(np.max(np.abs(np.asarray(r.residual)))),
         "eigenvalues": [[float(m.eigenvalue.real), float(m.eigenvalue.imag)] for m in md],
         "hover_stable": md.stable,
+        "hover_stable_model": "averaged",
         "stability_derivatives": sd.as_dict(),
         "stability_derivatives_units": sd.units(),
         "eigenvalues_units": "1/s, [real, imag]",
         "trim_residual_max_units": "N or N*m (largest |component| of the body-axes residual)",
     }
-    text = "\n".join([trim_text(vehicle, r), "", "hover modes:", md.table(), "",
+    text = "\n".join([trim_text(vehicle, r), "",
+                      f"hover modes of the averaged model ({AVERAGED_MODEL}):", md.table(),
+                      f"averaged model: {md.verdict()}", "",
                       "stability derivatives (SI):", sd.table()])
     return summary, files, text

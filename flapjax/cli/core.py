@@ -242,8 +242,11 @@ def cmd_report(args):
     if own is not None:
         extra_doc, extra_files, extra_text = own(v, out, args)
         files.update({pth.stem: pth for pth in extra_files})
+    verdicts = trim_doc.get("stability_verdicts", []) + extra_doc.pop("stability_verdicts", [])
+    why = extra_doc.pop("stability_verdicts_why", None)
     summary = {"vehicle": v.name, "samples_per_beat": args.samples, **_point_doc(v), **lw,
-               **extra_doc,
+               **extra_doc, "stability_verdicts": verdicts,
+               **({"stability_verdicts_why": why} if why else {}),
                "wrench_nominal": eff.wrench0.tolist(),
                "wrench_nominal_units": ["N", "N", "N", "N*m", "N*m", "N*m"],
                "wrench_nominal_names": list(eff.outputs), "trim": trim_doc,
@@ -267,6 +270,17 @@ def cmd_report(args):
     ))
     print()
     print(trim_text)
+    if len(verdicts) > 1:
+        print()
+        print("hover stability, one verdict per model (side by side):")
+        print(table(["model", "verdict", "max Re λ (1/s)"],
+                    [(d["model"], d["verdict"].split(" (")[0],
+                      "-" if d["max_real_1_s"] is None else f"{d['max_real_1_s']:+.3g}")
+                     for d in verdicts]))
+        for d in verdicts:
+            print(f"  {d['model']}: {d['description']}")
+        if why:
+            print(f"why they can differ: {why}")
     if extra_text:
         print(extra_text)
     for k, pth in files.items():

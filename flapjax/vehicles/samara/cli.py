@@ -130,4 +130,30 @@ def cmd_simulate(args):
     return 0
 
 
-HANDLERS = {"simulate": cmd_simulate}
+AVERAGED_WHY = (
+    "the averaged model (the generic report's) holds the body still in the non-spinning frame "
+    "with the blades revolving about it and their mass lumped at the hinge, so it has no "
+    "angular momentum of the spinning vehicle (I_z |Omega|) and none of the gyroscopic coupling "
+    "that the reduced and full models keep; its hover modes are those of a non-spinning "
+    "platform under the rotor, not of the samara as it flies")
+
+
+def report_section(vehicle, out_dir, args):
+    """The stability verdicts of ``flapjax stability`` beside the report's averaged one."""
+    from flapjax import report as rp
+    from flapjax.vehicles.samara.stability import stability_doc
+
+    with progress_bar(1, "samara stability (reduced and full models)", "step") as bar:
+        _, _, doc = stability_doc()
+        bar.update()
+    verdicts = [{"model": name, "description": what,
+                 "verdict": "stable" if doc["stable_" + name] else "unstable",
+                 "stable": doc["stable_" + name], "max_real_1_s": doc["max_real_" + name]}
+                for name, what in doc["models"].items()]
+    summary = {"stability_verdicts": verdicts,
+               "stability_verdicts_why": doc["why_the_verdicts_differ"] + "; " + AVERAGED_WHY}
+    files = [rp.write_json(out_dir / "stability.json", doc)]
+    return summary, files, ""
+
+
+HANDLERS = {"simulate": cmd_simulate, "report": report_section}
