@@ -197,65 +197,154 @@ def sweep_figure(name, unit, values, wrenches, title="", weight=None):
 
 
 def _symlog_limits(x, linthresh):
-    """Limits on a symlog axis that keep every marker inside (a quarter decade of margin)."""
+    """Limits on a symlog axis that keep every marker well inside (half a decade of margin)."""
     lo, hi = min(float(np.min(x)), -linthresh), max(float(np.max(x)), linthresh)
-    grow = 10 ** 0.25
+    grow = 10 ** 0.5
     return (lo * grow if lo < -linthresh else lo - linthresh,
             hi * grow if hi > linthresh else hi + linthresh)
 
 
-@styled
-def eigenvalue_figure(md, title=""):
-    """Eigenvalues in the complex plane, longitudinal and lateral marked apart.
+def _plain_tick(x, _pos=None) -> str:
+    """A symlog tick as a plain number (−100, −10, −1, 0, 1, 10), never ``−10⁰``."""
+    if x == 0:
+        return "0"
+    return f"{x:.0f}" if abs(x) >= 1 else f"{x:g}"
 
-    Repeated eigenvalues (the neutral ones) are one marker labelled with their count.
-    """
-    plt = pyplot()
-    fig, ax = plt.subplots(figsize=(6.0, 4.2))
-    lam_all = np.array([m.eigenvalue for m in md])
-    for group, marker in (("longitudinal", "o"), ("lateral", "s")):
-        lam = np.array([m.eigenvalue for m in md if m.group == group])
-        if lam.size:
-            ax.plot(lam.real, lam.imag, marker, fillstyle="none", mew=1.3, label=group)
-    scale = max(1.0, float(np.max(np.abs(lam_all))))
+
+def _symlog_ticks(lo, hi):
+    ticks = [0.0]
+    for k in range(0, 7):
+        for sgn in (-1.0, 1.0):
+            t = sgn * 10.0**k
+            if lo <= t <= hi:
+                ticks.append(t)
+    return sorted(ticks)
+
+
+def _label_modes(ax, lam_all, scale):
+    """Each distinct eigenvalue (Im ≥ 0) labelled with its value; neighbours on the (symlog)
+    x axis get alternating offsets so close markers (−19, −21) are told apart; repeats ×n."""
     seen = []
-    for z in lam_all:
-        if any(abs(z - s) <= 1e-6 * scale for s in seen):
+    for z in sorted(lam_all, key=lambda z: z.real):
+        if z.imag < 0 or any(abs(z - s) <= 1e-6 * scale for s in seen):
             continue
         seen.append(z)
+    for k, z in enumerate(seen):
         count = int(np.sum(np.abs(lam_all - z) <= 1e-6 * scale))
+        text = ("0" if z == 0 else f"{z.real:.3g}" if z.imag == 0
+                else f"{z.real:.3g} ± {z.imag:.3g}j")
         if count > 1:
-            ax.annotate(f"×{count}", (z.real, z.imag), textcoords="offset points",
-                        xytext=(6, 6), fontsize=8)
+            text += f" (×{count})"
+        up = 10 + 16 * (k % 2)
+        ax.annotate(text, (z.real, z.imag), textcoords="offset points", xytext=(0, up),
+                    ha="center", fontsize=7, color="0.25",
+                    arrowprops={"arrowstyle": "-", "color": "0.6", "lw": 0.5})
+
+
+@styled
+def eigenvalue_figure(md, title=""):
+    """Eigenvalues in the complex plane, longitudinal (filled circles) and lateral (open squares)
+    apart, each labelled with its value; repeated eigenvalues (the neutral ones) say their count.
+    """
+    plt = pyplot()
+    fig, ax = plt.subplots(figsize=(7.0, 4.6))
+    lam_all = np.array([m.eigenvalue for m in md])
+    for group, style in (("longitudinal", {"marker": "o", "ms": 5}),
+                         ("lateral", {"marker": "s", "ms": 9, "fillstyle": "none", "mew": 1.3})):
+        lam = np.array([m.eigenvalue for m in md if m.group == group])
+        if lam.size:
+            ax.plot(lam.real, lam.imag, ls="none", label=group, **style)
+    scale = max(1.0, float(np.max(np.abs(lam_all))))
+    _label_modes(ax, lam_all, scale)
     ax.axvline(0.0, color="k", lw=0.8)
     ax.axhline(0.0, color="k", lw=0.4)
     ax.set_xscale("symlog", linthresh=1.0)
-    ax.set_xlim(*_symlog_limits(lam_all.real, 1.0))
+    lo, hi = _symlog_limits(lam_all.real, 1.0)
+    ax.set_xlim(lo, hi)
+    ax.set_xticks(_symlog_ticks(lo, hi))
+    ax.xaxis.set_major_formatter(_plain_tick)
+    ax.xaxis.set_minor_formatter(lambda *_: "")
     im = np.abs(lam_all.imag)
-    top = 1.15 * float(np.max(im)) if np.max(im) > 0 else 1.0
+    top = 1.3 * float(np.max(im)) if np.max(im) > 0 else 1.0
     ax.set_ylim(-top, top)
     ax.set_xlabel("Re λ (1/s), symmetric log scale (linear for |Re λ| < 1)")
     ax.set_ylabel("Im λ (rad/s)")
-    ax.legend(loc="upper left")
+    ax.legend(loc="lower left")
     ax.set_title(title or "eigenvalues of the cycle-averaged hover model")
     return fig
 
 
+def wingbeat_means(t, x, period):
+    """``(t_mid, mean, lo, hi)`` of ``x`` over each whole wingbeat of ``period`` s (the samples
+    inside it, at least ``MIN_PER_BEAT`` of them), or ``None`` when too few samples per beat."""
+    t, x = np.asarray(t), np.asarray(x)
+    beat = np.floor((t - t[0]) / period + 1e-9).astype(int)
+    whole = [k for k in np.unique(beat) if (t[0] + (k + 1) * period) <= t[-1] + 1e-9 * period]
+    rows = [(t[0] + (k + 0.5) * period, x[beat == k]) for k in whole]
+    rows = [(tm, v) for tm, v in rows if v.size >= MIN_PER_BEAT]
+    if len(rows) < 2:
+        return None
+    return tuple(np.array(c) for c in zip(*[(tm, v.mean(), v.min(), v.max()) for tm, v in rows],
+                                          strict=True))
+
+
+MIN_PER_BEAT = 8  # fewer samples per wingbeat than this: no wingbeat means, the samples shown
+
+
+def _beat_curve(ax, t, x, period, label, colour):
+    means = None if period is None else wingbeat_means(t, x, period)
+    if means is None:
+        ax.plot(t, x, ".-", ms=2.5, lw=0.8, color=colour, label=label)
+        return False
+    tm, mean, lo, hi = means
+    ax.fill_between(tm, lo, hi, color=colour, alpha=0.2, lw=0)
+    ax.plot(tm, mean, "-", color=colour, label=f"{label} (wingbeat mean)")
+    return True
+
+
 @styled
-def trajectory_figure(tr, title):
-    """Position (mm) and attitude (deg) of a free-flight run against time."""
+def trajectory_figure(tr, title, period=None, reference_velocity_w=None):
+    """Free flight: displacement and attitude change against time, and the path in space.
+
+    Attitude is tilt and heading from the quaternion (:func:`flapjax.frames.tilt_heading`: no
+    gimbal-lock jumps).  With the wingbeat ``period`` (s) and at least ``MIN_PER_BEAT`` samples
+    per beat, the time curves are wingbeat means over a light band of the in-beat range.  With
+    ``reference_velocity_w`` (m/s, W) the displacement is the departure from straight flight at
+    that velocity.  The side and top views are drawn to equal scale.
+    """
+    from flapjax.frames import tilt_heading
+
     plt = pyplot()
-    fig, axes = plt.subplots(2, 1, figsize=(6.4, 4.8), sharex=True)
-    for k, lab in enumerate("xyz"):
-        axes[0].plot(tr.t, (tr.position_w[:, k] - tr.position_w[0, k]) * 1e3, label=lab)
-    axes[0].set_ylabel("displacement, world axes (mm)")
-    axes[0].legend(ncols=3)
-    euler = np.degrees(tr.euler_zyx)
-    axes[1].plot(tr.t, -(euler[:, 1] - euler[0, 1]), label="nose-up pitch")
-    axes[1].plot(tr.t, euler[:, 2] - euler[0, 2], label="roll")
-    axes[1].plot(tr.t, euler[:, 0] - euler[0, 0], label="yaw")
-    axes[1].set_ylabel("attitude change (deg)")
-    axes[1].set_xlabel("time (s)")
-    axes[1].legend(ncols=3)
-    fig.suptitle(title)
+    fig, axes = plt.subplots(2, 2, figsize=(10.0, 6.4), width_ratios=(1.35, 1.0))
+    t = np.asarray(tr.t)
+    pos = (np.asarray(tr.position_w) - np.asarray(tr.position_w)[0]) * 1e3
+    ref = np.zeros(3) if reference_velocity_w is None else np.asarray(reference_velocity_w) * 1e3
+    dep = pos - (t - t[0])[:, None] * ref[None, :]
+    banded = False
+    for k, (lab, c) in enumerate(zip("xyz", ("C0", "C1", "C2"), strict=True)):
+        banded |= _beat_curve(axes[0, 0], t, dep[:, k], period, lab, c)
+    what = ("departure from straight flight at "
+            f"{np.linalg.norm(ref) * 1e-3:.3g} m/s" if reference_velocity_w is not None
+            else "displacement from the start")
+    axes[0, 0].set_ylabel(f"{what},\nworld axes (mm)")
+    tilt, heading = tilt_heading(tr.quat_wb)
+    _beat_curve(axes[1, 0], t, np.degrees(tilt), period, "tilt", "C3")
+    _beat_curve(axes[1, 0], t, np.degrees(heading), period, "heading", "C4")
+    axes[1, 0].set_ylabel("attitude change from the start (deg)")
+    axes[1, 0].set_xlabel("time (s)")
+    axes[0, 0].set_xlabel("time (s)")
+    for ax in axes[:, 0]:
+        ax.legend(ncols=3, fontsize=8)
+    for ax, (i, j, name) in zip(axes[:, 1], ((0, 2, "side view"), (0, 1, "top view")),
+                                strict=True):
+        ax.plot(pos[:, i], pos[:, j], "-", lw=0.9, color="0.2")
+        ax.plot(pos[:1, i], pos[:1, j], "o", color="C2", ms=5, label="start")
+        ax.plot(pos[-1:, i], pos[-1:, j], "s", color="C3", ms=5, label="end")
+        ax.set_aspect("equal", adjustable="datalim")
+        ax.set_xlabel(f"{'xyz'[i]}, world (mm)")
+        ax.set_ylabel(f"{'xyz'[j]}, world (mm)")
+        ax.set_title(f"path, {name} (equal scale)", fontsize=9)
+        ax.legend(fontsize=8)
+    note = ("; lines: wingbeat means, bands: range within each beat" if banded else "")
+    fig.suptitle(title + note)
     return fig

@@ -166,6 +166,29 @@ def quat_to_rotmat(q):
     )
 
 
+def tilt_heading(quat_wb, quat_ref=None):
+    """Attitude change from ``quat_ref`` (default: the first row) as tilt and heading (rad).
+
+    NumPy, for figures and tables; ``quat_wb`` (n, 4) scalar first.  The world-frame change
+    ``q = q_wb ⊗ q_ref⁻¹`` is split into a swing (a rotation about a horizontal axis) after a
+    twist about world z: the tilt is the swing's angle, ``arccos`` of the change's ``R_zz``
+    (how far the body's vertical has tipped), the heading the twist ``2 atan2(q_z, q_w)``,
+    unwrapped along the rows.  Unlike Euler angles there is no gimbal lock at 90° of pitch:
+    the heading is undefined only at a tilt of 180°.
+    """
+    q = np.atleast_2d(np.asarray(quat_wb, dtype=float))
+    ref = q[0] if quat_ref is None else np.asarray(quat_ref, dtype=float)
+    w0, v0 = ref[0], -ref[1:]  # the conjugate of the reference
+    w, v = q[:, 0], q[:, 1:]
+    cw = w * w0 - v @ v0
+    cv = w[:, None] * v0[None, :] + w0 * v + np.cross(v, v0[None, :])
+    r_zz = 1.0 - 2.0 * (cv[:, 0] ** 2 + cv[:, 1] ** 2)
+    tilt = np.arccos(np.clip(r_zz, -1.0, 1.0))
+    twist = 2.0 * np.arctan2(cv[:, 2], cw)  # q and −q give the same heading modulo 2π
+    heading = np.unwrap((twist + np.pi) % (2 * np.pi) - np.pi)
+    return tilt, heading
+
+
 def rotmat_to_quat(r):
     """Unit quaternion (w ≥ 0) of a rotation matrix; NumPy, for set-up code."""
     r = np.asarray(r, dtype=float)

@@ -24,6 +24,28 @@ def _check(fig):
             assert "(" in ax.get_xlabel(), ("x label", ax.get_xlabel())
 
 
+def _check_drawn(fig):
+    """Image-level checks: no empty visible panel, every line's data inside its axes' limits,
+    each legend's entries the labels of the lines (and bands) it stands for."""
+    for ax in fig.axes:
+        if not ax.get_visible() or ax.get_label() == "<colorbar>":
+            continue
+        assert ax.get_lines() or ax.get_images() or ax.collections, f"empty panel {ax.get_ylabel()!r}"
+        (x0, x1), (y0, y1) = sorted(ax.get_xlim()), sorted(ax.get_ylim())
+        for line in ax.get_lines():
+            x, y = np.asarray(line.get_xdata(), float), np.asarray(line.get_ydata(), float)
+            if line.get_transform() != ax.transData:
+                continue  # axhline / axvline span the axes
+            assert np.all((x >= x0) & (x <= x1)) and np.all((y >= y0) & (y <= y1)), (
+                line.get_label(), (x0, x1, y0, y1))
+        legend = ax.get_legend()
+        if legend is not None:
+            shown = [t.get_text() for t in legend.get_texts()]
+            drawn = [h.get_label() for h in ax.get_lines() + ax.collections
+                     if not h.get_label().startswith("_")]
+            assert shown == drawn, (shown, drawn)
+
+
 def _effectiveness():
     rng = np.random.default_rng(0)
     m = rng.normal(size=(6, 3)) * 1e-3
@@ -140,7 +162,25 @@ def test_eigenvalue_markers_inside_and_repeats_counted():
     ax = fig.axes[0]
     lo, hi = ax.get_xlim()
     assert lo < -510 and hi > 4.0
-    assert any(t.get_text() == "×2" for t in ax.texts)
+    assert any(t.get_text() == "0 (×2)" for t in ax.texts)
+    _check_drawn(fig)
+    fig.canvas.draw()
+    ticks = [t.get_text() for t in ax.get_xticklabels()]
+    assert "-100" in ticks and "1" in ticks and not any("^" in t for t in ticks), ticks
+    # the unstable root sits at least a quarter decade inside the right edge
+    assert np.log10(hi) - np.log10(4.0) >= 0.25
+
+
+def test_eigenvalue_markers_close_together_are_told_apart():
+    a = np.diag([-19.15, -20.85, -3.0, -1.0, -2.0, -5.0])
+    md = modes(LinearModel(a, np.zeros((6, 1)), state_names=("x", "y", "z", "u", "v", "w")))
+    fig = figures.eigenvalue_figure(md, "test: two close roots")
+    labels = {t.get_text(): t for t in fig.axes[0].texts}
+    assert "-19.1" in labels and "-20.9" in labels  # each root says its value
+    assert labels["-19.1"].xyann[1] != labels["-20.9"].xyann[1]  # neighbours offset apart
+    styles = {ln.get_label(): (ln.get_marker(), ln.get_fillstyle()) for ln in fig.axes[0].get_lines()
+              if not ln.get_label().startswith("_")}
+    assert styles["longitudinal"] != styles["lateral"]
 
 
 def test_trajectory_and_samara_figures_are_labelled():
@@ -154,6 +194,7 @@ def test_trajectory_and_samara_figures_are_labelled():
     fig = figures.trajectory_figure(Trajectory(t, y, np.zeros((11, 1)), tuple(f"s{i}" for i in
                                                                              range(13))), "t")
     _check(fig)
+    _check_drawn(fig)
     run = {"t": t, "y": np.zeros((11, 12)), "reference": np.zeros((11, 3)),
            "thrusts": np.full((11, 2), 0.05)}
     run["y"][:, 6] = 1.0
@@ -161,6 +202,34 @@ def test_trajectory_and_samara_figures_are_labelled():
     fig = step_figure(run)
     _check(fig)
     assert "200 mm lateral step" in fig.get_suptitle()
+
+
+def test_attitude_is_tilt_and_heading_without_gimbal_lock_and_wingbeat_means():
+    from flapjax.simulate import Trajectory
+
+    t = np.linspace(0.0, 0.4, 401)  # 10 beats of 40 ms, 40 samples per beat
+    pitch = np.radians(120.0) * t / t[-1] + np.radians(3.0) * np.sin(2 * np.pi * 25 * t)
+    yaw = np.radians(30.0)  # fixed heading; Euler ZYX would jump by 180° at 90° of pitch
+    cy, sy, cp, sp = np.cos(yaw / 2), np.sin(yaw / 2), np.cos(pitch / 2), np.sin(pitch / 2)
+    y = np.zeros((t.size, 13))
+    y[:, 3:7] = np.stack([cy * cp, -sy * sp, cy * sp, sy * cp], axis=1)  # q_yaw ⊗ q_pitch
+    y[:, 0] = 0.01 * t
+    tr = Trajectory(t, y, np.zeros((t.size, 1)), tuple(f"s{i}" for i in range(13)))
+    from flapjax.frames import tilt_heading
+
+    tilt, heading = tilt_heading(tr.quat_wb)
+    np.testing.assert_allclose(tilt, np.abs(pitch - pitch[0]), atol=1e-9)
+    np.testing.assert_allclose(heading, 0.0, atol=1e-9)
+    fig = figures.trajectory_figure(tr, "test: pitching through 90 deg", period=0.04)
+    _check(fig)
+    _check_drawn(fig)
+    att = fig.axes[2]
+    heading_line = [ln for ln in att.get_lines() if ln.get_label().startswith("heading")][0]
+    assert heading_line.get_label() == "heading (wingbeat mean)" and len(heading_line.get_xdata()) == 10
+    np.testing.assert_allclose(heading_line.get_ydata(), 0.0, atol=1e-7)
+    assert att.collections, "the in-wingbeat range is drawn as a band"
+    for ax in fig.axes[1::2]:
+        assert ax.get_aspect() == 1.0  # paths in space to equal scale
 
 
 def test_samara_stability_maps_share_one_labelled_colour_scale():

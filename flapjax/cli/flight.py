@@ -140,7 +140,7 @@ def generic_simulate(args):
 
     tr = _errors_as_value_errors(run)
     if args.plot:
-        rp.save_figure(_figure(tr, v.name, args.controller, wi), args.plot)
+        rp.save_figure(_figure(tr, v.name, args.controller, wi, period), args.plot)
     if args.json:
         print(strict_dumps({"vehicle": v.name, "controller": args.controller,
                           "wing_inertia": wi, **tr.to_dict(),
@@ -148,26 +148,44 @@ def generic_simulate(args):
                           "controls_units": list(v.controls.units)}))
         return 0
     pos = tr.position_w
-    euler = np.degrees(tr.euler_zyx)
     print(f"{v.name}: {args.duration:g} s, controller {args.controller}, wing inertia "
           f"{'on' if wi else 'off'}, {tr.num_steps} solver steps")
-    rows = [(f"{t:.4f}", *(f"{x * 1e3:.3f}" for x in p), f"{-e[1]:.2f}", f"{e[2]:.2f}")
-            for t, p, e in zip(tr.t[::max(1, len(tr.t) // 10)], pos[::max(1, len(tr.t) // 10)],
-                               euler[::max(1, len(tr.t) // 10)], strict=True)]
-    print(rp.table(["t (s)", "x (mm)", "y (mm)", "z (mm)", "nose-up (deg)", "roll (deg)"], rows))
+    print(rp.table(["t (s)", "x (mm)", "y (mm)", "z (mm)", "tilt (deg)", "heading (deg)"],
+                   flight_rows(tr, period)))
+    print("(rows at whole wingbeats, the same phase each; tilt and heading from the quaternion)")
     print(f"max distance from start: {np.max(np.linalg.norm(pos - pos[0], axis=1)) * 1e3:.3f} mm")
     if args.plot:
         print(f"figure: {args.plot}")
     return 0
 
 
-def _figure(tr, name, controller, wing_inertia):
+def beat_rows(t, period, n_rows: int = 10) -> np.ndarray:
+    """Indices of about ``n_rows`` samples at whole wingbeats (nearest sample to t0 + k·period),
+    so that every row shows the same phase of the beat."""
+    t = np.asarray(t)
+    beats = int(np.floor((t[-1] - t[0]) / period + 1e-9))
+    ks = np.unique(np.round(np.linspace(0, beats, min(n_rows, beats + 1))).astype(int))
+    return np.unique([int(np.argmin(np.abs(t - (t[0] + k * period)))) for k in ks])
+
+
+def flight_rows(tr, period):
+    """Table rows of a flight: time, position (mm), tilt and heading change (deg)."""
+    from flapjax.frames import tilt_heading
+
+    pos = np.asarray(tr.position_w)
+    tilt, heading = tilt_heading(tr.quat_wb)
+    return [(f"{tr.t[i]:.4f}", *(f"{x * 1e3:.3f}" for x in pos[i]),
+             f"{np.degrees(tilt[i]):.2f}", f"{np.degrees(heading[i]):.2f}")
+            for i in beat_rows(tr.t, period)]
+
+
+def _figure(tr, name, controller, wing_inertia, period=None):
     from flapjax.figures import trajectory_figure
 
     how = "open loop at the hover-trim inputs" if controller == "none" else (
         "sampled LQR of the averaged model, once per wingbeat")
     return trajectory_figure(tr, f"{name}: {tr.t[-1]:g} s of free flight from hover\n{how}, "
-                                 f"wing inertia {'on' if wing_inertia else 'off'}")
+                                 f"wing inertia {'on' if wing_inertia else 'off'}", period=period)
 
 
 def cmd_floquet(args):

@@ -218,7 +218,9 @@ def simulate_command(args, vehicle, save_figure) -> int:
     if getattr(args, "plot", None) is not None:
         save_figure(trajectory_figure(traj, f"{vehicle.name}: level flight at "
                                             f"{float(vehicle.flight_speed):.2f} m/s, open loop "
-                                            f"({model})"), args.plot)
+                                            f"({model})", period=period,
+                                      reference_velocity_w=np.asarray(flight_velocity(vehicle))),
+                    args.plot)
     if getattr(args, "json", False):
         print(strict_dumps({"vehicle": vehicle.name, "model": model, "summary": summary,
                           **traj.to_dict()}))
