@@ -291,14 +291,16 @@ def wingbeat_means(t, x, period):
 MIN_PER_BEAT = 8  # fewer samples per wingbeat than this: no wingbeat means, the samples shown
 
 
-def _beat_curve(ax, t, x, period, label, colour):
+def beat_curve(ax, t, x, period, label, colour, lw=1.0):
+    """``x(t)`` as wingbeat means over a light band of each beat's range (``period`` s, enough
+    samples per beat), else the samples as they are; ``True`` when banded."""
     means = None if period is None else wingbeat_means(t, x, period)
     if means is None:
-        ax.plot(t, x, ".-", ms=2.5, lw=0.8, color=colour, label=label)
+        ax.plot(t, x, ".-", ms=2.5, lw=0.8 * lw, color=colour, label=label)
         return False
     tm, mean, lo, hi = means
     ax.fill_between(tm, lo, hi, color=colour, alpha=0.2, lw=0)
-    ax.plot(tm, mean, "-", color=colour, label=f"{label} (wingbeat mean)")
+    ax.plot(tm, mean, "-", color=colour, lw=lw, label=f"{label} (wingbeat mean)")
     return True
 
 
@@ -322,14 +324,14 @@ def trajectory_figure(tr, title, period=None, reference_velocity_w=None):
     dep = pos - (t - t[0])[:, None] * ref[None, :]
     banded = False
     for k, (lab, c) in enumerate(zip("xyz", ("C0", "C1", "C2"), strict=True)):
-        banded |= _beat_curve(axes[0, 0], t, dep[:, k], period, lab, c)
+        banded |= beat_curve(axes[0, 0], t, dep[:, k], period, lab, c)
     what = ("departure from straight flight at "
             f"{np.linalg.norm(ref) * 1e-3:.3g} m/s" if reference_velocity_w is not None
             else "displacement from the start")
     axes[0, 0].set_ylabel(f"{what},\nworld axes (mm)")
     tilt, heading = tilt_heading(tr.quat_wb)
-    _beat_curve(axes[1, 0], t, np.degrees(tilt), period, "tilt", "C3")
-    _beat_curve(axes[1, 0], t, np.degrees(heading), period, "heading", "C4")
+    beat_curve(axes[1, 0], t, np.degrees(tilt), period, "tilt", "C3")
+    beat_curve(axes[1, 0], t, np.degrees(heading), period, "heading", "C4")
     axes[1, 0].set_ylabel("attitude change from the start (deg)")
     axes[1, 0].set_xlabel("time (s)")
     axes[0, 0].set_xlabel("time (s)")

@@ -286,3 +286,23 @@ def test_results_print_as_short_tables(trim):
     text = repr(trim)
     assert text.startswith("TrimResult(hawkmoth") and "phi_amp" in text and "residual" in text
     assert len(text.splitlines()) < 20
+
+
+def test_robobee_flight_shows_wingbeat_means_not_a_solid_band():
+    from flapjax.simulate import Trajectory
+    from flapjax.vehicles.robobee.flight import flight_figure
+
+    t = np.linspace(0.0, 0.1, 2001)  # 12 beats at 120 Hz, ~167 samples each
+    roll = np.radians(2.0) * t / t[-1] + np.radians(4.0) * np.sin(2 * np.pi * 120 * t) ** 2
+    y = np.zeros((t.size, 13))
+    y[:, 3], y[:, 4] = np.cos(roll / 2), np.sin(roll / 2)
+    tr = Trajectory(t, y, np.zeros((t.size, 3)), tuple(f"s{i}" for i in range(13)))
+    fig = flight_figure({"pid": tr}, "robobee", period=1 / 120)
+    _check(fig)
+    _check_drawn(fig)
+    tilt = fig.axes[1].get_lines()[0]
+    assert tilt.get_label() == "cascaded PID (wingbeat mean)" and len(tilt.get_xdata()) == 12
+    # the mean follows the slow drift plus the mean of the oscillation (2 deg), not its peaks
+    expected = np.degrees(np.radians(2.0) * tilt.get_xdata() / t[-1]) + 2.0
+    np.testing.assert_allclose(tilt.get_ydata(), expected, atol=0.05)
+    assert "wingbeat means" in fig.get_suptitle()

@@ -66,7 +66,7 @@ def cmd_simulate(args):
         tr = fly(v, trim, controller, duration, progress=progress)
     summary = flight_summary(v, tr)
     if plot is not None:
-        rp.save_figure(flight_figure({controller: tr}, v.name), plot)
+        rp.save_figure(flight_figure({controller: tr}, v.name, float(v.period(trim.u))), plot)
     if args.json:
         print(strict_dumps({"vehicle": v.name, "controller": controller, "summary": summary,
                           **tr.to_dict()}))
@@ -103,7 +103,8 @@ def report_section(vehicle, out_dir, args):
         bar, progress = _bar(duration, f"{vehicle.name} flight ({controller})")
         with bar:
             flights[controller] = fly(vehicle, trim, controller, duration, eff, progress)
-    files.append(rp.save_figure(flight_figure(flights, vehicle.name), out_dir / "flight.png"))
+    files.append(rp.save_figure(flight_figure(flights, vehicle.name, float(vehicle.period(trim.u))),
+                                out_dir / "flight.png"))
     summary = {"forced_response": {"frequency_Hz": freqs.tolist(),
                                    **{f"{k}_rad": np.asarray(x).tolist() for k, x in resp.items()
                                       if k != "residual"}},

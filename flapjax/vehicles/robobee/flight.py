@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from flapjax.figures import pyplot, styled
+from flapjax.figures import beat_curve, pyplot, styled
 
 LABELS = {"none": "open loop", "pid": "cascaded PID", "lqr": "LQR"}
 
@@ -30,20 +30,26 @@ def flight_summary(vehicle, traj) -> dict:
 
 
 @styled
-def flight_figure(flights: dict, name: str):
-    """Position (mm) and tilt (deg) against time for each flight (``{controller: trajectory}``)."""
+def flight_figure(flights: dict, name: str, period: float | None = None):
+    """Distance from the start (mm) and tilt (deg) against time for each flight
+    (``{controller: trajectory}``); with the wingbeat ``period`` (s), wingbeat means over a
+    light band of the in-beat range (the 120 Hz oscillation would otherwise fill the panel)."""
     fig, axes = pyplot().subplots(1, 2, figsize=(9.0, 3.6))
-    for controller, tr in flights.items():
+    banded = False
+    for k, (controller, tr) in enumerate(flights.items()):
         label = LABELS.get(controller, controller)
         pos = np.asarray(tr.position_w)
-        axes[0].plot(tr.t, np.linalg.norm(pos - pos[0], axis=1) * 1e3, lw=0.8, label=label)
-        axes[1].plot(tr.t, tilt_deg(tr), lw=0.6, label=label)
+        dist = np.linalg.norm(pos - pos[0], axis=1) * 1e3
+        banded |= beat_curve(axes[0], tr.t, dist, period, label, f"C{k}")
+        beat_curve(axes[1], tr.t, tilt_deg(tr), period, label, f"C{k}")
     axes[0].set_ylabel("distance from the start (mm)")
     axes[1].set_ylabel("tilt of body z from vertical (deg)")
     for ax in axes:
         ax.set_xlabel("time t (s)")
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8)
-    fig.suptitle(f"{name}: flight from hover at the trim (full model, wing states integrated; "
-                 "the tilt includes the in-wingbeat oscillation)")
+    how = ("lines: wingbeat means, bands: the range within each beat" if banded
+           else "the tilt includes the in-wingbeat oscillation")
+    fig.suptitle(f"{name}: flight from hover at the trim (full model, wing states integrated;\n"
+                 f"{how})")
     return fig
