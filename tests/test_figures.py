@@ -306,3 +306,22 @@ def test_robobee_flight_shows_wingbeat_means_not_a_solid_band():
     expected = np.degrees(np.radians(2.0) * tilt.get_xdata() / t[-1]) + 2.0
     np.testing.assert_allclose(tilt.get_ydata(), expected, atol=0.05)
     assert "wingbeat means" in fig.get_suptitle()
+
+
+def test_manoeuvre_figure_has_no_blank_panel_without_the_study():
+    from flapjax.vehicles.split_cycle_mav.flight import manoeuvre_figure
+    from flapjax.vehicles.split_cycle_mav.manoeuvre import reference
+
+    ts = np.linspace(0.0, 2.0, 41)
+    (p_ref, _, _), (yaw_ref, _, _) = reference(ts)
+    state = np.zeros((41, 13))
+    state[:, :3] = np.asarray(p_ref) + 0.01
+    yaw = np.asarray(yaw_ref) + np.radians(190.0)  # past ±180°: no wrap jump in the heading
+    state[:, 3], state[:, 6] = np.cos(yaw / 2), np.sin(yaw / 2)
+    run = {"t": ts[:-1], "period": 0.05, "t_state": ts[None], "state": state[None]}
+    fig = manoeuvre_figure({"ideal drive": run}, title="test")
+    _check(fig)
+    _check_drawn(fig)
+    assert all(ax.get_visible() and ax.axison for ax in fig.axes)
+    heading = [ln for ln in fig.axes[1].get_lines() if ln.get_label() == "ideal drive"][0]
+    assert np.max(np.abs(np.diff(heading.get_ydata()))) < 90.0

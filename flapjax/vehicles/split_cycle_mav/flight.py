@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from flapjax.figures import pyplot, styled
+from flapjax.frames import tilt_heading
 from flapjax.text import table
 
 
@@ -60,18 +61,27 @@ def manoeuvre_figure(runs: dict, study: dict | None = None, title: str = "split-
             for k, lab in enumerate("xyz"):
                 axes[0, 0].plot(ts, st[:, k], lw=1.2, label=f"{label}: {lab}")
             shown = True
-        w, x, y, z = st[:, 3:7].T
-        yaw = np.degrees(np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z)))
-        axes[0, 1].plot(ts, yaw, lw=1.0, label=label)
+        heading = np.degrees(tilt_heading(st[:, 3:7], np.array([1.0, 0.0, 0.0, 0.0]))[1])
+        axes[0, 1].plot(ts, heading, lw=1.0, label=label)  # from the quaternion: no gimbal lock
+        if not study:
+            axes[1, 1].plot(st[:, 0], st[:, 1], lw=1.0, label=label)
     axes[0, 0].set_ylabel("position, world axes (m)")
     axes[0, 0].set_ylim(-1.3, 1.3)
-    axes[0, 1].set_ylabel("yaw (deg), runs that hold")
+    axes[0, 1].set_ylabel("heading (deg), runs that hold")
     axes[1, 0].set_ylabel("position error |p − p_ref| (mm)")
     for ax in (axes[0, 0], axes[0, 1], axes[1, 0]):
         ax.set_xlabel("time t (s)")
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7)
-    axes[1, 1].axis("off")
+    if not study:  # the path seen from above, to equal scale, beside the reference
+        axes[1, 1].plot(p_ref[:, 0], p_ref[:, 1], "k--", lw=0.8, label="reference")
+        axes[1, 1].set_aspect("equal", adjustable="datalim")
+        axes[1, 1].set(xlabel="x, world (m)", ylabel="y, world (m)",
+                       title="path, top view (equal scale)")
+        axes[1, 1].grid(alpha=0.3)
+        axes[1, 1].legend(fontsize=7)
+    else:
+        axes[1, 1].axis("off")
     if study:
         cells = saturation_rows(study)
         tab = axes[1, 1].table(cellText=cells, colLabels=["supply", "rms err\n(mm)", "max err\n(mm)",
