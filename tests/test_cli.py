@@ -353,3 +353,15 @@ def test_help_states_the_unit_of_each_option(capsys):
     assert "deg/s" in " ".join(sweep.split()) and "for rates (rad/s inputs)" in " ".join(sweep.split())
     study = build_parser()._subparsers._group_actions[0].choices["study"].format_help()
     assert "SI, radians for angles" in " ".join(study.split())
+
+
+def test_bat_effectiveness_is_at_its_flight_speed(capsys):
+    rc, out, _ = run(capsys, "effectiveness", "bat", "--samples", "16", "--json")
+    doc = json.loads(out, parse_constant=_refuse)
+    assert rc == 0 and doc["operating_point"] == "level forward flight at 4.75 m/s"
+    assert doc["body_velocity_m_s"] == [4.75, 0.0, 0.0]
+    # the camber study's lift at 4.75 m/s is 0.272 N; at zero airspeed it was 0.038 of the weight
+    assert 0.6 < doc["lift_to_weight"] < 1.0
+    np.testing.assert_allclose(doc["lift_N"], doc["wrench0"][2], rtol=1e-12)  # level attitude
+    rc, out, _ = run(capsys, "effectiveness", "bat", "--samples", "16")
+    assert "level forward flight at 4.75 m/s" in out and "lift / weight 0.8" in out

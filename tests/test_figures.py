@@ -325,3 +325,18 @@ def test_manoeuvre_figure_has_no_blank_panel_without_the_study():
     assert all(ax.get_visible() and ax.axison for ax in fig.axes)
     heading = [ln for ln in fig.axes[1].get_lines() if ln.get_label() == "ideal drive"][0]
     assert np.max(np.abs(np.diff(heading.get_ydata()))) < 90.0
+
+
+@pytest.mark.slow
+def test_robobee_heat_map_draws_its_mz_row_as_zeros():
+    import flapjax
+
+    bee = flapjax.vehicle("robobee")
+    eff = flapjax.control_effectiveness(bee, n_samples=16, method="trapezoid")
+    raw = eff.display_matrix()
+    assert np.max(np.abs(raw[5])) < 1e-12 * np.max(np.abs(raw[3:]))  # Mz: round-off only
+    fig = figures.heatmap_figure(eff, "robobee")
+    image = np.asarray(fig.axes[0].get_images()[0].get_array())
+    np.testing.assert_array_equal(image[5], 0.0)
+    assert [t.get_text() for t in fig.axes[0].texts][15:18] == ["0", "0", "0"]
+    assert np.max(np.abs(image[3])) == 1.0  # Mx/phi_r, the largest moment, at full colour
