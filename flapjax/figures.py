@@ -146,9 +146,10 @@ def sweep_data(values, w) -> np.ndarray:
 
 
 def _zero_note(ax, names):
+    """Name the curves that are exactly zero over the sweep (drawn on top of each other)."""
     if names:
-        ax.text(0.98, 0.04, "≡ 0: " + ", ".join(names), transform=ax.transAxes, ha="right",
-                va="bottom", fontsize=7, color="0.35")
+        ax.set_title("zero throughout: " + ", ".join(names), loc="right", fontsize=7,
+                     color="0.35")
 
 
 def _sweep_panels(ax_f, ax_m, name, unit, values, w, weight):

@@ -128,7 +128,7 @@ def test_sweeps_draw_forces_and_moments_apart_with_the_weight_and_no_noise():
     np.testing.assert_allclose(weight, 11.5)
     lo, hi = force.get_ylim()
     assert lo <= 0.0 and hi >= 11.5  # the weight line and every curve inside
-    assert any("≡ 0: Fx, Fy" in t.get_text() for t in force.texts)
+    assert force.get_title(loc="right") == "zero throughout: Fx, Fy"
     legend = fig.legends[0]
     assert [t.get_text() for t in legend.get_texts()] == [
         ln.get_label() for ln in force.get_lines() + moment.get_lines()]
