@@ -121,7 +121,7 @@ def test_sweep_batch_memory_does_not_grow_with_the_grid(hawkmoth, monkeypatch):
     temp = []
     for m in (10_000, 1_000_000):
         spec = jax.ShapeDtypeStruct((m, hawkmoth.controls.size), np.float64)
-        temp.append(jitted.lower(arrays, spec).compile().memory_analysis().temp_size_in_bytes)
+        temp.append(jitted.lower(arrays, spec, None).compile().memory_analysis().temp_size_in_bytes)
     per_point = (temp[1] - temp[0]) / (1_000_000 - 10_000)
     assert per_point <= 2 * (12 + 6) * 8  # observed ≈ 144 bytes
     assert temp[1] < 300e6  # well under a gigabyte for a million points
@@ -148,3 +148,16 @@ def test_bad_grid_shapes_are_named(hawkmoth, shape):
             rf"control grid us must have shape \(m, 12\).*got shape {re.escape(str(shape))}")
     with pytest.raises(ValueError, match=want):
         flapjax.sweep_batch(hawkmoth, us)
+
+
+def test_sweep_batch_at_a_body_velocity_equals_the_single_averages(hawkmoth):
+    us = np.repeat(np.asarray(hawkmoth.controls.nominal)[None], 2, axis=0)
+    us[1, 0] += 0.1
+    v_b = np.array([0.8, 0.0, -0.2])
+    out = flapjax.sweep_batch(hawkmoth, us, 16, velocity_b=v_b)
+    for k in range(2):
+        np.testing.assert_allclose(out[k], flapjax.averaged_wrench(hawkmoth, us[k], 16,
+                                                                   velocity_b=v_b),
+                                   rtol=1e-12, atol=1e-15)
+    rest = flapjax.sweep_batch(hawkmoth, us, 16)
+    assert np.max(np.abs(out - rest)) > 1e-4  # the velocity reaches the strips
