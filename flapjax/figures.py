@@ -139,10 +139,20 @@ FORCE_COLOURS, MOMENT_COLOURS = ("C0", "C1", "C2"), ("C3", "C4", "C5")
 WRENCH_GROUPS = np.array([0, 0, 0, 1, 1, 1])  # forces, moments
 
 
-def sweep_data(values, w) -> np.ndarray:
+def sweep_data(values, w, floor=None) -> np.ndarray:
     """A sweep's wrench in mN and mN·mm, round-off (:data:`flapjax.text.ROUNDOFF_TOL` of the
-    largest force, or moment, of the sweep) written as exact zeros."""
-    return zero_roundoff(np.asarray(w) * WRENCH_SCALE, WRENCH_GROUPS[None, :])
+    largest force, or moment, of the sweep, or of ``floor`` = (force, moment) in N and N·m
+    where larger) written as exact zeros."""
+    f = None if floor is None else np.repeat(np.asarray(floor, dtype=float), 3) * WRENCH_SCALE
+    return zero_roundoff(np.asarray(w) * WRENCH_SCALE, WRENCH_GROUPS[None, :], floor=f)
+
+
+def wrench_scales(sweeps, scale=None) -> np.ndarray:
+    """(force N, moment N·m): the largest of each group over every sweep of a figure, or the
+    physical ``scale`` (weight, weight × wing length) where larger."""
+    w = np.concatenate([np.abs(np.asarray(s[3])) for s in sweeps])
+    out = np.array([np.max(w[:, :3]), np.max(w[:, 3:])])
+    return out if scale is None else np.maximum(out, np.abs(np.asarray(scale, dtype=float)))
 
 
 def _zero_note(ax, names):
@@ -152,9 +162,9 @@ def _zero_note(ax, names):
                      color="0.35")
 
 
-def _sweep_panels(ax_f, ax_m, name, unit, values, w, weight):
+def _sweep_panels(ax_f, ax_m, name, unit, values, w, weight, floor):
     hu, k = display_unit(unit)
-    wh = sweep_data(values, w)
+    wh = sweep_data(values, w, floor)
     x = np.asarray(values) * k
     zero = [WRENCH_NAMES[c] for c in range(6) if not np.any(wh[:, c])]
     for c in range(3):
@@ -171,12 +181,17 @@ def _sweep_panels(ax_f, ax_m, name, unit, values, w, weight):
 
 
 @styled
-def sweep_grid_figure(sweeps, title="", weight=None):
-    """Per input, a force panel (with the weight line, N, where given) above a moment panel."""
+def sweep_grid_figure(sweeps, title="", weight=None, scale=None):
+    """Per input, a force panel (with the weight line, N, where given) above a moment panel.
+
+    Round-off is zero on the scale of the whole figure (:func:`wrench_scales`; ``scale``: the
+    physical (force N, moment N·m) floor), so a sweep whose moments are all round-off draws 0.
+    """
     plt = pyplot()
     rows, cols = grid_shape(len(sweeps))
     width = 4.0 * cols + (1.0 if cols == 1 else 0.0)
     fig, axes = plt.subplots(2 * rows, cols, figsize=(width, 4.4 * rows + 0.8), squeeze=False)
+    floor = wrench_scales(sweeps, scale)
     for k in range(rows * cols):
         ax_f, ax_m = axes[2 * (k // cols), k % cols], axes[2 * (k // cols) + 1, k % cols]
         if k >= len(sweeps):
@@ -184,7 +199,7 @@ def sweep_grid_figure(sweeps, title="", weight=None):
             ax_m.set_visible(False)
             continue
         ax_m.sharex(ax_f)
-        _sweep_panels(ax_f, ax_m, *sweeps[k], weight)
+        _sweep_panels(ax_f, ax_m, *sweeps[k], weight, floor)
     lines = axes[0, 0].get_lines() + axes[1, 0].get_lines()
     fig.legend(lines, [h.get_label() for h in lines], loc="outside lower center",
                ncols=min(7, len(lines)) if cols > 1 else 4)
@@ -193,8 +208,8 @@ def sweep_grid_figure(sweeps, title="", weight=None):
     return fig
 
 
-def sweep_figure(name, unit, values, wrenches, title="", weight=None):
-    return sweep_grid_figure([(name, unit, np.asarray(values), wrenches)], title, weight)
+def sweep_figure(name, unit, values, wrenches, title="", weight=None, scale=None):
+    return sweep_grid_figure([(name, unit, np.asarray(values), wrenches)], title, weight, scale)
 
 
 def _symlog_limits(x, linthresh):

@@ -148,9 +148,13 @@ def sweep_doc(name, unit, values, wrenches) -> dict:
     }
 
 
-def sweep_table(name, unit, values, wrenches) -> str:
+def sweep_table(name, unit, values, wrenches, scale=None) -> str:
+    """The sweep in mN and mN·mm; round-off written 0 (``scale``: the physical (force N,
+    moment N·m) floor of the round-off rule, e.g. weight and weight × wing length)."""
     hu, k = display_unit(unit)
-    w = zero_roundoff(np.asarray(wrenches) * HUMAN_WRENCH_SCALE, np.array([[0, 0, 0, 1, 1, 1]]))
+    floor = None if scale is None else np.repeat(np.asarray(scale, float), 3) * HUMAN_WRENCH_SCALE
+    w = zero_roundoff(np.asarray(wrenches) * HUMAN_WRENCH_SCALE, np.array([[0, 0, 0, 1, 1, 1]]),
+                      floor=floor)
     units = zip(WRENCH_NAMES, HUMAN_WRENCH_UNITS, strict=True)
     headers = [f"{name} [{hu}]"] + [f"{n} [{u}]" for n, u in units]
     rows = [[float(v * k)] + [float(x) for x in row] for v, row in zip(values, w, strict=True)]

@@ -38,17 +38,21 @@ def index_of(names, name: str, what: str, valid: str = "valid") -> int:
 ROUNDOFF_TOL = 1e-12
 
 
-def zero_roundoff(x, groups=None, tol: float = ROUNDOFF_TOL) -> np.ndarray:
+def zero_roundoff(x, groups=None, tol: float = ROUNDOFF_TOL, floor=None) -> np.ndarray:
     """A copy of ``x`` with the entries below ``tol`` × the largest |entry| of their group set to 0.
 
     ``groups``: an integer array of ``x``'s shape (or broadcastable to it) labelling each
-    entry's unit group; ``None``: the whole array is one group.  A group of zeros stays zero.
+    entry's unit group; ``None``: the whole array is one group.  ``floor`` (broadcastable to
+    ``x``, same unit): a scale the group's largest entry is not allowed to fall below — the
+    same unit group elsewhere in the figure, or a physical scale (weight, weight × wing
+    length) — so that a group made of round-off alone is zero too.  A group of zeros stays zero.
     """
     x = np.array(x, dtype=float)
     labels = np.zeros(x.shape, dtype=int) if groups is None else np.broadcast_to(groups, x.shape)
+    floors = np.zeros(x.shape) if floor is None else np.broadcast_to(np.abs(floor), x.shape)
     for g in np.unique(labels):
         sel = labels == g
-        scale = np.max(np.abs(x[sel]), initial=0.0)
+        scale = max(np.max(np.abs(x[sel]), initial=0.0), np.max(floors[sel], initial=0.0))
         x[sel & (np.abs(x) <= tol * scale)] = 0.0
     return x
 

@@ -340,3 +340,26 @@ def test_robobee_heat_map_draws_its_mz_row_as_zeros():
     np.testing.assert_array_equal(image[5], 0.0)
     assert [t.get_text() for t in fig.axes[0].texts][15:18] == ["0", "0", "0"]
     assert np.max(np.abs(image[3])) == 1.0  # Mx/phi_r, the largest moment, at full colour
+
+
+def test_a_sweep_whose_moments_are_all_round_off_draws_zero():
+    values = np.linspace(0.2, 0.7, 6)
+    noisy = np.zeros((6, 6))
+    noisy[:, 2] = 1e-3 * values  # Fz, mN
+    noisy[:, 4] = -1.7e-20 * np.sin(7 * values)  # My: round-off alone (1.7e-14 mN·mm)
+    real = noisy.copy()
+    real[:, 4] = 6e-6 * values  # My 6 mN·mm in the other sweep
+    fig = figures.sweep_grid_figure([("phi0", "rad", values, noisy), ("phi_p", "rad", values, real)],
+                                    "test")
+    moment_noisy = [ax for ax in fig.axes if "moment" in ax.get_ylabel()][0]
+    np.testing.assert_array_equal(moment_noisy.get_lines()[1].get_ydata(), 0.0)
+    # alone in its figure it needs the physical floor (weight x wing length) to be told apart
+    alone = figures.sweep_figure("phi0", "rad", values, noisy, "test")
+    my = [ax for ax in alone.axes if "moment" in ax.get_ylabel()][0].get_lines()[1].get_ydata()
+    assert np.any(my != 0.0)
+    alone = figures.sweep_figure("phi0", "rad", values, noisy, "test", scale=(7.8e-4, 1.2e-5))
+    my = [ax for ax in alone.axes if "moment" in ax.get_ylabel()][0].get_lines()[1].get_ydata()
+    np.testing.assert_array_equal(my, 0.0)
+    from flapjax.report import sweep_table
+
+    assert "-1.7e-14" not in sweep_table("phi0", "rad", values, noisy, scale=(7.8e-4, 1.2e-5))

@@ -139,7 +139,7 @@ def cmd_sweep(args):
     unit = v.controls.units[j]
     if args.plot is not None:
         rp.save_figure(rp.sweep_figure(name, unit, values, w, title=_sweep_title(v, name),
-                                       weight=float(v.weight)), args.plot)
+                                       weight=float(v.weight), scale=_scale(v)), args.plot)
     if args.json:
         hu, k = display_unit(unit)
         print(strict_dumps({"vehicle": v.name, **_point_doc(v),
@@ -148,10 +148,15 @@ def cmd_sweep(args):
                             "values_as_read_units": hu}, indent=2))
     else:
         print(f"{v.name}: averaged wrench against {name}, {v.operating_point}")
-        print(rp.sweep_table(name, unit, values, w))
+        print(rp.sweep_table(name, unit, values, w, scale=_scale(v)))
         if args.plot is not None:
             print(f"figure: {args.plot}")
     return 0
+
+
+def _scale(v):
+    """The physical floor of the round-off rule: weight (N) and weight × wing length (N·m)."""
+    return (float(v.weight), float(v.weight * v.reference_length))
 
 
 def _sweep_title(v, what):
@@ -185,7 +190,7 @@ def _report_files(v, eff, sweeps, out, samples):
                                   out / "effectiveness.png"),
         "sweeps_figure": rp.save_figure(
             rp.sweep_grid_figure(sweeps, _sweep_title(v, "each input over its published range"),
-                                 weight=float(v.weight)),
+                                 weight=float(v.weight), scale=_scale(v)),
             out / "sweeps.png"
         ),
         "sweeps_json": rp.write_json(
