@@ -84,12 +84,22 @@ def effectiveness_groups(eff) -> np.ndarray:
     return unit_groups(eff.output_units, eff.input_units)
 
 
-def heatmap_data(eff) -> tuple[np.ndarray, np.ndarray]:
+def effectiveness_floor(eff, scale, spans) -> np.ndarray:
+    """A physical floor for the round-off rule of an effectiveness matrix, in its display units:
+    ``scale`` = (weight N, weight × wing length N·m) per each input's published span (SI)."""
+    out_k = np.array([1e3] * 3 + [1e6] * 3)
+    in_k = np.array([display_unit(u)[1] for u in eff.input_units])
+    rows = np.repeat(np.asarray(scale, dtype=float), 3) * out_k
+    return rows[:, None] / (np.abs(np.asarray(spans, dtype=float)) * in_k)[None, :]
+
+
+def heatmap_data(eff, floor=None) -> tuple[np.ndarray, np.ndarray]:
     """``(shown, colour)``: the display matrix with round-off written as exact zeros
-    (:data:`flapjax.text.ROUNDOFF_TOL`), and each entry over the largest |entry| of its unit
-    group (forces together and moments together, per input unit), in [-1, 1]."""
+    (:data:`flapjax.text.ROUNDOFF_TOL` of the largest |entry| of its unit group, or of
+    ``floor``, :func:`effectiveness_floor`, where larger), and each entry over the largest
+    |entry| of its unit group (forces together and moments together, per input unit)."""
     groups = effectiveness_groups(eff)
-    shown = zero_roundoff(eff.display_matrix(), groups)
+    shown = zero_roundoff(eff.display_matrix(), groups, floor=floor)
     colour = np.zeros_like(shown)
     for g in np.unique(groups):
         sel = groups == g
@@ -107,11 +117,11 @@ def _group_scales(shown, groups):
 
 
 @styled
-def heatmap_figure(eff, title=""):
+def heatmap_figure(eff, title="", floor=None):
     """Effectiveness matrix coloured on one scale per unit group (forces together, moments
     together, per input unit), never row by row; round-off drawn and written as 0."""
     plt = pyplot()
-    m, colour = heatmap_data(eff)
+    m, colour = heatmap_data(eff, floor)
     scale = _group_scales(m, effectiveness_groups(eff))
     width = 1.6 + 0.62 * m.shape[1]
     fig, ax = plt.subplots(figsize=(width, 3.6))

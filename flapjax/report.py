@@ -116,10 +116,11 @@ def wrench_table(wrench) -> str:
     )
 
 
-def effectiveness_table(eff) -> str:
+def effectiveness_table(eff, floor=None) -> str:
     """Rows: outputs (mN, mN·mm); columns: inputs, per display unit (per degree); round-off
     (below :data:`~flapjax.text.ROUNDOFF_TOL` of its unit group's largest entry) written 0."""
-    m = zero_roundoff(eff.display_matrix(), unit_groups(eff.output_units, eff.input_units))
+    m = zero_roundoff(eff.display_matrix(), unit_groups(eff.output_units, eff.input_units),
+                      floor=floor)  # floor: figures.effectiveness_floor, display units
     pairs = zip(eff.inputs, eff.input_units, strict=True)
     headers = ["d/d"] + [f"{n} [/{display_unit(u)[0]}]" for n, u in pairs]
     rows = [

@@ -363,3 +363,19 @@ def test_a_sweep_whose_moments_are_all_round_off_draws_zero():
     from flapjax.report import sweep_table
 
     assert "-1.7e-14" not in sweep_table("phi0", "rad", values, noisy, scale=(7.8e-4, 1.2e-5))
+
+
+def test_a_unit_group_of_round_off_alone_is_zero_against_the_physical_floor():
+    eff = _robobee_like()
+    m = eff.matrix.copy()
+    m[:, 2] = 0.0
+    m[3, 2] = 3e-22  # the only moment per (-): round-off of a 1e-6 N·m moment
+    eff = Effectiveness(m, eff.inputs, eff.outputs, eff.input_units, eff.output_units,
+                        eff.u0, eff.wrench0)
+    _, colour = figures.heatmap_data(eff)
+    assert colour[3, 2] == 1.0  # on its own it leads its group
+    floor = figures.effectiveness_floor(eff, (7.8e-4, 1.2e-5), np.array([0.5, 0.26, 0.32]))
+    _, colour = figures.heatmap_data(eff, floor)
+    assert colour[3, 2] == 0.0 and colour[2, 0] == 1.0  # the real entries are unchanged
+    fig = figures.heatmap_figure(eff, "test", floor)
+    np.testing.assert_array_equal(np.asarray(fig.axes[0].get_images()[0].get_array())[3, 2], 0.0)

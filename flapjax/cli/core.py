@@ -72,7 +72,8 @@ def cmd_effectiveness(args):
         eff = control_effectiveness(v, n_samples=args.samples, velocity_b=v.reference_velocity_b)
         bar.update()
     if args.plot is not None:
-        rp.save_figure(rp.heatmap_figure(eff, _heatmap_title(v, args.samples)), args.plot)
+        rp.save_figure(rp.heatmap_figure(eff, _heatmap_title(v, args.samples), _floor(v, eff)),
+                       args.plot)
     lw = lift_and_weight(v, eff.wrench0)
     if args.json:
         print(strict_dumps({"vehicle": v.name, "frame": v.body_axes, **_point_doc(v), **lw,
@@ -80,7 +81,7 @@ def cmd_effectiveness(args):
         return 0
     print(f"{v.name}: control effectiveness at nominal controls, {v.operating_point} "
           f"({args.samples} samples/beat)")
-    print(rp.effectiveness_table(eff))
+    print(rp.effectiveness_table(eff, _floor(v, eff)))
     print()
     print(f"averaged wrench at nominal, {v.operating_point}, about the CoM, in {v.body_axes}:")
     print(rp.wrench_table(eff.wrench0))
@@ -159,6 +160,14 @@ def _scale(v):
     return (float(v.weight), float(v.weight * v.reference_length))
 
 
+def _floor(v, eff):
+    """The heat map's physical round-off floor: weight (× wing length) per published span."""
+    from flapjax.figures import effectiveness_floor
+
+    spans = np.diff(np.asarray(v.controls.ranges), axis=1)[:, 0]
+    return effectiveness_floor(eff, _scale(v), np.where(spans > 0, spans, 1.0))
+
+
 def _sweep_title(v, what):
     return (f"{v.name}: cycle-averaged wrench about the CoM against {what},\n"
             f"the other inputs at nominal, {v.operating_point}; {v.body_axes}")
@@ -186,8 +195,8 @@ def _report_files(v, eff, sweeps, out, samples):
         "matrix_json": rp.write_json(out / "effectiveness.json",
                                      {"vehicle": v.name, "frame": v.body_axes, **_point_doc(v),
                                       **eff.to_dict()}),
-        "heatmap": rp.save_figure(rp.heatmap_figure(eff, _heatmap_title(v, samples)),
-                                  out / "effectiveness.png"),
+        "heatmap": rp.save_figure(rp.heatmap_figure(eff, _heatmap_title(v, samples),
+                                                    _floor(v, eff)), out / "effectiveness.png"),
         "sweeps_figure": rp.save_figure(
             rp.sweep_grid_figure(sweeps, _sweep_title(v, "each input over its published range"),
                                  weight=float(v.weight), scale=_scale(v)),
@@ -264,7 +273,7 @@ def cmd_report(args):
     print(f"{v.name}: report in {out}/, computed at {v.operating_point}")
     print(f"control effectiveness at nominal controls, {v.operating_point}, wrench about the CoM "
           f"in {v.body_axes}:")
-    print(rp.effectiveness_table(eff))
+    print(rp.effectiveness_table(eff, _floor(v, eff)))
     print()
     print(table(
         ["quantity", "value", "unit"],
