@@ -81,10 +81,42 @@ def _without_units(doc, where=""):
     return missing
 
 
+def _refuse(constant):
+    raise ValueError(f"not strict JSON: {constant}")
+
+
+def strict_files(folder):
+    """Every ``*.json`` of ``folder`` parsed by a strict parser (NaN, Infinity refused)."""
+    docs = {p.name: json.loads(p.read_text(), parse_constant=_refuse)
+            for p in sorted(folder.glob("*.json"))}
+    assert docs, f"no JSON files in {folder}"
+    return docs
+
+
+def test_strict_dumps_writes_null_with_its_reason():
+    from flapjax.text import dumps
+
+    doc = json.loads(dumps({"a": [1.0, float("nan")], "b": {"c": float("inf")},
+                            "d": np.array([2.0])}), parse_constant=_refuse)
+    assert doc["a"] == [1.0, None] and doc["b"]["c"] is None and doc["d"] == [2.0]
+    assert set(doc["null_reasons"]) == {"a[1]", "b.c"}
+    assert "not a number" in doc["null_reasons"]["a[1]"]
+
+
 def test_report_writes_every_artifact(capsys, tmp_path):
+    import warnings
+
     out_dir = tmp_path / "rep"
-    rc, out, _ = run(capsys, "report", "hawkmoth", "--out", str(out_dir), "--samples", "16")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", RuntimeWarning)  # no warning leaks to the terminal
+        rc, out, err = run(capsys, "report", "hawkmoth", "--out", str(out_dir), "--samples", "16")
     assert rc == 0
+    assert "Warning" not in err
+    docs = strict_files(out_dir)
+    sd = docs["stability_derivatives.json"]
+    assert sd["reference"]["U_ref_m_s"] > 0 and "2 Phi f R" in sd["reference"]["U_ref_is"]
+    assert all(x is not None for x in sd["nondimensional_derivatives"].values())
+    assert "hover" in docs["summary.json"]["operating_point"]
     for name in ("effectiveness.csv", "effectiveness.json", "effectiveness.png", "sweeps.png",
                  "sweeps.json", "summary.json"):
         assert (out_dir / name).stat().st_size > 0, name
@@ -102,6 +134,23 @@ def test_report_writes_every_artifact(capsys, tmp_path):
         -np.arcsin(np.clip(trim["attitude_wb"][2][0], -1, 1)), atol=1e-12)
     csv = (out_dir / "effectiveness.csv").read_text().splitlines()
     assert csv[0].startswith("output,unit,phi_amp [rad]") and len(csv) == 7
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("vehicle", ["robobee", "samara", "split_cycle_mav", "bat"])
+def test_every_report_file_is_strict_json(capsys, tmp_path, vehicle):
+    import warnings
+
+    out_dir = tmp_path / vehicle
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", RuntimeWarning)
+        rc, _, err = run(capsys, "report", vehicle, "--out", str(out_dir), "--samples", "16")
+    assert rc == 0, err
+    docs = strict_files(out_dir)
+    assert docs["summary.json"]["operating_point"]
+    for name, doc in docs.items():  # a null says why
+        nulls = [k for k, x in doc.items() if x is None and k != "trim_converged"]
+        assert not nulls or "null_reasons" in doc, (name, nulls)
 
 
 _STARTUP = """
@@ -231,3 +280,88 @@ def test_public_functions_survive_their_submodules_loading():
 
     assert callable(flapjax.simulate) and callable(flapjax.vehicle)
     assert flapjax.simulate.__name__ == "simulate" and flapjax.vehicle.__name__ == "get"
+
+
+def _startup(argv):
+    """``main(argv)`` in a fresh process: (stderr, whether JAX was imported)."""
+    import os
+    import subprocess
+    import sys
+
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(sys.path)}
+    proc = subprocess.run([sys.executable, "-c", _STARTUP.format(argv=argv)], env=env,
+                          capture_output=True, text=True, check=True)
+    return proc.stderr, json.loads(proc.stdout.strip().splitlines()[-1])["jax"]
+
+
+@pytest.mark.parametrize("argv", [
+    ["effectiveness", "hawkmoth", "--plot", "x.jpeg2"],
+    ["sweep", "hawkmoth", "--input", "alpha0", "--plot", "fig.pnj"],
+    ["simulate", "hawkmoth", "--plot", "run.jpeg2"],
+    ["linearize", "hawkmoth", "--plot", "eig.tex"],
+])
+def test_an_unknown_figure_format_is_refused_before_jax_loads(argv):
+    err, jax_loaded = _startup(argv)
+    assert "unknown figure format" in err and argv[-1] in err and len(err.strip().splitlines()) == 1
+    assert not jax_loaded
+
+
+def test_repeated_grid_options_add_their_axes(tmp_path):
+    from flapjax.cli import build_parser
+    from flapjax.cli.study import _design
+
+    argv = ["study", "hawkmoth", "--grid", "phi_amp=0.6:1.3:5", "--grid", "alpha0=-0.4:0.4:5",
+            "--out", str(tmp_path / "F")]
+    design = _design(build_parser().parse_args(argv), None)
+    assert design.size == 25 and set(design.names) == {"phi_amp", "alpha0"}
+    one = build_parser().parse_args(["study", "--grid", "phi_amp=0.6:1.3:5", "alpha0=-0.4:0.4:5"])
+    assert one.grid == ["phi_amp=0.6:1.3:5", "alpha0=-0.4:0.4:5"]
+
+
+def test_resume_of_a_missing_store_is_refused_naming_it(capsys, tmp_path):
+    store = tmp_path / "nothing.zarr"
+    rc, _, err = run(capsys, "study", "hawkmoth", "--grid", "phi_amp=0.6:1.3:3", "--out",
+                     str(store), "--resume")
+    assert rc == 2 and f"no study store at {store}" in err and not store.exists()
+    rc, _, err = run(capsys, "study", "hawkmoth", "--grid", "phi_amp=0.6:1.3:3", "--grid",
+                     "phi_amp=0.1:0.2:3", "--out", str(store))
+    assert rc == 2 and "--grid names phi_amp twice" in err
+
+
+@pytest.mark.slow
+def test_two_grid_options_run_the_product(capsys, tmp_path):
+    rc, out, _ = run(capsys, "study", "hawkmoth", "--grid", "phi_amp=0.6:1.3:5", "--grid",
+                     "alpha0=-0.4:0.4:5", "--out", str(tmp_path / "F"), "--samples", "16", "--json")
+    doc = json.loads(out)
+    assert rc == 0 and doc["points_done"] == 25 and doc["dims"] == {"phi_amp": 5, "alpha0": 5}
+
+
+@pytest.mark.parametrize("argv,needle", [
+    (["sweep", "hawkmoth", "--input", "alpha0", "--values", "190"], "alpha0 = 190 deg is outside"),
+    (["sweep", "split_cycle_mav", "--input", "delta_l", "--values", "9000"],
+     "delta_l = 9000 deg/s is outside"),
+])
+def test_values_are_checked_in_the_unit_the_cli_reads(capsys, argv, needle):
+    rc, _, err = run(capsys, *argv)
+    assert rc == 2 and needle in err and len(err.strip().splitlines()) == 1, err
+
+
+def test_help_states_the_unit_of_each_option(capsys):
+    from flapjax.cli import build_parser
+
+    sweep = build_parser()._subparsers._group_actions[0].choices["sweep"].format_help()
+    assert "deg/s" in " ".join(sweep.split()) and "for rates (rad/s inputs)" in " ".join(sweep.split())
+    study = build_parser()._subparsers._group_actions[0].choices["study"].format_help()
+    assert "SI, radians for angles" in " ".join(study.split())
+
+
+def test_bat_effectiveness_is_at_its_flight_speed(capsys):
+    rc, out, _ = run(capsys, "effectiveness", "bat", "--samples", "16", "--json")
+    doc = json.loads(out, parse_constant=_refuse)
+    assert rc == 0 and doc["operating_point"] == "level forward flight at 4.75 m/s"
+    assert doc["body_velocity_m_s"] == [4.75, 0.0, 0.0]
+    # the camber study's lift at 4.75 m/s is 0.272 N; at zero airspeed it was 0.038 of the weight
+    assert 0.6 < doc["lift_to_weight"] < 1.0
+    np.testing.assert_allclose(doc["lift_N"], doc["wrench0"][2], rtol=1e-12)  # level attitude
+    rc, out, _ = run(capsys, "effectiveness", "bat", "--samples", "16")
+    assert "level forward flight at 4.75 m/s" in out and "lift / weight 0.8" in out

@@ -13,9 +13,8 @@ registering them loads no JAX.
 
 from __future__ import annotations
 
-import json
-
-from flapjax.cli.common import positive_int, progress_bar
+from flapjax.cli.common import output_file, positive_int, progress_bar
+from flapjax.text import dumps as strict_dumps
 from flapjax.text import table
 
 CHUNK = 50
@@ -65,7 +64,7 @@ def cmd_montecarlo(args):
     v = get("bat")
     r = run_monte_carlo(v, args.samples, args.seed, args.cycle_samples, "bat montecarlo")
     if args.json:
-        print(json.dumps({"vehicle": "bat", **{k: x for k, x in r.items() if k != "wrenches"},
+        print(strict_dumps({"vehicle": "bat", **{k: x for k, x in r.items() if k != "wrenches"},
                           "wrenches": r["wrenches"].tolist()}))
         return 0
     inp = r["inputs"]
@@ -80,8 +79,9 @@ def cmd_simulate(args):
     if args.strips is not None:
         raise ValueError(f"--strips {args.strips}: the bat's strips are its wing segments, "
                          "set by its kinematics")
+    if args.plot is not None:  # before any import or computation
+        args.plot = output_file(args.plot, "--plot")
     from flapjax import report as rp
-    from flapjax.cli.common import output_file
     from flapjax.vehicles.registry import get
 
     try:
@@ -89,8 +89,6 @@ def cmd_simulate(args):
     except ModuleNotFoundError:
         raise ValueError("the bat's free flight (flapjax.vehicles.bat.flight) is not available "
                          "in this build") from None
-    if args.plot is not None:
-        args.plot = output_file(args.plot, "--plot")
     return simulate_command(args, get(args.vehicle), rp.save_figure)
 
 

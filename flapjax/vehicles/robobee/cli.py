@@ -12,11 +12,10 @@ that registering them loads no JAX.
 
 from __future__ import annotations
 
-import json
-
 import numpy as np
 
 from flapjax.cli.common import load_vehicle, output_file, progress_bar, time_progress
+from flapjax.text import dumps as strict_dumps
 from flapjax.text import table
 
 CONTROLLERS = ("pid", "lqr", "none")
@@ -67,9 +66,9 @@ def cmd_simulate(args):
         tr = fly(v, trim, controller, duration, progress=progress)
     summary = flight_summary(v, tr)
     if plot is not None:
-        rp.save_figure(flight_figure({controller: tr}, v.name), plot)
+        rp.save_figure(flight_figure({controller: tr}, v.name, float(v.period(trim.u))), plot)
     if args.json:
-        print(json.dumps({"vehicle": v.name, "controller": controller, "summary": summary,
+        print(strict_dumps({"vehicle": v.name, "controller": controller, "summary": summary,
                           **tr.to_dict()}))
         return 0
     print(f"{v.name}: {duration:g} s from hover, controller {controller}, "
@@ -104,7 +103,8 @@ def report_section(vehicle, out_dir, args):
         bar, progress = _bar(duration, f"{vehicle.name} flight ({controller})")
         with bar:
             flights[controller] = fly(vehicle, trim, controller, duration, eff, progress)
-    files.append(rp.save_figure(flight_figure(flights, vehicle.name), out_dir / "flight.png"))
+    files.append(rp.save_figure(flight_figure(flights, vehicle.name, float(vehicle.period(trim.u))),
+                                out_dir / "flight.png"))
     summary = {"forced_response": {"frequency_Hz": freqs.tolist(),
                                    **{f"{k}_rad": np.asarray(x).tolist() for k, x in resp.items()
                                       if k != "residual"}},

@@ -10,10 +10,10 @@ adds the manoeuvre figure and the saturation table.  Heavy modules load inside t
 
 from __future__ import annotations
 
-import json
 import math
 
 from flapjax.cli.common import CLIError, output_file, progress_bar, time_progress
+from flapjax.text import dumps as strict_dumps
 
 
 def _voltage(value):
@@ -40,13 +40,13 @@ def cmd_simulate(args):
     if args.step is not None:
         raise CLIError("--step is the samara's; the split-cycle manoeuvre is fixed")
     case, limit = _voltage(args.voltage)
+    plot = None if args.plot is None else output_file(args.plot, "--plot")
     from flapjax import report as rp
     from flapjax.vehicles.split_cycle_mav.closed_loop import fly, measures, model_for
     from flapjax.vehicles.split_cycle_mav.flight import manoeuvre_figure, voltage_label
     from flapjax.vehicles.split_cycle_mav.manoeuvre import DURATION
 
     duration = DURATION if args.duration is None else float(args.duration)
-    plot = None if args.plot is None else output_file(args.plot, "--plot")
     with progress_bar(round(duration * 1000), "split_cycle_mav manoeuvre", "ms") as bar:
         bar.stage("hover trim, effectiveness and allocation")
         model = model_for(case)
@@ -57,7 +57,7 @@ def cmd_simulate(args):
     if plot is not None:
         rp.save_figure(manoeuvre_figure({label: run}, title=f"split-cycle MAV ({label})"), plot)
     if args.json:
-        print(json.dumps({"vehicle": "split_cycle_mav", "case": case, "voltage_limit_V": limit,
+        print(strict_dumps({"vehicle": "split_cycle_mav", "case": case, "voltage_limit_V": limit,
                           "duration_s": duration, "measures": m,
                           "t_s": run["t_state"][0].tolist(),
                           "position_w_m": run["state"][0][:, :3].tolist(),
