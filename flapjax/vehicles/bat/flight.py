@@ -15,7 +15,7 @@ segments).
     the path lacks (zero for a path the bat can fly), on each wing's rows the
     force and moment (about O, B) the trunk must exert on that wing.
 :func:`forward_run`
-    one jitted forward run (body free, wings prescribed) from a state, saving
+    one open-loop forward run (body free, wings prescribed; :func:`flapjax.fly`) from a state, saving
     ``n_save`` states; :func:`monte_carlo_runs` vmaps it over Monte Carlo draws
     (:func:`flapjax.vehicles.bat.studies.perturbed_vehicle`),
     :func:`monte_carlo_loop` runs the same jitted function draw by draw.
