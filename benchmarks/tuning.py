@@ -1,6 +1,6 @@
 """Controller tuning by gradient through the full within-wingbeat flight (``flapjax.fly`` + optax).
 
-    python benchmarks/tuning.py [--vehicle robobee|hawkmoth] [--iterations 12] [--duration 0.2]
+    python benchmarks/tuning.py [--vehicle robobee|hawkmoth] [--iterations 10] [--learning-rate 0.03] [--duration 0.2]
 
 The cost is a disturbance rejection: the flight starts 2 mm off the hover point
 (x and z) and the cost is the mean squared position error over ``--duration``
@@ -58,9 +58,9 @@ def problem(name: str, quick: dict):
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--vehicle", choices=("robobee", "hawkmoth"), default="robobee")
-    ap.add_argument("--iterations", type=int, default=12)
+    ap.add_argument("--iterations", type=int, default=10)
     ap.add_argument("--duration", type=float, default=0.2)
-    ap.add_argument("--learning-rate", type=float, default=0.1)
+    ap.add_argument("--learning-rate", type=float, default=0.03)
     args = ap.parse_args()
     quick = dict(n_samples=16, method="trapezoid") if args.vehicle == "robobee" else {}
     veh, ctrl, params, rebuild, y0 = problem(args.vehicle, quick)
