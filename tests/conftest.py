@@ -12,6 +12,22 @@ import pytest  # noqa: E402
 
 import flapjax  # noqa: E402
 
+# Test files in the order xdist hands them out (``--dist loadgroup``): the longest first, so
+# that no worker is left alone with a long file at the end.  Measured cold, longest first;
+# a file not named here follows them in its collection order.
+LONGEST_FIRST = ("test_robobee.py", "test_periodic.py", "test_lagrangian.py", "test_notebooks.py")
+
+
+def pytest_collection_modifyitems(config, items):
+    """One xdist group per test file (its module fixtures, and so its compiled functions, stay
+    on one worker) and one per notebook (each runs in its own kernel); longest files first."""
+    rank = {name: k for k, name in enumerate(LONGEST_FIRST)}
+    for item in items:
+        group = item.nodeid if item.get_closest_marker("notebook") else item.path.name
+        item.add_marker(pytest.mark.xdist_group(group))
+    # a stable sort keeps each file's tests together and in order
+    items.sort(key=lambda item: rank.get(item.path.name, len(rank)))
+
 
 @pytest.fixture(scope="session")
 def hawkmoth():
