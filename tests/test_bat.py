@@ -265,6 +265,7 @@ def test_fourier_fit_is_exact_for_band_limited_series():
         fit_series(phase[:5], values[:, :5], 3)
 
 
+@pytest.mark.slow
 def test_forward_flight_fed_to_inverse_mode_returns_its_blade_element_forces():
     """Round trip: the body path of a forward run (dense output) through inverse mode.
 

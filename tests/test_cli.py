@@ -81,6 +81,7 @@ def _without_units(doc, where=""):
     return missing
 
 
+@pytest.mark.slow
 def test_report_writes_every_artifact(capsys, tmp_path):
     out_dir = tmp_path / "rep"
     rc, out, _ = run(capsys, "report", "hawkmoth", "--out", str(out_dir), "--samples", "16")

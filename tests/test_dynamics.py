@@ -127,6 +127,7 @@ def test_momentum_conserved_100_wingbeats(hawkmoth):
     assert np.ptp(tr.omega_b[:, 1]) > 1.0
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("wing_inertia", [False, True])
 def test_vector_field_is_finite_and_differentiable(hawkmoth, wing_inertia):
     dyn = flight_dynamics(hawkmoth, wing_inertia=wing_inertia)

@@ -31,6 +31,7 @@ def test_jacfwd_matches_float64_central_differences(hawkmoth, kw):
         assert np.linalg.norm(col[3:] - ref[3:]) / moment < 1e-7, name
 
 
+@pytest.mark.slow
 def test_parameter_space_jacobian_equals_plain_jacfwd(hawkmoth20):
     u0 = hawkmoth20.controls.nominal
     eff = flapjax.control_effectiveness(hawkmoth20, n_samples=256, method="trapezoid")

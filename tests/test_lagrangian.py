@@ -136,6 +136,7 @@ def test_hawkmoth_lagrangian_equals_newton_euler(hawk_at_state):
         np.testing.assert_allclose(b[:7], a[:7], rtol=1e-14, atol=1e-14)
 
 
+@pytest.mark.slow
 def test_momentum_conserved_without_forces():
     """Noether: no aerodynamics, no gravity → P and H constant, with time-varying inertia."""
     field = SyntheticField(synthetic(gravity=0.0), loaded=False)
@@ -156,6 +157,7 @@ def test_momentum_conserved_without_forces():
     np.testing.assert_allclose(H, np.broadcast_to(H[0], H.shape), atol=1e-8 * np.abs(H[0]).max())
 
 
+@pytest.mark.slow
 def test_round_trip_forward_then_inverse(hawkmoth, hawk_at_state):
     """Forward run driven by the blade-element forces; inverse mode on it returns those forces."""
     veh, u = hawkmoth
@@ -193,6 +195,7 @@ def test_inverse_path_matches_solve():
     np.testing.assert_allclose(got, want, rtol=1e-10, atol=1e-10)
 
 
+@pytest.mark.slow
 def test_forward_jacobian_matches_central_differences():
     field = SyntheticField(synthetic())
     y = random_state(np.random.default_rng(5), spin=2.0)

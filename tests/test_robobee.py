@@ -104,6 +104,7 @@ def test_hinge_rows_decouple_exactly_with_added_mass(bee):
     assert abs(float(q_light[idx[0]]) - solved[0]) > 1e-3 * abs(solved[0])
 
 
+@pytest.mark.slow
 def test_steady_stroke_is_the_filter_response_and_the_wing_pitches_passively(bee):
     """Steady state at the nominal command: each stroke is |H| A sin(ωt + ∠H) exactly (a linear
     filter), both wings alike; the hinge feathers the wing by tens of degrees."""

@@ -91,6 +91,7 @@ def test_bad_controls_rejected(hawkmoth):
         simulate(hawkmoth, None, 0.05, u=u)
 
 
+@pytest.mark.slow
 def test_named_states_and_switches(hawkmoth):
     on = simulate(hawkmoth, None, 2 / 26.0, wing_inertia=True)
     off = simulate(hawkmoth, None, 2 / 26.0, wing_inertia=False)

@@ -451,6 +451,7 @@ def test_generic_commands_serve_the_preset(capsys, full):
 # --- the reduced flexible wing: pitch on a torsional spring ------------------------------------
 
 
+@pytest.mark.slow
 def test_flexible_wing_loses_lift_and_pitch_control_near_its_natural_frequency(full, simple):
     """The flip as the rest of a pitch spring (natural frequency r ω₀, ζ = 0.2): stiff, it is
     the rigid wing; nearer the wingbeat frequency the air's pitching moment twists the wing

@@ -106,6 +106,7 @@ def test_simple_model_tracks_and_converges(simple_model):
     assert cl.measures(run)["clipped_fraction"] == 0.0
 
 
+@pytest.mark.slow
 def test_supply_limits_order_the_tracking(simple):
     v, _, ctrl = simple
     m = loop.closed_loop_model(v, ctrl, motor=True, body_airflow=False)
@@ -189,6 +190,7 @@ def _momentum_drift(steps, u):
     return float(np.max(np.ptp(h, axis=0)) / np.max(np.abs(h)))
 
 
+@pytest.mark.slow
 def test_flapping_wings_with_mass_conserve_momentum_in_free_space():
     """No air, no gravity: the world momentum of body + 0.1 g wings is constant.  With the
     split (δ ≠ 0) the stroke acceleration jumps at each join, so fixed steps conserve it
@@ -220,6 +222,7 @@ def test_hover_starts_on_the_periodic_motion(simple_model):
     np.testing.assert_allclose(np.asarray(mean), np.asarray(rest[:13]), atol=1e-9)
 
 
+@pytest.mark.slow
 def test_hover_multipliers_of_the_simple_loop_are_inside_the_unit_circle(simple_model):
     """The wingbeat map at hover: the lateral position is neutral (no input moves it), every
     other multiplier lies inside the unit circle (measured: the largest 0.9986)."""

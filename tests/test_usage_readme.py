@@ -1,11 +1,13 @@
 """The README's Python snippets run as written, in order, in one namespace.
 
-Named to run after the simulate, periodic-orbit and RoboBee tests, whose compiled
-functions the snippets reuse (the cost is then mostly the trims and averages).
+The snippets run in the whole suite only (``slow``): they trim, linearise and fly the
+hawkmoth and the RoboBee, each compiled afresh in this file's worker.
 """
 
 import re
 from pathlib import Path
+
+import pytest
 
 README = Path(__file__).resolve().parents[1] / "README.md"
 
@@ -24,6 +26,7 @@ def test_readme_opens_with_the_two_quickstart_commands():
     ]
 
 
+@pytest.mark.slow
 def test_readme_python_snippets_run_as_written():
     blocks = snippets()
     assert len(blocks) >= 2
