@@ -184,6 +184,7 @@ def test_rotational_force_coefficient():
     np.testing.assert_allclose(f[0], 0.0, atol=1e-18)
 
 
+@pytest.mark.slow
 def test_gradients_finite_at_zero_airspeed(hawkmoth):
     """The trapezoid grid samples stroke reversal exactly (U = 0): gradients stay finite."""
 

@@ -57,6 +57,7 @@ def test_trapezoid_rule_in_hover_is_algebraic(hawkmoth):
     assert errs[-1] < 1e-7
 
 
+@pytest.mark.slow
 def test_trapezoid_rule_is_spectral_for_a_smooth_integrand_in_forward_flight(hawkmoth):
     """Forward flight keeps U ≠ 0 all beat; with coefficients smooth on the whole circle
     (thin plate) the integrand is analytic and the uniform rule converges exponentially.

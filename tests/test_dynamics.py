@@ -82,6 +82,7 @@ def test_chart_round_trip():
     np.testing.assert_allclose(rb.boxminus(y, y), 0.0, atol=1e-15)
 
 
+@pytest.mark.slow
 def test_tethered_inertial_wrench_averages_to_zero(hawkmoth):
     u = _asym_controls(hawkmoth)
     period = 1.0 / 26.0

@@ -125,6 +125,7 @@ def test_mass_matrix_symmetric_positive_definite():
     assert quad == pytest.approx(float(qd @ M @ qd), rel=1e-12)
 
 
+@pytest.mark.slow
 def test_hawkmoth_lagrangian_equals_newton_euler(hawk_at_state):
     """The generic Lagrangian (wings as rigid children, constant inertia) = the Newton–Euler field."""
     at_state, _ = hawk_at_state
@@ -174,6 +175,7 @@ def test_round_trip_forward_then_inverse(hawkmoth, hawk_at_state):
         np.testing.assert_allclose(required, aero, rtol=0, atol=1e-6 * np.abs(aero).max())
 
 
+@pytest.mark.slow
 def test_inverse_path_matches_solve():
     """A smooth prescribed q(t): inverse forces fed to the partition solve give back q̈."""
     model = synthetic()

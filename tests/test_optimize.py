@@ -39,6 +39,7 @@ def test_design_inputs_default_to_symmetric(hawkmoth):
         "phi_amp", "phi0", "alpha_amp", "alpha0", "theta_amp", "theta0")
 
 
+@pytest.mark.slow
 def test_optimised_kinematics_lower_power_and_still_trim(hawkmoth):
     res = flapjax.optimize_kinematics(hawkmoth, free=("phi_amp", "phi0", "alpha_amp", "alpha0"),
                                       outer=6, inner=80)

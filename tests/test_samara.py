@@ -91,6 +91,7 @@ def _with_pitch(v, pitch):
         b_right=c.b_right.at[0].set(pitch)))
 
 
+@pytest.mark.slow
 def test_inflow_gradient_matches_finite_differences(samara8):
     c_t = lambda pitch: samara.rotor_wrench(_with_pitch(samara8, pitch), 20.0,
                                             n_samples=2)[2] / 400.0
@@ -124,6 +125,7 @@ def test_hover_trim_matches_closed_form(samara8):
     assert abs(float(res.value("thrust")) / tp - 1) < 1e-9
 
 
+@pytest.mark.slow
 def test_derivatives_match_finite_differences(samara_v):
     # same vehicle and samples as flight_parameters(): the jitted derivatives are reused
     d = samara.rotor_derivatives(samara_v, 25.0)
@@ -344,6 +346,7 @@ def spun():
     return spinning.spinning_vehicle(n_strips=8, closure_power=0)
 
 
+@pytest.mark.slow
 def test_hover_of_the_spinning_body_is_the_revolving_trim(spun, samara8):
     """Upright spin with v̇_z = ω̇_z = 0 on the vector field = the non-spinning hover trim."""
     hover = spinning.spinning_hover(spun)

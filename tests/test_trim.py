@@ -95,6 +95,7 @@ def test_throw_under_vmap_is_refused(hawkmoth):
         jax.vmap(lambda m: hover_trim(hawkmoth, mass=m).x)(jnp.array([1e-3, 2e-3]))
 
 
+@pytest.mark.slow
 def test_trim_gradient_wrt_mass_matches_finite_differences(hawkmoth):
     m0 = float(hawkmoth.mass)
     dx = jax.jacfwd(lambda m: hover_trim(hawkmoth, mass=m, throw=False).x)(jnp.asarray(m0))
