@@ -1,6 +1,7 @@
 """Controller tuning by gradient through the full within-wingbeat flight (``flapjax.fly`` + optax).
 
-    python benchmarks/tuning.py [--vehicle robobee|hawkmoth] [--iterations 10] [--learning-rate 0.03] [--duration 0.2]
+    python benchmarks/tuning.py [--vehicle robobee|hawkmoth] [--iterations 10] [--duration 0.2]
+                                 [--learning-rate 0.03]
 
 The cost is a disturbance rejection: the flight starts 2 mm off the hover point
 (x and z) and the cost is the mean squared position error over ``--duration``

@@ -103,6 +103,7 @@ def test_strict_dumps_writes_null_with_its_reason():
     assert "not a number" in doc["null_reasons"]["a[1]"]
 
 
+@pytest.mark.slow
 def test_report_writes_every_artifact(capsys, tmp_path):
     import warnings
 

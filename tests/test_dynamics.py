@@ -82,6 +82,7 @@ def test_chart_round_trip():
     np.testing.assert_allclose(rb.boxminus(y, y), 0.0, atol=1e-15)
 
 
+@pytest.mark.slow
 def test_tethered_inertial_wrench_averages_to_zero(hawkmoth):
     u = _asym_controls(hawkmoth)
     period = 1.0 / 26.0
@@ -127,6 +128,7 @@ def test_momentum_conserved_100_wingbeats(hawkmoth):
     assert np.ptp(tr.omega_b[:, 1]) > 1.0
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("wing_inertia", [False, True])
 def test_vector_field_is_finite_and_differentiable(hawkmoth, wing_inertia):
     dyn = flight_dynamics(hawkmoth, wing_inertia=wing_inertia)

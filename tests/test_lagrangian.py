@@ -125,6 +125,7 @@ def test_mass_matrix_symmetric_positive_definite():
     assert quad == pytest.approx(float(qd @ M @ qd), rel=1e-12)
 
 
+@pytest.mark.slow
 def test_hawkmoth_lagrangian_equals_newton_euler(hawk_at_state):
     """The generic Lagrangian (wings as rigid children, constant inertia) = the Newton–Euler field."""
     at_state, _ = hawk_at_state
@@ -136,6 +137,7 @@ def test_hawkmoth_lagrangian_equals_newton_euler(hawk_at_state):
         np.testing.assert_allclose(b[:7], a[:7], rtol=1e-14, atol=1e-14)
 
 
+@pytest.mark.slow
 def test_momentum_conserved_without_forces():
     """Noether: no aerodynamics, no gravity → P and H constant, with time-varying inertia."""
     field = SyntheticField(synthetic(gravity=0.0), loaded=False)
@@ -156,6 +158,7 @@ def test_momentum_conserved_without_forces():
     np.testing.assert_allclose(H, np.broadcast_to(H[0], H.shape), atol=1e-8 * np.abs(H[0]).max())
 
 
+@pytest.mark.slow
 def test_round_trip_forward_then_inverse(hawkmoth, hawk_at_state):
     """Forward run driven by the blade-element forces; inverse mode on it returns those forces."""
     veh, u = hawkmoth
@@ -172,6 +175,7 @@ def test_round_trip_forward_then_inverse(hawkmoth, hawk_at_state):
         np.testing.assert_allclose(required, aero, rtol=0, atol=1e-6 * np.abs(aero).max())
 
 
+@pytest.mark.slow
 def test_inverse_path_matches_solve():
     """A smooth prescribed q(t): inverse forces fed to the partition solve give back q̈."""
     model = synthetic()
@@ -193,6 +197,7 @@ def test_inverse_path_matches_solve():
     np.testing.assert_allclose(got, want, rtol=1e-10, atol=1e-10)
 
 
+@pytest.mark.slow
 def test_forward_jacobian_matches_central_differences():
     field = SyntheticField(synthetic())
     y = random_state(np.random.default_rng(5), spin=2.0)
