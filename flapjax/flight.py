@@ -284,8 +284,9 @@ def _fly(model, controller, reference, u_fun, setup, y0, memory, t_a, t_b, t0, t
     carry = start_carry(controller, reference, y0, t0, memory)
     (_, mem, _, status, t_fail), (ys, us, info, _, steps, _) = run_intervals(
         model, setup, controller, reference, u_fun, carry, t_a, t_b)
-    y = jnp.concatenate([y0[None], ys.reshape(-1, y0.shape[0])])
-    u = jnp.concatenate([us[0, :1], us.reshape(-1, us.shape[-1])])
+    flat = lambda a: a.reshape((a.shape[0] * a.shape[1],) + a.shape[2:])
+    y = jnp.concatenate([y0[None], flat(ys)])
+    u = jnp.concatenate([us[0, :1], flat(us)])
     if throw:
         y = eqx.branched_error_if(y, ~st.ok(status), status._value, _failure_messages())
     return y, u, info, mem, status, t_fail, jnp.sum(steps)

@@ -17,12 +17,6 @@ the temporary one.
 
 from __future__ import annotations
 
-import contextlib
-import errno
-import os
-import tempfile
-from pathlib import Path
-
 import numpy as np
 
 from flapjax.analysis.effectiveness import WRENCH_NAMES, WRENCH_UNITS
@@ -34,8 +28,13 @@ from flapjax.figures import (  # noqa: F401  (re-exported: the report's figures)
     sweep_grid_figure,
 )
 from flapjax.figures import pyplot as _plt  # noqa: F401  (kept for callers of report._plt)
+from flapjax.outputs import (  # noqa: F401  (re-exported: the report writes through them)
+    atomic_path,
+    save_figure,
+    write_json,
+    write_text,
+)
 from flapjax.text import (
-    dumps,
     table,  # re-exported: report.table is the text table
     unit_groups,
     zero_roundoff,
@@ -43,65 +42,6 @@ from flapjax.text import (
 
 HUMAN_WRENCH_UNITS = ("mN", "mN", "mN", "mN*mm", "mN*mm", "mN*mm")
 HUMAN_WRENCH_SCALE = np.array([1e3, 1e3, 1e3, 1e6, 1e6, 1e6])
-
-
-def _new_file_mode() -> int:
-    mask = os.umask(0)
-    os.umask(mask)
-    return 0o666 & ~mask
-
-
-def _naming(err: OSError, path: Path) -> OSError:
-    return type(err)(err.errno, err.strerror, str(path))
-
-
-@contextlib.contextmanager
-def atomic_path(path, suffix=""):
-    """Yield a temporary path beside ``path``; rename onto ``path`` only on success."""
-    path = Path(path)
-    if not path.parent.is_dir():
-        what = "is not a folder" if path.parent.exists() else "does not exist"
-        raise FileNotFoundError(errno.ENOENT, f"folder {path.parent} {what}", str(path))
-    if path.is_dir():
-        raise IsADirectoryError(errno.EISDIR, "is a folder, not a file", str(path))
-    try:
-        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=suffix)
-    except OSError as err:
-        raise _naming(err, path) from None
-    os.close(fd)
-    try:
-        yield Path(tmp)
-        os.chmod(tmp, _new_file_mode())
-        os.replace(tmp, path)
-    except OSError as err:
-        raise _naming(err, path) from None
-    finally:
-        if os.path.exists(tmp):
-            os.remove(tmp)
-
-
-def write_text(path, text: str) -> Path:
-    with atomic_path(path) as tmp:
-        tmp.write_text(text)
-    return Path(path)
-
-
-def write_json(path, doc) -> Path:
-    """Strict JSON (:func:`flapjax.text.dumps`): a non-finite number is ``null``, its reason
-    listed under ``"null_reasons"``."""
-    return write_text(path, dumps(doc, indent=2) + "\n")
-
-
-def save_figure(fig, path) -> Path:
-    """Write ``fig`` (200 dpi for raster formats, tight bounding box) and close it."""
-    plt = _plt()
-    suffix = Path(path).suffix or ".png"
-    try:  # under the style: colours named "C0" … resolve when drawn
-        with plt.style.context(STYLE), atomic_path(path, suffix=suffix) as tmp:
-            fig.savefig(tmp, dpi=200, bbox_inches="tight")
-    finally:
-        plt.close(fig)
-    return Path(path)
 
 
 def input_headers(controls):

@@ -28,13 +28,13 @@ LAYERS = (
     ("flapjax.analysis",),
     ("flapjax.control",),
     ("flapjax.flight", "flapjax.simulate"),
-    ("flapjax.figures",),  # the one figure style; presets draw their own figures with it
+    # the one figure style (presets draw their own figures with it); files, progress and
+    # command options as data (a preset's command-line section is built from them)
+    ("flapjax.figures", "flapjax.outputs", "flapjax.progress"),
     ("flapjax.vehicles",),
     ("flapjax.report",),
     ("flapjax.study",),  # studies rebuild vehicles through the preset registry
-    # a preset's command-line section lives with its vehicle but sits on the CLI's layer
-    ("flapjax.cli", "flapjax.vehicles.samara.cli", "flapjax.vehicles.robobee.cli",
-     "flapjax.vehicles.split_cycle_mav.cli", "flapjax.vehicles.bat.cli"),
+    ("flapjax.cli",),
     ("flapjax",),  # the package's __init__: the public API on top of everything
 )
 

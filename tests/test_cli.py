@@ -212,8 +212,13 @@ def a_file(tmp_path):
     (["simulate", "samara", "--duration", "1e9"], "--duration 1e+09 s: the horizon is"),
     (["simulate", "hawkmoth", "--duration", "-1"], "--duration must be a positive number"),
     (["simulate", "samara", "--step", "100"], "--step 100 m: the lateral reference step is in metres"),
-    (["simulate", "hawkmoth", "--step", "0.1"], "--step 0.1 is the samara's lateral step"),
-    (["simulate", "hawkmoth", "--controller", "ndi"], "--controller ndi is the samara's"),
+    (["simulate", "hawkmoth", "--step", "0.1"], "--step 0.1: an option of samara's simulate"),
+    (["simulate", "hawkmoth", "--controller", "ndi"],
+     "--controller ndi is not hawkmoth's (it takes none, lqr); ndi flies samara"),
+    (["simulate", "robobee", "--manoeuvre"], "--manoeuvre: an option of split_cycle_mav's"),
+    (["simulate", "split_cycle_mav", "--controller", "pid"], "add --manoeuvre"),
+    (["stability", "hawkmoth"], "stability is defined for samara only, got vehicle 'hawkmoth'"),
+    (["montecarlo", "robobee"], "montecarlo is defined for bat only"),
     (["simulate", "samara", "--no-wing-inertia"], "--no-wing-inertia is for flappers"),
     (["floquet", "samara"], "floquet is not defined for samara"),
     (["trim", "--mass-g", "1e6"], "did not converge: phi_amp went to"),
@@ -251,7 +256,7 @@ def test_files_follow_the_umask_and_missing_folders_are_errors(tmp_path):
 def test_progress_writes_one_summary_line_off_a_terminal():
     import io
 
-    from flapjax.cli.progress import Progress
+    from flapjax.progress import Progress
 
     stream = io.StringIO()
     with Progress(1000, "hawkmoth simulate", unit="ms", stream=stream) as bar:

@@ -140,7 +140,7 @@ def test_bad_voltages_are_rejected(simple_model):
     (["simulate", "split_cycle_mav", "--manoeuvre", "--voltage", "-7"],
      "--voltage must be a positive supply limit"),
     (["simulate", "split_cycle_mav", "--voltage", "7"], "add --manoeuvre"),
-    (["simulate", "hawkmoth", "--manoeuvre"], "hawkmoth simulates hover"),
+    (["simulate", "hawkmoth", "--manoeuvre"], "hawkmoth does not take it"),
 ])
 def test_bad_manoeuvre_options_are_one_line_errors(capsys, argv, needle):
     from flapjax.cli import main

@@ -26,6 +26,7 @@ from flapjax.cli.common import (
     time_progress,
 )
 from flapjax.text import dumps as strict_dumps
+from flapjax.vehicles import registry
 
 
 def register(sub):
@@ -33,18 +34,12 @@ def register(sub):
     add_vehicle_arg(p)
     p.add_argument("--duration", type=float, default=None, metavar="SECONDS",
                    help="simulated time, s (default 1; samara 15)")
-    p.add_argument("--controller", choices=("none", "lqr", "pid", "ndi"), default=None,
-                   help="flappers: none (default) or lqr; robobee: pid (default), lqr or none; "
-                        "samara: ndi (default)")
-    p.add_argument("--step", type=float, default=None, metavar="METRES",
-                   help="samara only: lateral reference step in x at t = 1 s, in metres "
-                        "(default 0.2, at most 2)")
-    p.add_argument("--manoeuvre", action="store_true",
-                   help="split_cycle_mav only: fly the 20 s reference manoeuvre under the "
-                        "wingbeat PD controller")
-    p.add_argument("--voltage", type=float, default=None, metavar="VOLTS",
-                   help="split_cycle_mav --manoeuvre only: drive each wing by its motor and "
-                        "four-bar at this supply limit, V (inf: unlimited; default: ideal drive)")
+    p.add_argument("--controller", choices=presets.controllers(), default=None,
+                   help="the feedback law: none (default) or lqr for every flapper; a preset "
+                        "names its own (its default first)")
+    for name, opt in presets.simulate_options():
+        settings = {**opt.settings, "help": f"{name} only: {opt.settings.get('help', '')}"}
+        p.add_argument(*opt.flags, **settings)
     p.add_argument("--no-wing-inertia", action="store_true",
                    help="flappers: lump the wings at the hinges")
     add_plot_arg(p, "a figure of the trajectory")
@@ -78,25 +73,20 @@ def check_duration(duration) -> None:
 def cmd_simulate(args):
     check_duration(args.duration)
     output_file(args.plot, "--plot")
+    if args.vehicle in registry.names():
+        presets.check_simulate(args)
     own = presets.handler(args.vehicle, "simulate")
     if own is not None:  # a preset that simulates in its own way (the samara's NDI loop)
-        return own(args)
+        result = own(args)
+        if result is not NotImplemented:
+            return result
     return generic_simulate(args)
 
 
 def generic_simulate(args):
     """``simulate`` of a flapper from hover: open loop or the sampled LQR."""
-    if getattr(args, "manoeuvre", False) or getattr(args, "voltage", None) is not None:
-        raise CLIError(f"--manoeuvre and --voltage are the split-cycle MAV's reference manoeuvre; "
-                       f"{args.vehicle} simulates hover")
     args.duration = 1.0 if args.duration is None else args.duration
     args.controller = "none" if args.controller is None else args.controller
-    if args.controller in ("ndi", "pid"):
-        owner = {"ndi": "samara", "pid": "robobee"}[args.controller]
-        raise CLIError(f"--controller {args.controller} is the {owner}'s; flappers take none or lqr")
-    if args.step is not None:
-        raise CLIError(f"--step {args.step:g} is the samara's lateral step; {args.vehicle} "
-                       "simulates hover (--controller none or lqr) without a reference step")
     from flapjax import report as rp
     from flapjax.analysis.periodic import periodic_orbit
     from flapjax.analysis.trim import hover_trim

@@ -96,6 +96,13 @@ def preset(name: str) -> Preset:
 _BUILT: dict = {}
 
 
+def from_args(args):
+    """The preset a command's arguments name: ``args.vehicle``, with ``args.strips`` strips
+    per wing where given (``None`` or absent: the preset's default)."""
+    strips = getattr(args, "strips", None)
+    return get(args.vehicle, **({} if strips is None else {"n_strips": strips}))
+
+
 def get(name: str, **overrides):
     """Build preset ``name`` with keyword overrides of its physical parameters."""
     vehicle = preset(name).build(**overrides)

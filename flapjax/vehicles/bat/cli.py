@@ -13,23 +13,12 @@ registering them loads no JAX.
 
 from __future__ import annotations
 
-from flapjax.cli.common import output_file, positive_int, progress_bar
+from flapjax import outputs
+from flapjax.outputs import Command, option, output_file, positive_int, progress_bar
 from flapjax.text import dumps as strict_dumps
 from flapjax.text import table
 
 CHUNK = 50
-
-
-def register(sub):
-    p = sub.add_parser("montecarlo", help="bat: Monte Carlo spread of the cycle-averaged forces")
-    p.add_argument("vehicle", nargs="?", default="bat", help="preset name (only bat)")
-    p.add_argument("--samples", type=positive_int, default=100,
-                   help="Monte Carlo draws, count (default 100)")
-    p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
-    p.add_argument("--cycle-samples", type=positive_int, default=32,
-                   help="quadrature samples per wingbeat, count (default 32)")
-    p.add_argument("--json", action="store_true", help="print a JSON document in SI units")
-    p.set_defaults(func=cmd_montecarlo)
 
 
 def run_monte_carlo(vehicle, samples, seed, cycle_samples, desc):
@@ -55,8 +44,6 @@ def mc_rows(result):
 
 
 def cmd_montecarlo(args):
-    if args.vehicle != "bat":
-        raise ValueError(f"montecarlo runs the bat's uncertainty model; got vehicle {args.vehicle!r}")
     if args.samples < 2:
         raise ValueError(f"--samples must be at least 2, got {args.samples}")
     from flapjax.vehicles.registry import get
@@ -81,7 +68,6 @@ def cmd_simulate(args):
                          "set by its kinematics")
     if args.plot is not None:  # before any import or computation
         args.plot = output_file(args.plot, "--plot")
-    from flapjax import report as rp
     from flapjax.vehicles.registry import get
 
     try:
@@ -89,20 +75,19 @@ def cmd_simulate(args):
     except ModuleNotFoundError:
         raise ValueError("the bat's free flight (flapjax.vehicles.bat.flight) is not available "
                          "in this build") from None
-    return simulate_command(args, get(args.vehicle), rp.save_figure)
+    return simulate_command(args, get(args.vehicle), outputs.save_figure)
 
 
 def report_section(vehicle, out_dir, args):
     """Camber study, a small Monte Carlo and the forces figure: ``(summary, files, text)``."""
-    from flapjax import report as rp
     from flapjax.vehicles.bat.figures import forces_figure
     from flapjax.vehicles.bat.studies import camber_study
 
     study = camber_study(vehicle, n_samples=min(args.samples, 64))
     mc = run_monte_carlo(vehicle, 20, 0, min(args.samples, 32), "bat montecarlo (20 draws)")
-    files = [rp.save_figure(forces_figure(vehicle), out_dir / "cycle_forces.png")]
+    files = [outputs.save_figure(forces_figure(vehicle), out_dir / "cycle_forces.png")]
     summary = {"camber": study, "monte_carlo": {k: x for k, x in mc.items() if k != "wrenches"}}
-    files.append(rp.write_json(out_dir / "bat.json", summary))
+    files.append(outputs.write_json(out_dir / "bat.json", summary))
     text = (f"camber: lift {study['with_camber']['lift_N']:.4f} N vs "
             f"{study['without_camber']['lift_N']:.4f} N flat "
             f"(+{study['lift_increase_fraction']:.1%})\n"
@@ -111,4 +96,13 @@ def report_section(vehicle, out_dir, args):
     return summary, files, text
 
 
+COMMANDS = (Command("montecarlo", "Monte Carlo spread of the cycle-averaged forces",
+                    cmd_montecarlo, (
+                        option("--samples", type=positive_int, default=100,
+                               help="Monte Carlo draws, count (default 100)"),
+                        option("--seed", type=int, default=0, help="random seed (default 0)"),
+                        option("--cycle-samples", type=positive_int, default=32,
+                               help="quadrature samples per wingbeat, count (default 32)"),
+                        outputs.JSON_OPTION)),)
+CONTROLLERS = ("none",)  # level flight, open loop
 HANDLERS = {"simulate": cmd_simulate, "report": report_section}

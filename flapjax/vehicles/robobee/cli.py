@@ -14,9 +14,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from flapjax.cli.common import load_vehicle, output_file, progress_bar, time_progress
+from flapjax import outputs
+from flapjax.outputs import output_file, progress_bar, time_progress
 from flapjax.text import dumps as strict_dumps
 from flapjax.text import table
+from flapjax.vehicles.registry import from_args as load_vehicle
 
 CONTROLLERS = ("pid", "lqr", "none")
 
@@ -43,17 +45,10 @@ def _bar(duration, desc):
 
 def cmd_simulate(args):
     controller = "pid" if args.controller is None else args.controller
-    if controller not in CONTROLLERS:
-        raise ValueError(f"--controller {controller} is not a RoboBee controller; "
-                         f"choose one of {', '.join(CONTROLLERS)}")
     duration = 1.0 if args.duration is None else args.duration
     if not (np.isfinite(duration) and 0 < duration <= 60):
         raise ValueError(f"--duration must lie in (0, 60] s, got {duration}")
-    if args.step is not None:
-        raise ValueError(f"--step {args.step:g} is the samara's lateral step; robobee simulates "
-                         "hover without a reference step")
     plot = None if args.plot is None else output_file(args.plot, "--plot")
-    from flapjax import report as rp
     from flapjax.analysis.trim import hover_trim
     from flapjax.vehicles.robobee.flight import flight_figure, flight_summary
 
@@ -66,7 +61,7 @@ def cmd_simulate(args):
         tr = fly(v, trim, controller, duration, progress=progress)
     summary = flight_summary(v, tr)
     if plot is not None:
-        rp.save_figure(flight_figure({controller: tr}, v.name, float(v.period(trim.u))), plot)
+        outputs.save_figure(flight_figure({controller: tr}, v.name, float(v.period(trim.u))), plot)
     if args.json:
         print(strict_dumps({"vehicle": v.name, "controller": controller, "summary": summary,
                           **tr.to_dict()}))
@@ -85,7 +80,6 @@ def cmd_simulate(args):
 
 def report_section(vehicle, out_dir, args):
     """Forced response and flights for ``flapjax report robobee``: ``(summary, files, text)``."""
-    from flapjax import report as rp
     from flapjax.analysis.effectiveness import control_effectiveness
     from flapjax.analysis.trim import hover_trim
     from flapjax.vehicles.robobee.flight import flight_figure, flight_summary
@@ -94,7 +88,7 @@ def report_section(vehicle, out_dir, args):
     freqs = np.linspace(40.0, 260.0, 23)
     resp = forced_response(vehicle, freqs)
     gain = np.array([float(vehicle.actuators[0].response(f)[0]) for f in freqs])
-    files = [rp.save_figure(response_figure(freqs, resp, gain * float(vehicle.controls.nominal[0])),
+    files = [outputs.save_figure(response_figure(freqs, resp, gain * float(vehicle.controls.nominal[0])),
                             out_dir / "forced_response.png")]
     trim = hover_trim(vehicle, n_samples=args.samples)
     eff = control_effectiveness(vehicle, trim.u, n_samples=args.samples)
@@ -103,7 +97,7 @@ def report_section(vehicle, out_dir, args):
         bar, progress = _bar(duration, f"{vehicle.name} flight ({controller})")
         with bar:
             flights[controller] = fly(vehicle, trim, controller, duration, eff, progress)
-    files.append(rp.save_figure(flight_figure(flights, vehicle.name, float(vehicle.period(trim.u))),
+    files.append(outputs.save_figure(flight_figure(flights, vehicle.name, float(vehicle.period(trim.u))),
                                 out_dir / "flight.png"))
     summary = {"forced_response": {"frequency_Hz": freqs.tolist(),
                                    **{f"{k}_rad": np.asarray(x).tolist() for k, x in resp.items()
@@ -112,7 +106,7 @@ def report_section(vehicle, out_dir, args):
     text = "\n".join(f"flight ({c}): max distance {s['max_distance_m'] * 1e3:.2f} mm, max tilt "
                      f"{s['max_tilt_deg']:.2f} deg over {s['duration_s']:g} s"
                      for c, s in summary["flights"].items())
-    files.append(rp.write_json(out_dir / "flight.json", summary))
+    files.append(outputs.write_json(out_dir / "flight.json", summary))
     return summary, files, text
 
 

@@ -1,8 +1,10 @@
 """The samara's command-line section: ``stability``, and ``simulate samara`` (NDI/INDI).
 
-Registered through the samara's registry entry (``Preset.cli``): :func:`register`
-adds the ``stability`` command; :data:`HANDLERS` serves ``flapjax simulate
-samara --controller ndi [--duration S] [--step M] [--plot FILE] [--json]``
+Registered through the samara's registry entry (``Preset.cli``) as data
+(:mod:`flapjax.outputs`): :data:`COMMANDS` adds the ``stability`` command,
+:data:`CONTROLLERS` and :data:`SIMULATE_OPTIONS` what its ``simulate`` takes;
+:data:`HANDLERS` serves
+``flapjax simulate samara --controller ndi [--duration S] [--step M] [--plot FILE] [--json]``
 for the generic ``simulate`` command of :mod:`flapjax.cli.flight`: the full
 spinning model hovers at 1 m under the NDI/INDI controller and the lateral
 reference steps by ``--step`` metres in x at t = 1 s.  The vehicle's modules are
@@ -13,25 +15,15 @@ from __future__ import annotations
 
 import numpy as np
 
-from flapjax.cli.common import add_plot_arg, output_file, progress_bar
+from flapjax import outputs
+from flapjax.outputs import Command, option, output_file, plot_option, progress_bar
 from flapjax.text import dumps as strict_dumps
 from flapjax.text import table
 
 NAME = "samara"
 
-def register(sub):
-    p = sub.add_parser("stability", help="samara rotor coefficients, derivatives and stability")
-    p.add_argument("vehicle", nargs="?", default="samara", help="preset name (only samara)")
-    p.add_argument("--json", action="store_true", help="print a JSON document in SI units")
-    add_plot_arg(p, "the stability maps")
-    p.set_defaults(func=cmd_stability)
-
-
 def cmd_stability(args):
-    if args.vehicle != NAME:
-        raise ValueError(f"stability is defined for the samara only, got vehicle {args.vehicle!r}")
     output_file(args.plot, "--plot")
-    from flapjax import report as rp
     from flapjax.vehicles.samara.stability import default_maps, stability_doc, stability_figure
 
     with progress_bar(2, "samara stability", "step") as bar:
@@ -40,7 +32,7 @@ def cmd_stability(args):
         bar.update()
         if args.plot is not None:
             bar.stage("stability maps")
-            rp.save_figure(stability_figure(default_maps(base)), args.plot)
+            outputs.save_figure(stability_figure(default_maps(base)), args.plot)
         bar.update()
     if args.plot is not None:
         doc["figure"] = str(args.plot)
@@ -71,13 +63,9 @@ def cmd_stability(args):
 
 def cmd_simulate(args):
     """``simulate samara``: arguments of :mod:`flapjax.cli.flight` plus ``--step``."""
-    controller = "ndi" if args.controller is None else args.controller
-    if controller != "ndi":
-        raise ValueError(f"samara: --controller must be ndi, got {controller!r}")
     if args.no_wing_inertia:
         raise ValueError("--no-wing-inertia is for flappers; the samara's wings spin with the body")
     args.step = 0.2 if args.step is None else float(args.step)
-    from flapjax import report as rp
     from flapjax.simulate import HorizonTooLong
     from flapjax.vehicles.samara.closed_loop import (
         SIM_ALTITUDE,
@@ -98,8 +86,7 @@ def cmd_simulate(args):
         except HorizonTooLong as err:
             raise ValueError(f"--duration {duration:g} s: {err}") from None
     if args.plot:
-        rp._plt()
-        rp.save_figure(step_figure(run), args.plot)
+        outputs.save_figure(step_figure(run), args.plot)
         doc["figure"] = str(args.plot)
     if args.json:
         print(strict_dumps(doc))
@@ -140,7 +127,6 @@ AVERAGED_WHY = (
 
 def report_section(vehicle, out_dir, args):
     """The stability verdicts of ``flapjax stability`` beside the report's averaged one."""
-    from flapjax import report as rp
     from flapjax.vehicles.samara.stability import stability_doc
 
     with progress_bar(1, "samara stability (reduced and full models)", "step") as bar:
@@ -152,8 +138,14 @@ def report_section(vehicle, out_dir, args):
                 for name, what in doc["models"].items()]
     summary = {"stability_verdicts": verdicts,
                "stability_verdicts_why": doc["why_the_verdicts_differ"] + "; " + AVERAGED_WHY}
-    files = [rp.write_json(out_dir / "stability.json", doc)]
+    files = [outputs.write_json(out_dir / "stability.json", doc)]
     return summary, files, ""
 
 
+COMMANDS = (Command("stability", "rotor coefficients, derivatives and stability", cmd_stability,
+                    (outputs.JSON_OPTION, plot_option("the stability maps"))),)
+CONTROLLERS = ("ndi",)
+SIMULATE_OPTIONS = (option("--step", type=float, default=None, metavar="METRES",
+                           help="lateral reference step in x at t = 1 s, in metres (default 0.2, "
+                                "at most 2)"),)
 HANDLERS = {"simulate": cmd_simulate, "report": report_section}

@@ -38,10 +38,10 @@ from __future__ import annotations
 import equinox as eqx
 import jax.numpy as jnp
 import numpy as np
-import optimistix as optx
 
 from flapjax import status as st
 from flapjax.aero.coefficients import SamaraFlatPlate
+from flapjax.analysis import periodic_map
 from flapjax.controls import ControlSpace
 from flapjax.dynamics import rigid_body as rb
 from flapjax.dynamics.vehicle import FlightDynamics
@@ -99,14 +99,20 @@ def hover_state(omega_z, position_w=(0.0, 0.0, 0.0)):
     return rb.rigid_state(position_w=position_w, omega_b=jnp.stack([0.0, 0.0, omega_z]))
 
 
+def _hover_residual(_, x, args):
+    """``(v̇_z, ω̇_z R)`` at the upright spinning state of scaled unknowns ``x``."""
+    dyn, scale = args
+    omega_z, thrust = x[0] * scale[0], x[1] * scale[1]
+    f = dyn(0.0, hover_state(omega_z), jnp.stack([thrust, 0.0]))
+    return jnp.stack([f[rb.VELOCITY][2], f[rb.OMEGA][2] * scale[2]])
+
+
 @eqx.filter_jit
 def _hover_solve(dyn, x0, scale, rtol, atol, max_steps):
-    def residual(x, _):
-        omega_z, thrust = x[0] * scale[0], x[1] * scale[1]
-        f = dyn(0.0, hover_state(omega_z), jnp.stack([thrust, 0.0]))
-        return jnp.stack([f[rb.VELOCITY][2], f[rb.OMEGA][2] * scale[2]])
-
-    return optx.root_find(residual, optx.Newton(rtol, atol), x0, max_steps=max_steps, throw=False)
+    # an equilibrium is a fixed point of the flow over any period: solved on its residual
+    return periodic_map.fixed_point(None, x0, (dyn, scale), residual=_hover_residual, rtol=rtol,
+                                    atol=atol, max_steps=max_steps, throw=False,
+                                    what="spinning hover")
 
 
 class SpinningHover(eqx.Module):
@@ -134,7 +140,7 @@ def spinning_hover(vehicle: Vehicle | None = None, *, rtol=1e-12, atol=1e-12, ma
     x = np.asarray(sol.value) * np.asarray(scale[:2])
     f = dyn(0.0, hover_state(x[0]), jnp.asarray([x[1], 0.0]))
     res = float(max(abs(f[rb.VELOCITY][2]), abs(f[rb.OMEGA][2]) * float(scale[2])))
-    status = st.from_solver(sol.result)
+    status = sol.status
     if throw and not st.ok(status):
         raise ConvergenceError(
             f"spinning_hover: Newton did not converge ({st.describe(status)}); "

@@ -12,8 +12,10 @@ from __future__ import annotations
 
 import math
 
-from flapjax.cli.common import CLIError, output_file, progress_bar, time_progress
+from flapjax import outputs
+from flapjax.outputs import UsageError, option, output_file, progress_bar, time_progress
 from flapjax.text import dumps as strict_dumps
+from flapjax.text import table
 
 
 def _voltage(value):
@@ -30,18 +32,16 @@ def _voltage(value):
 def cmd_simulate(args):
     if not args.manoeuvre:
         if args.voltage is not None:
-            raise CLIError("--voltage applies to the manoeuvre: add --manoeuvre")
-        from flapjax.cli.flight import generic_simulate
-
-        return generic_simulate(args)
+            raise UsageError("--voltage applies to the manoeuvre: add --manoeuvre")
+        if args.controller == "pid":
+            raise UsageError("--controller pid is the manoeuvre's wingbeat PD: add --manoeuvre "
+                             "(hover takes none or lqr)")
+        return NotImplemented  # hover: the generic simulate
     if args.controller not in (None, "pid"):
-        raise CLIError(f"--controller {args.controller}: the manoeuvre flies the wingbeat PD "
-                       "controller (SPEC gains)")
-    if args.step is not None:
-        raise CLIError("--step is the samara's; the split-cycle manoeuvre is fixed")
+        raise UsageError(f"--controller {args.controller}: the manoeuvre flies the wingbeat PD "
+                         "controller (SPEC gains)")
     case, limit = _voltage(args.voltage)
     plot = None if args.plot is None else output_file(args.plot, "--plot")
-    from flapjax import report as rp
     from flapjax.vehicles.split_cycle_mav.closed_loop import fly, measures, model_for
     from flapjax.vehicles.split_cycle_mav.flight import manoeuvre_figure, voltage_label
     from flapjax.vehicles.split_cycle_mav.manoeuvre import DURATION
@@ -55,7 +55,7 @@ def cmd_simulate(args):
     m = measures(run)
     label = "ideal drive" if case == "simple" else f"motor {voltage_label(limit)}"
     if plot is not None:
-        rp.save_figure(manoeuvre_figure({label: run}, title=f"split-cycle MAV ({label})"), plot)
+        outputs.save_figure(manoeuvre_figure({label: run}, title=f"split-cycle MAV ({label})"), plot)
     if args.json:
         print(strict_dumps({"vehicle": "split_cycle_mav", "case": case, "voltage_limit_V": limit,
                           "duration_s": duration, "measures": m,
@@ -64,7 +64,7 @@ def cmd_simulate(args):
                           "u": run["u"][0].tolist()}))
         return 0
     print(f"split_cycle_mav: {duration:g} s manoeuvre, {label}, {len(run['t'])} wingbeats")
-    print(rp.table(["measure", "value", "unit"], [
+    print(table(["measure", "value", "unit"], [
         ("rms position error", m["rms_error_m"] * 1e3, "mm"),
         ("max position error", m["max_error_m"] * 1e3, "mm"),
         ("max attitude error", math.degrees(m["max_attitude_error_rad"]), "deg"),
@@ -77,7 +77,6 @@ def cmd_simulate(args):
 
 def report_section(vehicle, out_dir, args):
     """Manoeuvre figure and saturation table for ``flapjax report split_cycle_mav``."""
-    from flapjax import report as rp
     from flapjax.vehicles.split_cycle_mav.closed_loop import fly, measures, model_for
     from flapjax.vehicles.split_cycle_mav.flight import manoeuvre_figure, saturation_table
     from flapjax.vehicles.split_cycle_mav.manoeuvre import DURATION
@@ -98,12 +97,20 @@ def report_section(vehicle, out_dir, args):
         runs[f"motor {'unsaturated' if v is None else f'{v:g} V'}"] = {
             key: (val[k:k + 1] if key in ("state", "t_state", "u", "volts", "clipped") else val)
             for key, val in study_run.items()}
-    files = [rp.save_figure(manoeuvre_figure(runs, study), out_dir / "manoeuvre.png")]
+    files = [outputs.save_figure(manoeuvre_figure(runs, study), out_dir / "manoeuvre.png")]
     doc = {"manoeuvre": {"ideal_drive": measures(ideal),
                          "saturation": {("unsaturated" if v is None else f"{v:g} V"): m
                                         for v, m in study.items()}}}
-    files.append(rp.write_json(out_dir / "manoeuvre_measures.json", doc))
+    files.append(outputs.write_json(out_dir / "manoeuvre_measures.json", doc))
     return doc, files, "manoeuvre, motor supply limits:\n" + saturation_table(study)
 
 
+CONTROLLERS = ("none", "lqr", "pid")  # pid: the manoeuvre's wingbeat PD
+SIMULATE_OPTIONS = (
+    option("--manoeuvre", action="store_true", default=False,
+           help="fly the 20 s reference manoeuvre under the wingbeat PD controller"),
+    option("--voltage", type=float, default=None, metavar="VOLTS",
+           help="with --manoeuvre: drive each wing by its motor and four-bar at this supply "
+                "limit, V (inf: unlimited; default: ideal drive)"),
+)
 HANDLERS = {"simulate": cmd_simulate, "report": report_section}

@@ -27,7 +27,6 @@ The wing's load on the crank: its inertia about the stroke axis (the thin plate'
 
 from __future__ import annotations
 
-import diffrax
 import equinox as eqx
 import jax
 import jax.numpy as jnp
@@ -41,6 +40,7 @@ from flapjax.actuators.motor import (
     check_voltage,
     saturated,
 )
+from flapjax.flight import fly
 from flapjax.vehicles.split_cycle_mav.preset import DEFAULTS, hover_omega, simple_coefficients
 
 MOTOR = dict(armature_inertia=1.0e-8, gear_inertia=2.0e-9, torque_constant=2.0e-3,
@@ -136,17 +136,17 @@ def crank_reference(vehicle, u, side: int = 0, act: MotorLinkage | None = None):
     return lambda t: _reference(t, *args)
 
 
-def _field(t, z, args):
-    act, load, lim, ref_args = args
-    return act.field(t, z, lambda s: _reference(s, *ref_args), load, lim)
+class TetheredDrive(eqx.Module):
+    """One wing's motor + linkage under its inner loop on the tethered reference, as a
+    model ``(t, z, u) -> ż`` for :func:`flapjax.fly` (``z = (θ, θ̇)``; no controls)."""
 
+    act: MotorLinkage
+    load: WingLoad
+    limit: jnp.ndarray
+    ref_args: tuple
 
-@eqx.filter_jit
-def _solve(args, z0, t1, dt0, ts):
-    return diffrax.diffeqsolve(
-        diffrax.ODETerm(_field), diffrax.Tsit5(), 0.0, t1, dt0, z0, args=args,
-        saveat=diffrax.SaveAt(ts=ts), max_steps=200_000,
-        stepsize_controller=diffrax.PIDController(rtol=1e-8, atol=1e-8)).ys
+    def __call__(self, t, z, u):
+        return self.act.field(t, z, lambda s: _reference(s, *self.ref_args), self.load, self.limit)
 
 
 @eqx.filter_jit
@@ -179,8 +179,10 @@ def run_tethered(vehicle, u=None, voltage_limit=12.0, n_cycles: int = 6, samples
     args = (act, wing_load(vehicle), lim, ref_args)
     period = float(vehicle.period(jnp.asarray(u, dtype=float)))
     ref0 = _reference(jnp.asarray(0.0), *ref_args)
-    ts = jnp.linspace((n_cycles - 1) * period, n_cycles * period, samples_per_cycle + 1)
-    ys = _solve(args, jnp.stack([ref0[0], ref0[1]]), n_cycles * period, period / 400, ts)
+    run = fly(TetheredDrive(*args), None, jnp.stack([ref0[0], ref0[1]]), n_cycles * period,
+              u=jnp.zeros(0), control_dt=period, saves=samples_per_cycle, rtol=1e-8, atol=1e-8,
+              max_steps=16_384)
+    ts, ys = run.t[-samples_per_cycle - 1:], run.y[-samples_per_cycle - 1:]
     err, phi_rate, phi_ref_rate, volts = _measures(args, ys, ts)
     mean_sq = lambda x: float(jnp.mean(x[:-1] ** 2))
     limit = None if voltage_limit is None else float(voltage_limit)
