@@ -252,3 +252,28 @@ def test_dynamic_import_finder():
     assert _dynamic_imports(ast.parse(src)) == [2]
     assert _dynamic_imports(ast.parse('__import__("a." + b)')) == [1]
     assert _dynamic_imports(ast.parse('importlib.import_module("flapjax.cli.core")')) == []
+
+
+#: the solvers a vehicle package reaches only through the library's parts (fly, periodic_map)
+SOLVER_CALLS = ("diffeqsolve", "root_find", "least_squares", "minimise")
+
+
+def _solver_calls(tree) -> list[tuple[int, str]]:
+    hits = []
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Call):
+            f = node.func
+            name = f.attr if isinstance(f, ast.Attribute) else f.id if isinstance(f, ast.Name) else ""
+            if name in SOLVER_CALLS:
+                hits.append((node.lineno, name))
+    return hits
+
+
+def test_no_vehicle_package_calls_an_ode_or_root_solver():
+    """Flights go through ``flapjax.fly`` / ``dynamics.stepping``, equilibria and periodic motions
+    through ``analysis.periodic_map``: a vehicle never grows its own loop beside them."""
+    bad = [f"{path.relative_to(ROOT.parent)}:{line} calls {name}"
+           for mod, path in MODULES.items() if mod.startswith("flapjax.vehicles")
+           for line, name in _solver_calls(ast.parse(path.read_text()))]
+    assert not bad, "\n".join(bad)
+    assert _solver_calls(ast.parse("diffrax.diffeqsolve(t, s, 0, 1, 0.1, y)")) == [(1, "diffeqsolve")]
