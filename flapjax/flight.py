@@ -53,6 +53,7 @@ from flapjax import status as st
 from flapjax.analysis import steady_state
 from flapjax.control.base import AbstractController
 from flapjax.dynamics.models import StateAccess, as_model, check_state, is_traced
+from flapjax.dynamics.stepping import unit_interval
 from flapjax.status import Status
 
 
@@ -96,15 +97,16 @@ def setup(solver=None, rtol=1e-7, atol=1e-9, max_steps=4096, saves=8, adjoint=No
 
 def solve_interval(model, setup: Setup, y0, t_a, t_b, u_fun):
     """One solve on ``[t_a, t_b]`` with controls ``u_fun(t)``; ``(ys, status, steps)``."""
-    frac = jnp.arange(1, setup.n_save + 1) / setup.n_save
-    term = diffrax.ODETerm(lambda t, y, a: model(t, y, a(t)))
+    frac = np.arange(1, setup.n_save + 1) / setup.n_save
+    # on the interval's normalised time (stepping.unit_interval: no host callback)
+    term = diffrax.ODETerm(unit_interval(lambda t, y, a: model(t, y, a(t)), t_a, t_b - t_a))
     if setup.steps is None:
         ctrl, dt0 = diffrax.PIDController(rtol=setup.rtol, atol=setup.atol), None
     else:
-        ctrl, dt0 = diffrax.ConstantStepSize(), (t_b - t_a) / setup.steps
+        ctrl, dt0 = diffrax.ConstantStepSize(), 1.0 / setup.steps
     sol = diffrax.diffeqsolve(
-        term, setup.solver, t_a, t_b, dt0, y0, args=u_fun,
-        saveat=diffrax.SaveAt(ts=t_a + (t_b - t_a) * frac),
+        term, setup.solver, 0.0, 1.0, dt0, y0, args=u_fun,
+        saveat=diffrax.SaveAt(ts=frac),
         stepsize_controller=ctrl, max_steps=setup.max_steps, throw=False, adjoint=setup.adjoint,
     )
     status = st.from_solver(sol.result)

@@ -14,6 +14,16 @@ Every public solver function takes ``throw``: ``throw=True`` raises a
 :class:`ConvergenceError` subclass whose message names the residual and what
 to try; ``throw=False`` returns the result with its ``status`` for the caller
 (or a batch) to inspect.
+
+Checks inside a computation (an inner solve that did not close, an input the
+model cannot represent) are *guards* (:func:`guard`, :func:`guard_residual`):
+by default a failed guard makes its value NaN, which flows into the result.
+No host callback is compiled in, so the program can be kept in JAX's
+persistent compilation cache (a program that calls back to the host never is;
+``eqx.error_if`` does).  A concrete entry point that finds a non-finite result
+runs the computation once more with the guards raising (:func:`raising`,
+:func:`flapjax.analysis.dispatch.call` with ``recheck=True``), so the error
+names the cause and its residual; a failure costs that one extra compilation.
 """
 
 from __future__ import annotations
@@ -116,6 +126,44 @@ def describe(status) -> str:
 
 
 _DECADES = tuple(range(-16, 7))  # residual decades an in-trace error can name
+
+
+_RAISING = [False]
+
+
+class raising:
+    """While tracing inside this context the guards raise (in-trace errors) instead of
+    returning NaN.  Only a fresh trace sees it: jit a function of its own under it."""
+
+    def __enter__(self):
+        self._old, _RAISING[0] = _RAISING[0], True
+        return self
+
+    def __exit__(self, *exc):
+        _RAISING[0] = self._old
+        return False
+
+
+def poison(x, bad):
+    """Every floating leaf of ``x`` as is, or NaN where ``bad`` (broadcast) is true."""
+    return jax.tree.map(lambda a: jnp.where(bad, jnp.nan, a)
+                        if jnp.issubdtype(jnp.result_type(a), jnp.inexact) else a, x)
+
+
+def guard(x, bad, message: str):
+    """``x``, or where ``bad``: NaN (default) or, under :class:`raising`, the error ``message``."""
+    if _RAISING[0]:
+        return eqx.error_if(x, bad, message)
+    return poison(x, bad)
+
+
+def guard_residual(x, residual, tol: float, what: str, advice: str):
+    """:func:`guard` on ``max |residual| > tol`` (or not finite); raising, the error names
+    the residual's decade (:func:`error_if_residual`)."""
+    if _RAISING[0]:
+        return error_if_residual(x, residual, tol, what, advice)
+    worst = jnp.max(jnp.abs(residual))
+    return poison(x, ~jnp.isfinite(worst) | (worst > tol))
 
 
 def residual_messages(what: str, tol: float, advice: str) -> list[str]:

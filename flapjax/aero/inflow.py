@@ -86,7 +86,9 @@ class MomentumInflow(eqx.Module):
     """Annulus momentum-theory inflow; ``n_blades`` blades share each annulus.
 
     ``tol``: on the relative residual ``|g(v)| / |g(0)|`` of each annulus;
-    ``throw``: raise (in the trace) when an annulus misses it.
+    ``throw``: an annulus that misses it fails the result (a guard,
+    :func:`flapjax.status.guard`: NaN, and an error naming the residual from a
+    concrete average); ``False``: the inflow as it is.
     """
 
     n_blades: int = eqx.field(static=True, default=2)
@@ -161,8 +163,8 @@ class MomentumInflow(eqx.Module):
         """
         v, residual, lifting = self._annuli(wing, aero, R_sg, omega_g, hinge_v_s)
         if self.throw:
-            v = st.error_if_residual(v, jnp.where(lifting, residual, 0.0), self.tol, INFLOW,
-                                     INFLOW_ADVICE)
+            v = st.guard_residual(v, jnp.where(lifting, residual, 0.0), self.tol, INFLOW,
+                                  INFLOW_ADVICE)
         return v
 
 

@@ -186,7 +186,7 @@ def averaged_wrench(
     u = concrete_controls(vehicle, u)
     return dispatch.call(
         _average, vehicle, u, _opt(velocity_b), _opt(omega_b),
-        static=(int(n_samples), method),
+        static=(int(n_samples), method), recheck=True,
     )
 
 

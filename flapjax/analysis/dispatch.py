@@ -17,6 +17,8 @@ import weakref
 import jax
 import numpy as np
 
+from flapjax import status as st
+
 _CACHE: dict = {}
 # id(vehicle) -> (weak reference, array leaves, structure key, {(fn, static): jitted});
 # an entry is used only while its weak reference still points at that very object
@@ -56,18 +58,31 @@ def _flatten(vehicle):
     return arrays, structure, _FLAT[key][3]
 
 
-def call(fn, vehicle, *args, static=()):
-    """``fn(vehicle, *args, *static)`` under ``jax.jit``; ``static`` must be hashable."""
+def call(fn, vehicle, *args, static=(), recheck: bool = False):
+    """``fn(vehicle, *args, *static)`` under ``jax.jit``; ``static`` must be hashable.
+
+    ``recheck``: a result with a non-finite entry is computed once more with the
+    guards raising (:class:`flapjax.status.raising`), so that a failed inner solve
+    is an error naming its cause; the result is returned as it is when none raises.
+    """
     arrays, structure, mine = _flatten(vehicle)
     jitted = mine.get((fn, static))
     if jitted is None:
         jitted = mine[(fn, static)] = _jitted(fn, structure, static)
-    return jitted(arrays, *args)
+    out = jitted(arrays, *args)
+    leaves = jax.tree.leaves(out)
+    if recheck and not any(isinstance(x, jax.core.Tracer) for x in leaves) and not all(
+            np.all(np.isfinite(np.asarray(x))) for x in leaves
+            if np.issubdtype(np.asarray(x).dtype, np.inexact)):
+        with st.raising():
+            jax.block_until_ready(_jitted(fn, structure, static, checking=True)(arrays, *args))
+    return out
 
 
-def _jitted(fn, structure, static):
-    """The shared ``jax.jit`` of ``fn`` for one vehicle structure (compiled once per shape)."""
-    key = (fn, structure, static)
+def _jitted(fn, structure, static, checking: bool = False):
+    """The shared ``jax.jit`` of ``fn`` for one vehicle structure (compiled once per shape);
+    ``checking``: the variant traced with the guards raising."""
+    key = (fn, structure, static, checking)
     jitted = _CACHE.get(key)
     if jitted is None:
         treedef, mask, consts = structure

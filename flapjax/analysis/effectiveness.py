@@ -151,7 +151,7 @@ def control_effectiveness(
     u = concrete_controls(vehicle, u0)
     wrench0, matrix = dispatch.call(
         _effectiveness, vehicle, u, _opt(velocity_b), _opt(omega_b),
-        static=(int(n_samples), method),
+        static=(int(n_samples), method), recheck=True,
     )
     c = vehicle.controls
     out = (lambda x: x) if isinstance(matrix, jax.core.Tracer) else np.asarray

@@ -84,7 +84,8 @@ def aerodynamic_power(vehicle, u=None, n_samples: int = TRIM_SAMPLES, *, method:
 
     Traceable like :func:`~flapjax.averaged_wrench`; a float for concrete inputs.
     """
-    p = dispatch.call(_power, vehicle, concrete_controls(vehicle, u), static=(int(n_samples), method))
+    p = dispatch.call(_power, vehicle, concrete_controls(vehicle, u), static=(int(n_samples), method),
+                      recheck=True)
     return p if isinstance(p, jax.core.Tracer) else float(p)
 
 

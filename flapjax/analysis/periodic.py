@@ -55,6 +55,7 @@ from flapjax.analysis.steady_state import (  # noqa: F401  (re-exported)
 )
 from flapjax.analysis.trim import default_free, hover_trim
 from flapjax.dynamics import rigid_body as rb
+from flapjax.dynamics.stepping import unit_interval
 from flapjax.dynamics.vehicle import FlightDynamics
 from flapjax.frames import rotmat_to_quat
 from flapjax.status import ShootingError, Status  # noqa: F401  (re-exported)
@@ -85,9 +86,10 @@ def flow(field, y0, args, t0, t1, setup: FlowSetup):
     if setup.steps is None:
         ctrl, dt0 = diffrax.PIDController(rtol=setup.rtol, atol=setup.atol), None
     else:
-        ctrl, dt0 = diffrax.ConstantStepSize(), (t1 - t0) / setup.steps
+        ctrl, dt0 = diffrax.ConstantStepSize(), 1.0 / setup.steps
     sol = diffrax.diffeqsolve(
-        diffrax.ODETerm(field), setup.solver, t0, t1, dt0, y0, args=args,
+        diffrax.ODETerm(unit_interval(field, t0, t1 - t0)), setup.solver, 0.0, 1.0, dt0, y0,
+        args=args,
         stepsize_controller=ctrl, max_steps=setup.max_steps, throw=False,
         adjoint=diffrax.ForwardMode(), saveat=diffrax.SaveAt(t1=True),
     )

@@ -40,6 +40,7 @@ import numpy as np
 import optimistix as optx
 
 from flapjax import status as st
+from flapjax.analysis.implicit import ImplicitAdjoint
 from flapjax.status import ShootingError, Status
 
 RTOL = 1e-10
@@ -244,9 +245,11 @@ def fixed_point(P, x0, args=None, *, residual=None, tol: float | None = None,
         def step(z, a):
             return z + fn(z, a)
 
-        sol = optx.fixed_point(step, solver, x0, args, max_steps=int(max_steps), throw=False)
+        sol = optx.fixed_point(step, solver, x0, args, max_steps=int(max_steps), throw=False,
+                               adjoint=ImplicitAdjoint())
     else:
-        sol = optx.root_find(fn, solver, x0, args, max_steps=int(max_steps), throw=False)
+        sol = optx.root_find(fn, solver, x0, args, max_steps=int(max_steps), throw=False,
+                             adjoint=ImplicitAdjoint())
     r = res_fn(P, sol.value, args)
     fp = FixedPoint(sol.value, r, sol.stats["num_steps"], solve_status(sol.result, r, tol))
     return check(fp, tol, throw=throw, what=what, names=names, advice=advice)

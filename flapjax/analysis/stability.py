@@ -192,7 +192,7 @@ def stability_derivatives(vehicle, trim=None, *, n_samples=None, method=None) ->
         n = DEFAULT_SAMPLES if n_samples is None else n_samples
         method = "auto" if method is None else method
     d, u_ref = dispatch.call(_derivatives_and_speed, vehicle, jnp.asarray(u),
-                             static=(int(n), method))
+                             static=(int(n), method), recheck=True)
     area = float(vehicle.wing.area)
     radius = float(vehicle.wing.tip_radius)
     c_bar = area / radius

@@ -14,9 +14,10 @@ A cycle average of such a vehicle (:func:`actuated_average`) samples the
 steady trajectory at the quadrature phases (one more solve, saving there) and
 evaluates every surface's wrench with the actuators' coordinates applied
 (:func:`flapjax.dynamics.coupled.tethered_wrench`).  Inside an average a
-steady state whose scaled closure residual exceeds ``STEADY_TOL`` raises
-(:func:`flapjax.status.error_if_residual`): a failed solve never passes
-silently into an average.  :func:`periodic_steady_state` reports it as a
+steady state whose scaled closure residual exceeds ``STEADY_TOL`` fails the
+average (a guard, :func:`flapjax.status.guard_residual`: NaN inside the
+computation, and from a concrete call an error naming the residual): a failed
+solve never passes silently into an average.  :func:`periodic_steady_state` reports it as a
 :class:`~flapjax.status.Status`, or raises :class:`~flapjax.status.ShootingError`.
 """
 
@@ -32,6 +33,7 @@ import optimistix as optx
 from flapjax import status as st
 from flapjax.analysis import periodic_map as pm
 from flapjax.dynamics import coupled
+from flapjax.dynamics.stepping import unit_interval
 from flapjax.status import ShootingError, Status
 
 STEPS = 128  # Tsit5 steps per period
@@ -81,17 +83,26 @@ def state_scale(vehicle, u):
                             for act, _, _ in coupled.layout(vehicle)])
 
 
-def flow(vehicle, z0, u, v_b=None, w_b=None, ts=None, steps: int = STEPS):
-    """States at ``ts`` (or at one period) from ``z0`` at ``t = 0``."""
+def flow(vehicle, z0, u, v_b=None, w_b=None, phase=None, steps: int = STEPS):
+    """States ``(len(phase), n_z)`` on the ``phase`` grid (cycles in ``[0, 1]``; default: the
+    one state after a period) from ``z0`` at ``t = 0``.
+
+    Saved states between steps are the solver's dense interpolant, read after the solve:
+    diffrax checks ``SaveAt(ts=…)`` with an in-trace error whose host callback would keep
+    the program out of the persistent compilation cache (:func:`~flapjax.dynamics.stepping.unit_interval`).
+    """
     period = vehicle.period(u)
-    saveat = diffrax.SaveAt(t1=True) if ts is None else diffrax.SaveAt(ts=ts)
+    saveat = diffrax.SaveAt(t1=True) if phase is None else diffrax.SaveAt(dense=True)
+    field = lambda t, z, args: coupled.tethered_rates(vehicle, t, z, u, v_b, w_b)
     sol = diffrax.diffeqsolve(
-        diffrax.ODETerm(lambda t, z, args: coupled.tethered_rates(vehicle, t, z, u, v_b, w_b)),
-        diffrax.Tsit5(), 0.0 * period, period, period / steps, z0,
+        diffrax.ODETerm(unit_interval(field, 0.0, period)), diffrax.Tsit5(), 0.0, 1.0,
+        1.0 / steps, z0,
         stepsize_controller=diffrax.ConstantStepSize(), max_steps=steps + 1,
-        adjoint=diffrax.ForwardMode(), saveat=saveat,
+        adjoint=diffrax.ForwardMode(), saveat=saveat, throw=False,
     )
-    return sol.ys
+    if phase is None:
+        return sol.ys
+    return jax.vmap(sol.evaluate)(jnp.asarray(phase, dtype=float))
 
 
 def solve_steady_state(vehicle, u, v_b=None, w_b=None, *, tol=STEADY_TOL,
@@ -120,15 +131,14 @@ def states_at(vehicle, z0, u, phase, v_b=None, w_b=None):
     """Steady states (len(phase), n_z) on the concrete ``phase`` grid (cycles)."""
     phase = np.mod(np.asarray(phase, dtype=float), 1.0)
     order = np.argsort(phase)
-    ts = jnp.asarray(phase[order]) * vehicle.period(u)
-    return flow(vehicle, z0, u, v_b, w_b, ts=ts)[np.argsort(order)]
+    return flow(vehicle, z0, u, v_b, w_b, phase=phase[order])[np.argsort(order)]
 
 
 def actuated_average(vehicle, u, phase, weight, v_b=None, w_b=None):
     """Cycle-averaged wrench of the surfaces of a vehicle with actuators (module docstring)."""
     ss = solve_steady_state(vehicle, u, v_b, w_b)
-    z0 = st.error_if_residual(ss.z0, ss.scaled_residual, STEADY_TOL,
-                              "actuator periodic steady state", ADVICE)
+    z0 = st.guard_residual(ss.z0, ss.scaled_residual, STEADY_TOL,
+                           "actuator periodic steady state", ADVICE)
     zs = states_at(vehicle, z0, u, phase, v_b, w_b)
     ts = jnp.asarray(np.asarray(phase)) * vehicle.period(u)
     per_sample = jax.vmap(lambda t, z: coupled.tethered_wrench(vehicle, t, z, u, v_b, w_b))

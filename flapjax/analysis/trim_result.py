@@ -149,6 +149,21 @@ def _fmt_range(vehicle, name, which):
     return f"{lo:.4g} to {hi:.4g} {unit}"
 
 
+def _nonfinite_cause(vehicle, u) -> str:
+    """Why the average at the last iterate ``u`` is not finite: a failed guard inside it
+    (an actuator steady state or an inflow that did not close, :mod:`flapjax.status`),
+    recomputed with the guards raising."""
+    from flapjax.analysis.averaging import averaged_wrench
+
+    try:
+        averaged_wrench(vehicle, np.asarray(u))
+    except Exception as err:  # the guard's own message
+        lines = [ln.strip() for ln in str(err).splitlines() if "did not" in ln or "needs" in ln]
+        return "the cycle average there is not finite: " + (lines[0] if lines else
+                                                             str(err).splitlines()[0])
+    return "the cycle average there is not finite"
+
+
 def failure_message(result: TrimResult, vehicle) -> str:
     """A one-paragraph account of why a (concrete, single) trim failed."""
     scaled = np.asarray(result.scaled_residual)
@@ -179,6 +194,8 @@ def failure_message(result: TrimResult, vehicle) -> str:
         parts.append("no free input reached its range bounds")
     if not bool(np.all(np.isfinite(x))):
         parts.append("the iterate became non-finite (NaN/inf)")
+    elif not bool(np.all(np.isfinite(res))):
+        parts.append(_nonfinite_cause(vehicle, result.u))
     parts.append("free more inputs (or the attitude), lighten the vehicle, start from another u0"
                  + (", or raise max_steps" if "max_steps" in st.name(result.solver_status) else ""))
     return "; ".join(parts)

@@ -19,6 +19,7 @@ import optimistix as optx
 from flapjax import status as st
 from flapjax.analysis.averaging import averaged_wrench
 from flapjax.analysis.effectiveness import WRENCH_NAMES
+from flapjax.analysis.implicit import ImplicitAdjoint
 from flapjax.analysis.scales import wrench_scale
 from flapjax.analysis.trim_result import TrimResult
 from flapjax.frames import euler_zyx_to_rotmat, rotmat_to_euler_zyx
@@ -131,12 +132,12 @@ def solve(problem: TrimProblem, vehicle, u_base, x0) -> TrimResult:
     if problem.square:
         sol = optx.root_find(
             fn, optx.Newton(rtol=problem.tol, atol=problem.tol), z0, args,
-            max_steps=problem.max_steps, adjoint=optx.ImplicitAdjoint(), throw=False,
+            max_steps=problem.max_steps, adjoint=ImplicitAdjoint(), throw=False,
         )
     else:
         sol = optx.least_squares(
             fn, optx.LevenbergMarquardt(rtol=1e-13, atol=1e-30), z0, args,
-            max_steps=problem.max_steps, adjoint=optx.ImplicitAdjoint(), throw=False,
+            max_steps=problem.max_steps, adjoint=ImplicitAdjoint(), throw=False,
         )
     x = sol.value * scale
     u, att = unpack(problem, vehicle, u_base, x)

@@ -59,6 +59,7 @@ import equinox as eqx
 import jax.numpy as jnp
 import numpy as np
 
+from flapjax import status as st
 from flapjax.kinematics.base import AbstractKinematics
 
 TWO_PI = 2.0 * np.pi
@@ -91,11 +92,11 @@ def feathering(phase, params, sharpness):
 
 
 def _checked(params):
-    """``params`` with an in-trace error where ``|δ| ≥ ω/2`` or ``ω ≤ 0``."""
+    """``params``, failed (a guard, :func:`flapjax.status.guard`) where ``|δ| ≥ ω/2`` or ``ω ≤ 0``."""
     omega, delta = params[1], params[2]
     bad = (jnp.abs(delta) >= 0.5 * omega) | (omega <= 0.0)
-    return eqx.error_if(params, bad, "split-cycle kinematics needs omega > 0 and "
-                        "|delta| < omega/2 (rad/s)")
+    return st.guard(params, bad, "split-cycle kinematics needs omega > 0 and "
+                    "|delta| < omega/2 (rad/s)")
 
 
 class SplitCycleKinematics(AbstractKinematics):
