@@ -146,3 +146,26 @@ def test_monitoring_sees_each_newton_iterate():
     assert len(seen) == int(fp.iterations) and seen[0] > 1e-2 and seen[-1] < 1e-6
     pm.fixed_point(twisted, jnp.zeros(2), jnp.array([0.8, -0.4]), monitor=True)  # no sink: quiet
     assert len(seen) == int(fp.iterations)
+
+
+def test_newton_from_the_host_takes_the_same_iterates():
+    """fixed_point_stepped: one jitted step per iterate, each residual reported as it comes,
+    the same iterates, count and solution as the traced solve; no host callback compiled."""
+    seen = []
+
+    def residual(P, z, b):
+        return P(z, b) - z
+
+    b = jnp.array([0.8, -0.4])
+    traced = pm.fixed_point(twisted, jnp.zeros(2), b, residual=residual, tol=1e-12)
+    host = pm.fixed_point_stepped(twisted, jnp.zeros(2), b, residual=residual, tol=1e-12,
+                                  progress=lambda r: seen.append(float(np.max(np.abs(r)))))
+    assert host.converged and int(host.iterations) == int(traced.iterations) == len(seen)
+    np.testing.assert_allclose(np.asarray(host.value), np.asarray(traced.value), rtol=0,
+                               atol=1e-15)
+    assert seen[0] > 1e-2 and seen[-1] < 1e-10
+    fn = pm._Residual(twisted, residual)
+    text = pm._host_step.lower(fn, jnp.zeros(2), b, pm.lx.AutoLinearSolver(well_posed=None))
+    assert "callback" not in text.as_text()
+    stuck = pm.fixed_point_stepped(drift, jnp.zeros(1), tol=1e-9, max_steps=8)
+    assert not stuck.converged and int(stuck.iterations) == 8

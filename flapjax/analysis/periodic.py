@@ -12,10 +12,10 @@ Hover limit cycle (:func:`periodic_orbit`)
     the lateral equations hold by symmetry and the longitudinal ones
     ``(x, z, θ_y, u, w, q)`` are solved with unknowns ``(u, w, q)`` — the
     periodic counterpart of the averaged hover trim.  The fixed point and the
-    monodromy ``M`` come from :mod:`flapjax.analysis.periodic_map` (Newton by
-    ``optimistix.root_find`` on the scaled unknowns and equations, Jacobians by
-    forward mode through ``diffeqsolve``, ``adjoint=diffrax.ForwardMode()``),
-    in one jitted solve (:func:`_solve_orbit`).  The closure
+    monodromy ``M`` come from :mod:`flapjax.analysis.periodic_map` (Newton on the
+    scaled unknowns and equations, iterated from the host one jitted step per
+    iterate, ``fixed_point_stepped``; Jacobians by forward mode through
+    ``diffeqsolve``, ``adjoint=diffrax.ForwardMode()``).  The closure
     ``‖Φ_T(y₀) ⊖ y₀‖`` is checked on all components; a non-converged solve
     raises :class:`ShootingError` with that residual (``throw=False``: the
     orbit's ``status`` says why).
@@ -31,7 +31,6 @@ import dataclasses
 
 import diffrax
 import equinox as eqx
-import jax
 import jax.numpy as jnp
 import numpy as np
 
@@ -197,40 +196,40 @@ def _embed(problem, y_start, u_start, theta, scale, in_scale):
     return _plus(y_start, delta), u
 
 
+def _orbit_residual(P, theta, args):
+    """The solved chart components of ``Φ_T(y₀) ⊖ y₀``, scaled, at the scaled unknowns ``θ``."""
+    problem, y_start, u_start, scale, in_scale = args
+    y, u = _embed(problem, y_start, u_start, theta, scale, in_scale)
+    return _minus(P(y, u), y)[problem.rows] / scale[problem.rows]
+
+
 @eqx.filter_jit
-def _solve_orbit(problem, dyn, y_start, u_start, setup, scale, in_scale, tol, max_iter):
-    """Newton on the closure residual, then the monodromy at the orbit (:mod:`periodic_map`).
-
-    The unknowns are the free rate components (and wing states) of ``y₀`` and
-    the free inputs, each scaled by its typical size; position and attitude at
-    ``t = 0`` stay fixed.  The equations are the solved chart components of
-    ``Φ_T(y₀) ⊖ y₀``, each scaled.  Returns ``(y₀, u, fixed point, Floquet
-    analysis, flow status)``: the Floquet analysis of the chart map
-    ``δ ↦ Φ_T(y₀ ⊞ δ) ⊖ y₀`` at ``δ = 0`` gives the full residual (its image)
-    and the monodromy in one forward-mode pass.
-    """
+def _orbit_end(problem, dyn, setup, y_start, u_start, scale, in_scale, theta):
+    """``(y₀, u, Floquet analysis, flow status)`` at the solved unknowns ``θ``: the Floquet
+    analysis of the chart map ``δ ↦ Φ_T(y₀ ⊞ δ) ⊖ y₀`` at ``δ = 0`` gives the full residual
+    (its image) and the monodromy in one forward-mode pass."""
     P = _OrbitMap(dyn, setup)
-
-    def residual(P, theta, _):
-        y, u = _embed(problem, y_start, u_start, theta, scale, in_scale)
-        return _minus(P(y, u), y)[problem.rows] / scale[problem.rows]
-
-    n_theta = len(problem.columns) + len(problem.input_index)
-    fp = pm.fixed_point(P, jnp.zeros(n_theta), residual=residual, rtol=tol, atol=tol,
-                        max_steps=max_iter, throw=False, monitor=True)
-    y0, u = _embed(problem, y_start, u_start, fp.value, scale, in_scale)
+    y0, u = _embed(problem, y_start, u_start, theta, scale, in_scale)
     mult = pm.floquet_multipliers(lambda delta, _: _minus(P(_plus(y0, delta), u), y0),
                                   jnp.zeros(12 + problem.n_z))
     _, flow_status = flow(dyn, y0, u, 0.0, dyn.period(u), setup)
-    return y0, u, fp, mult, flow_status
+    return y0, u, mult, flow_status
 
 
 def _newton(problem, dyn, y0, u, setup, tol, max_iter, progress=None):
-    """:func:`_solve_orbit` with its status and residual history (2-norms, SI, per iterate).
+    """Newton on the closure residual, then the monodromy at the orbit, with the status and
+    the residual history (2-norms, SI, per iterate).
 
+    The unknowns are the free rate components (and wing states) of ``y₀`` and the free
+    inputs, each scaled by its typical size; position and attitude at ``t = 0`` stay
+    fixed.  The equations are the solved chart components of ``Φ_T(y₀) ⊖ y₀``, each
+    scaled.  Newton runs from the host, one jitted step per iterate
+    (:func:`~flapjax.analysis.periodic_map.fixed_point_stepped`), so each residual is
+    reported as it comes without a host callback in the compiled programs.
     Returns ``(y0, u, residual, Floquet analysis, status, iterations, history, flow failed)``.
     """
     scale = state_scale(dyn.vehicle, u, dyn.n_z)
+    in_scale = jnp.asarray(np.asarray(problem.input_scale))
     history = []
 
     def note(norm):  # after each Newton iterate, and at the orbit
@@ -238,11 +237,14 @@ def _newton(problem, dyn, y0, u, setup, tol, max_iter, progress=None):
         if progress is not None:
             progress(newton_fraction(history, tol))
 
-    with pm.monitoring(lambda r: note(np.linalg.norm(r * scale[problem.rows]))):
-        y0, u, fp, mult, flow_status = _solve_orbit(
-            problem, dyn, jnp.asarray(y0), jnp.asarray(u), setup, scale,
-            np.asarray(problem.input_scale), float(tol), int(max_iter))
-        jax.block_until_ready(mult)
+    y_start, u_start = jnp.asarray(y0), jnp.asarray(u)
+    n_theta = len(problem.columns) + len(problem.input_index)
+    fp = pm.fixed_point_stepped(
+        _OrbitMap(dyn, setup), jnp.zeros(n_theta), (problem, y_start, u_start, scale, in_scale),
+        residual=_orbit_residual, rtol=float(tol), atol=float(tol), max_steps=int(max_iter),
+        progress=lambda r: note(np.linalg.norm(r * np.asarray(scale)[problem.rows])))
+    y0, u, mult, flow_status = _orbit_end(problem, dyn, setup, y_start, u_start, scale, in_scale,
+                                          fp.value)
     res = np.asarray(mult.image)
     flowed = st.ok(flow_status)
     status = st.first(pm.solve_status(fp.status, res, tol, norm=np.linalg.norm),

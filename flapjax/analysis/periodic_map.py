@@ -255,6 +255,58 @@ def fixed_point(P, x0, args=None, *, residual=None, tol: float | None = None,
     return check(fp, tol, throw=throw, what=what, names=names, advice=advice)
 
 
+class _Residual(eqx.Module):
+    """``(z, args) ↦ residual(P, z, args)`` as a pytree (its arrays traced, not baked in)."""
+
+    P: Callable
+    residual: Callable
+
+    def __call__(self, z, args):
+        return self.residual(self.P, z, args)
+
+
+@eqx.filter_jit
+def _host_step(fn, z, args, linear_solver):
+    """One :class:`JacobianNewton` step from ``z``: ``(z_next, residual at z, step)``."""
+    jac, fx = jax.jacfwd(lambda y: (fn(y, args),) * 2, has_aux=True)(z)
+    sol = lx.linear_solve(lx.MatrixLinearOperator(jac), fx, linear_solver, throw=False)
+    return z - sol.value, fx, sol.value, sol.result
+
+
+def fixed_point_stepped(P, x0, args=None, *, residual=None, tol: float | None = None,
+                        rtol: float = RTOL, atol: float = ATOL, max_steps: int = MAX_STEPS,
+                        progress=None) -> FixedPoint:
+    """:func:`fixed_point` by :class:`JacobianNewton`, iterated from the host.
+
+    Each Newton step is one jitted call (compiled once, and cacheable: no host
+    callback is compiled in), and ``progress(residual)`` sees the residual (NumPy)
+    before each step, so a long solve can say how far it has come.  The iterates
+    and the termination test are :class:`JacobianNewton`'s, so the solution is the
+    one :func:`fixed_point` finds.  Concrete inputs only, never raises (read
+    ``status``); for derivatives use :func:`fixed_point`.
+    """
+    res_fn = _closure if residual is None else residual
+    fn = _Residual(P, res_fn)
+    z = jnp.asarray(x0, dtype=float)
+    solver = lx.AutoLinearSolver(well_posed=None)
+    result, k = optx.RESULTS.max_steps_reached, 0
+    while k < int(max_steps):
+        k += 1
+        z_next, fx, step, lin = _host_step(fn, z, args, solver)
+        if progress is not None:
+            progress(np.asarray(fx))
+        z = z_next
+        if lin != lx.RESULTS.successful:
+            result = optx.RESULTS.promote(lin)
+            break
+        small_y = np.max(np.abs(np.asarray(step)) / (atol + rtol * np.abs(np.asarray(z)))) < 1
+        if small_y and np.max(np.abs(np.asarray(fx)) / atol) < 1:
+            result = optx.RESULTS.successful
+            break
+    r = res_fn(P, z, args)
+    return FixedPoint(z, r, jnp.asarray(k), solve_status(result, r, tol))
+
+
 def check(fp: FixedPoint, tol=None, *, throw: bool = True, what: str = "periodic map fixed point",
           names=None, advice: str = ADVICE) -> FixedPoint:
     """``fp`` itself; with ``throw``, raise if it failed (:class:`ShootingError`, or in-trace)."""
