@@ -289,7 +289,7 @@ def fixed_point_stepped(P, x0, args=None, *, residual=None, tol: float | None = 
     fn = _Residual(P, res_fn)
     z = jnp.asarray(x0, dtype=float)
     solver = lx.AutoLinearSolver(well_posed=None)
-    result, k = optx.RESULTS.max_steps_reached, 0
+    result, k = optx.RESULTS.nonlinear_max_steps_reached, 0
     while k < int(max_steps):
         k += 1
         z_next, fx, step, lin = _host_step(fn, z, args, solver)
