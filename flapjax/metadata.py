@@ -3,12 +3,17 @@
 Analyses read defaults from ``vehicle.info`` (never by importing a module named
 after the vehicle), so a renamed or hand-built vehicle keeps or sets its own.
 A :class:`VehicleInfo` is static (hashable): changing it recompiles nothing
-that depends only on arrays.
+that depends only on arrays.  An :class:`Origin` records the preset and the
+physical parameters a vehicle was built from (array leaves, so a batch of
+vehicles built by ``jax.vmap`` over the preset's builder carries its batch of
+parameters).
 """
 
 from __future__ import annotations
 
 import dataclasses
+
+import equinox as eqx
 
 
 @dataclasses.dataclass(frozen=True)
@@ -33,3 +38,27 @@ class VehicleInfo:
 
     def replace(self, **fields) -> VehicleInfo:
         return dataclasses.replace(self, **fields)
+
+
+class Origin(eqx.Module):
+    """The preset and physical parameters a vehicle was built from.
+
+    ``preset``: the registry name; ``values``: every float parameter of the
+    preset (its defaults with the overrides applied), SI, as array leaves;
+    ``static``: the parameters that are not numbers (switches, tuples) and the
+    builder's structural options (``n_strips``), as ``(name, value)`` pairs;
+    ``overridden``: the names given as overrides.  A vehicle changed after it
+    was built (``eqx.tree_at``, ``Vehicle.replace``) keeps its origin: whoever
+    rebuilds from it compares the result with the vehicle
+    (:func:`flapjax.study.params.resolve` does).
+    """
+
+    preset: str = eqx.field(static=True)
+    values: dict
+    static: tuple = eqx.field(static=True, default=())
+    overridden: tuple[str, ...] = eqx.field(static=True, default=())
+
+    def overrides(self) -> dict:
+        """The keyword overrides (floats) that rebuild the vehicle through its preset."""
+        return {k: float(self.values[k]) if k in self.values else dict(self.static)[k]
+                for k in self.overridden}

@@ -46,7 +46,7 @@ from flapjax.aero.blade_element import AeroModel
 from flapjax.controls import ControlSpace, check_controls
 from flapjax.geometry.planform import Wing
 from flapjax.kinematics.base import AbstractKinematics
-from flapjax.metadata import VehicleInfo
+from flapjax.metadata import Origin, VehicleInfo
 
 GRAVITY = 9.81  # m/s²
 PAIRINGS = ("mirror", "rotor", "none")
@@ -140,6 +140,7 @@ class Vehicle(eqx.Module):
     thrusters: AbstractThruster | None = None
     gravity: float = GRAVITY
     wing_masses: AbstractWingMasses | None = None  # articulated wing inertia (point masses)
+    origin: Origin | None = None  # the preset and physical parameters it was built from
     # static metadata: title, body axes, default trim and design inputs (flapjax.metadata)
     info: VehicleInfo = eqx.field(static=True, default=VehicleInfo())
 

@@ -150,8 +150,9 @@ def test_effectiveness_over_a_random_design_of_a_control_and_a_parameter(hawkmot
     v = flapjax.vehicle("hawkmoth", mass=float(d.points[k, 1]))
     u = np.asarray(v.controls.nominal).copy()
     u[v.controls.index("alpha_amp")] = d.points[k, 0]
-    np.testing.assert_allclose(ds["B"].values[k], flapjax.control_effectiveness(v, u, N).matrix,
-                               rtol=1e-12, atol=1e-18)
+    b = flapjax.control_effectiveness(v, u, N).matrix
+    # the traced rebuild sums in another order: entries that are round-off zeros differ at 1e-15
+    np.testing.assert_allclose(ds["B"].values[k], b, rtol=1e-12, atol=1e-15 * np.abs(b).max())
     assert not np.allclose(ds["B"].values[k], flapjax.control_effectiveness(hawkmoth, u, N).matrix,
                            rtol=1e-6, atol=0)
 

@@ -157,10 +157,11 @@ def averaged_wing_wrench(vehicle, p_left, p_right, phase, weight, v_b=None, w_b=
 
 
 def concrete_controls(vehicle, u):
-    """Nominal controls for ``None``; otherwise validated (a NumPy array) or as is (traced)."""
+    """Nominal controls for ``None``; otherwise validated (a NumPy array) or as is (traced
+    controls, or a vehicle whose limits are traced: one built from traced parameters)."""
     if u is None:
         return vehicle.controls.nominal
-    if isinstance(u, jax.core.Tracer):
+    if isinstance(u, jax.core.Tracer) or isinstance(vehicle.controls.limits, jax.core.Tracer):
         return u
     return vehicle.check_controls(u)
 

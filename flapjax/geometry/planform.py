@@ -6,7 +6,9 @@ and width (m).  The pitch axis lies at ``pitch_axis`` (fraction of the chord
 from the leading edge) on every strip.  Planform integrals are sums over strips,
 ``Σ r^j c^k Δr``; they are leaves of the pytree, so geometry is differentiable.
 
-Planform builders (NumPy, run once when a preset is built):
+Planform builders (NumPy, run once when a preset is built; :func:`beta_planform`
+is also pure ``jax.numpy`` in its length, area and radii, so a preset built from
+traced parameters gets traced strips — the checks then run only on concrete values):
 
 * :func:`rectangular` — constant chord;
 * :func:`elliptic` — ``c(r̂) ∝ sqrt(1 - r̂²)`` (root chord largest);
@@ -22,9 +24,10 @@ length from ``root_offset`` to ``root_offset + length``.
 from __future__ import annotations
 
 import equinox as eqx
+import jax
 import jax.numpy as jnp
 import numpy as np
-from scipy import special
+from jax.scipy import special as jspecial
 
 
 class Wing(eqx.Module):
@@ -66,7 +69,14 @@ class Wing(eqx.Module):
             )
 
 
+def concrete(*xs) -> bool:
+    """Whether every argument is a concrete value (not a JAX tracer): checks run on those."""
+    return not any(isinstance(x, jax.core.Tracer) for x in jax.tree_util.tree_leaves(xs))
+
+
 def _check_span_area(length: float, area: float, root_offset: float) -> None:
+    if not concrete(length, area, root_offset):
+        return
     if not (np.isfinite(length) and length > 0):
         raise ValueError(f"wing length must be positive and finite, got {length!r} m")
     if not (np.isfinite(area) and area > 0):
@@ -114,8 +124,8 @@ def elliptic(length, area, *, root_offset=0.0, n_strips=20, rule="gauss", pitch_
     )
 
 
-def beta_parameters(r2_hat: float, r1_hat: float | None = None) -> tuple[float, float]:
-    """β-distribution exponents ``(p, q)`` from the non-dimensional radii.
+def beta_parameters(r2_hat, r1_hat=None):
+    """β-distribution exponents ``(p, q)`` from the non-dimensional radii (traceable).
 
     Without ``r1_hat`` it comes from Ellington's empirical relation
     ``r̂₂ = 0.929 r̂₁^0.732``.  Moments: ``r̂₁ = p/(p+q)``,
@@ -124,19 +134,37 @@ def beta_parameters(r2_hat: float, r1_hat: float | None = None) -> tuple[float, 
     if r1_hat is None:
         r1_hat = (r2_hat / 0.929) ** (1.0 / 0.732)
     var = r2_hat**2 - r1_hat**2
-    if not (0 < r1_hat < 1 and var > 0 and r1_hat * (1 - r1_hat) > var):
+    if concrete(r1_hat, r2_hat) and not (0 < r1_hat < 1 and var > 0
+                                         and r1_hat * (1 - r1_hat) > var):
         raise ValueError(
-            f"no β planform has r̂1={r1_hat:.4g}, r̂2={r2_hat:.4g} (need r̂1 < r̂2 and "
-            f"r̂2² < r̂1)"
+            f"no β planform has r̂1={float(r1_hat):.4g}, r̂2={float(r2_hat):.4g} (need r̂1 < r̂2 "
+            f"and r̂2² < r̂1)"
         )
     s = r1_hat * (1.0 - r1_hat) / var - 1.0
     return r1_hat * s, (1.0 - r1_hat) * s
 
 
+def gauss_jacobi(n: int, a, b):
+    """Nodes (ascending) and weights of ``n``-point Gauss–Jacobi quadrature for the weight
+    ``(1 − x)^a (1 + x)^b`` on ``[-1, 1]``, by the Golub–Welsch eigenproblem (traceable in
+    ``a`` and ``b``; the weights are normalised to sum to 1)."""
+    k = jnp.arange(n, dtype=float)
+    s = 2.0 * k + a + b
+    first = (b - a) / (a + b + 2.0)
+    diag = jnp.where(k == 0, first, (b * b - a * a) / jnp.where(k == 0, 1.0, s * (s + 2.0)))
+    m = jnp.arange(1, n, dtype=float)
+    t = 2.0 * m + a + b
+    off = jnp.sqrt(4.0 * m * (m + a) * (m + b) * (m + a + b) / (t * t * (t + 1.0) * (t - 1.0)))
+    J = jnp.diag(diag) + jnp.diag(off, 1) + jnp.diag(off, -1)
+    x, v = jnp.linalg.eigh(J)
+    w = v[0] ** 2
+    return x, w / jnp.sum(w)
+
+
 def beta_planform(
     length, area, r2_hat, *, r1_hat=None, root_offset=0.0, n_strips=20, pitch_axis=0.25
 ) -> Wing:
-    """β-distribution planform fitted exactly to length, area and ``r̂₂``.
+    """β-distribution planform fitted exactly to length, area and ``r̂₂`` (traceable).
 
     Strips sit at Gauss–Jacobi nodes for the weight ``r̂^(p-1)(1-r̂)^(q-1)``; the
     strip "area" ``c_i Δr_i`` is the quadrature weight, so ``Σ c Δr`` and
@@ -146,16 +174,15 @@ def beta_planform(
     if n_strips < 1:
         raise ValueError(f"n_strips must be ≥ 1, got {n_strips}")
     p, q = beta_parameters(r2_hat, r1_hat)
-    x, w = special.roots_jacobi(n_strips, q - 1.0, p - 1.0)  # weight (1-x)^(q-1) (1+x)^(p-1)
+    x, w = gauss_jacobi(n_strips, q - 1.0, p - 1.0)  # weight (1-x)^(q-1) (1+x)^(p-1)
     rhat = 0.5 * (x + 1.0)
-    w = w / w.sum()  # fraction of the area carried by each strip
-    beta_fn = special.beta(p, q)
-    chord_hat = rhat ** (p - 1.0) * (1.0 - rhat) ** (q - 1.0) / beta_fn  # mean chord = 1
-    chord = chord_hat * area / length
+    log_beta = jspecial.gammaln(p) + jspecial.gammaln(q) - jspecial.gammaln(p + q)
+    chord_hat = jnp.exp((p - 1.0) * jnp.log(rhat) + (q - 1.0) * jnp.log1p(-rhat) - log_beta)
+    chord = chord_hat * area / length  # mean chord = area / length
     width = w * area / chord
     return Wing(
-        r=jnp.asarray(root_offset + rhat * length),
-        chord=jnp.asarray(chord),
-        width=jnp.asarray(width),
+        r=jnp.asarray(root_offset + rhat * length, dtype=float),
+        chord=jnp.asarray(chord, dtype=float),
+        width=jnp.asarray(width, dtype=float),
         pitch_axis=pitch_axis,
     )

@@ -175,14 +175,19 @@ def evaluate(vehicle, leaves, us, analysis: Analysis, positions, batch, devices)
     """``analysis.point`` at every row of ``us`` (traced; called through ``dispatch.call``).
 
     ``leaves``: per-point stacked array leaves replacing the vehicle's leaves
-    at ``positions`` (indices into its flattened leaves), or ``()``.
+    at ``positions`` (indices into its flattened leaves), or ``()``; or, with
+    ``positions`` a rebuild ``f(vehicle, row) -> vehicle`` (the preset's
+    traceable builder, :class:`flapjax.study.params.Rebuild`), one leaf: the
+    parameter rows.
     """
     flat, treedef = jax.tree_util.tree_flatten(vehicle)
 
     def one(row):
         lv, u = row
         v = vehicle
-        if positions:
+        if callable(positions):
+            v = positions(vehicle, lv[0])
+        elif positions:
             new = list(flat)
             for p, x in zip(positions, lv, strict=True):
                 new[p] = x

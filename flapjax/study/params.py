@@ -1,18 +1,27 @@
-"""Design variables → the batch a study evaluates: control rows and, per point, the vehicle's leaves.
+"""Design variables → the batch a study evaluates: control rows and, per point, the vehicle.
 
 A design variable is a control input when ``vehicle.controls`` names it; any
-other name is a physical parameter, passed as a keyword override to the
-vehicle's preset (``flapjax.vehicle(preset, **overrides, name=value)``).  The
-preset builders compute in NumPy (mass properties, planform strips, hinge
-positions), so they cannot be traced; instead each distinct parameter row is
-built concretely (the preset checks its values and names a bad one) and the
-built vehicles' array leaves are stacked along the design axis.  The traced
-function then rebuilds the vehicle of each point from its row of leaves
-(:func:`flapjax.study.compute.evaluate`), so every array the override moves —
-inertia, hinge, strips, hinge stiffness — is that point's, exactly as a
-vehicle built with that override.  Only array values may vary: a parameter
-that changes the vehicle's structure (a static field, a strip count, an
-array's shape, a compile-time number) is refused, naming it.
+other name is a physical parameter of the vehicle's preset, found through the
+vehicle's own :class:`~flapjax.metadata.Origin` (the preset and parameters it
+was built from; a vehicle changed since is refused, naming the preset call
+that would build it).
+
+* A preset with a traceable builder (:mod:`flapjax.vehicles.parameters`: the
+  hawkmoth, the RoboBee) gets the parameter columns themselves: the preset's
+  ``check`` runs on them in NumPy, block by block (naming the first bad design
+  point), and the traced function rebuilds each point's vehicle with the
+  preset's ``build`` (:class:`Rebuild`), so a parameter study costs about what a
+  control study costs.
+* Another preset builds in NumPy, so each distinct parameter row is built
+  concretely (the preset checks its values) and the built vehicles' array
+  leaves are stacked along the design axis; the traced function puts each
+  point's row of leaves back (:func:`flapjax.study.compute.evaluate`).
+
+Either way every array the override moves — inertia, hinge, strips, hinge
+stiffness — is that point's, exactly as a vehicle built with that override.
+Only values may vary: a parameter that changes the vehicle's structure (a
+static field, a strip count, an array's shape, a compile-time number) is
+refused, naming it.
 
 Designs that vary only controls stack nothing: the vehicle stays one set of
 arguments and the batch is the plain sweep path.
@@ -26,6 +35,7 @@ import hashlib
 import jax
 import numpy as np
 
+from flapjax.vehicles import parameters as preset_parameters
 from flapjax.vehicles import registry
 
 _BUILD_CACHE_MAX = 4096
@@ -76,6 +86,9 @@ class Variables:
     param_cols: tuple[int, ...]
     preset: str | None = None
     base: dict = dataclasses.field(default_factory=dict)  # the vehicle's own overrides
+    rebuild: Rebuild | None = None  # the preset's traceable builder, where it has one
+
+    options: dict = dataclasses.field(default_factory=dict)  # the builder's structural options
 
     @property
     def param_names(self) -> tuple[str, ...]:
@@ -96,20 +109,42 @@ class Variables:
             u[:, list(self.control_index)] = points[:, list(self.control_cols)]
         return u
 
+    def check(self, rows: np.ndarray, first: int) -> None:
+        """The preset's physical checks on parameter rows ``(m, k)``, naming the first bad point."""
+        mod = preset_parameters.module(self.preset)
+        try:
+            mod.check({**self.base, **dict(zip(self.param_names, rows.T, strict=True))})
+        except (ValueError, TypeError):
+            for i, row in enumerate(rows):
+                values = dict(zip(self.param_names, (float(x) for x in row), strict=True))
+                try:
+                    mod.check({**self.base, **values})
+                except (ValueError, TypeError) as err:
+                    raise ValueError(
+                        f"design point {first + i}: {self.preset} with "
+                        + ", ".join(f"{k}={v:g}" for k, v in values.items())
+                        + f": {str(err).splitlines()[0]}") from None
+            raise
+
     def build(self, row, where: str):
         """The vehicle at one parameter row (concrete, checked by its preset)."""
         values = dict(zip(self.param_names, (float(x) for x in row), strict=True))
         try:
-            return registry.get(self.preset, **self.base, **values)
+            return registry.get(self.preset, **self.options, **self.base, **values)
         except (ValueError, TypeError) as err:
             raise ValueError(f"{where}: {self.preset} with "
                              + ", ".join(f"{k}={v:g}" for k, v in values.items())
                              + f": {str(err).splitlines()[0]}") from None
 
     def leaves(self, points: np.ndarray, first: int, cache: dict) -> tuple[np.ndarray, ...]:
-        """Stacked array leaves ``(m, …)`` of each point's vehicle (``()`` if only controls vary)."""
+        """Per point: the parameter columns ``((m, k),)`` (traceable preset, checked here) or
+        the stacked array leaves ``(m, …)`` of its vehicle (``()`` if only controls vary)."""
         if not self.param_cols:
             return ()
+        if self.rebuild is not None:
+            rows = np.asarray(points[:, list(self.param_cols)], dtype=float)
+            self.check(rows, first)
+            return (rows,)
         base_leaves, base_def = jax.tree_util.tree_flatten(self.vehicle)
         base_mask, base_consts = _split(base_leaves)
         shapes = [np.shape(x) for x, a in zip(base_leaves, base_mask, strict=True) if a]
@@ -149,24 +184,57 @@ def resolve(vehicle, names) -> Variables:
     if not p_cols:
         return Variables(vehicle, tuple(names), c_cols, c_index, ())
     unknown = ", ".join(names[k] for k in p_cols)
-    origin = registry.provenance(vehicle)
-    if origin is None and vehicle.name in registry.names():
-        origin = (vehicle.name, {})
+    origin = getattr(vehicle, "origin", None)
     if origin is None:
         raise ValueError(
             f"unknown design variable(s) {unknown}: not control inputs of {vehicle.name} "
-            f"({', '.join(controls.names)}), and {vehicle.name} is not a registered preset whose "
-            "parameters could be overridden")
-    preset, base = origin
+            f"({', '.join(controls.names)}), and {vehicle.name} was not built by a registered "
+            "preset whose parameters could be overridden")
+    preset, base = origin.preset, origin.overrides()
+    defaults = preset_parameters.module(preset).DEFAULTS
+    options = {k: v for k, v in origin.static if k not in defaults}
     clash = sorted(set(base) & {names[k] for k in p_cols})
     if clash:
         raise ValueError(f"design variable(s) {', '.join(clash)} also fixed by the vehicle's own "
                          f"overrides {base}; build the vehicle without them")
-    rebuilt = registry.get(preset, **base)
+    rebuilt = registry.get(preset, **options, **base)
     if vehicle_fingerprint(rebuilt) != vehicle_fingerprint(vehicle):
         raise ValueError(
             f"the vehicle {vehicle.name!r} differs from flapjax.vehicle({preset!r}"
             + "".join(f", {k}={v!r}" for k, v in base.items())
             + "), so its parameters cannot be varied through the preset; build it with "
             "flapjax.vehicle(name, **overrides)")
-    return Variables(vehicle, tuple(names), c_cols, c_index, p_cols, preset, base)
+    p_names = tuple(names[k] for k in p_cols)
+    rebuild = None
+    if preset_parameters.traceable(preset):
+        structural = sorted(n for n in p_names if n in options)
+        if structural:
+            raise ValueError(
+                f"varying {', '.join(structural)} changes the structure of {preset} (a static "
+                "field, an array's shape or a compile-time number), not only array values; a "
+                "study varies array values only (run one study per structure)")
+        nonfloat = sorted(n for n in p_names if n in defaults and n not in origin.values)
+        if not nonfloat:
+            mod = preset_parameters.module(preset)
+            mod.check({**base, **{n: np.asarray(defaults[n], dtype=float) for n in p_names
+                                  if n in defaults}})  # names the unknown ones
+            rebuild = Rebuild(preset, p_names, tuple(sorted(options.items())))
+    return Variables(vehicle, tuple(names), c_cols, c_index, p_cols, preset, base, rebuild,
+                     options)
+
+
+@dataclasses.dataclass(frozen=True)
+class Rebuild:
+    """Each design point's vehicle from its parameter row, by the preset's traceable ``build``
+    (the other parameters as the vehicle's origin holds them, traced leaves)."""
+
+    preset: str
+    names: tuple[str, ...]
+    options: tuple = ()
+
+    def __call__(self, vehicle, row):
+        mod = preset_parameters.module(self.preset)
+        values = {**dict(vehicle.origin.static), **vehicle.origin.values}
+        values = {k: v for k, v in values.items() if k in mod.DEFAULTS}
+        values.update({n: row[j] for j, n in enumerate(self.names)})
+        return mod.build(values, **dict(self.options))

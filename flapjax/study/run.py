@@ -69,7 +69,8 @@ class Plan:
             raise ValueError(f"design variable(s) {', '.join(clash)} share a name with an output")
         self.cache: dict = {}
         self.variables.leaves(design.points[:1], 0, self.cache)  # the preset checks the names
-        self.positions = array_positions(vehicle) if self.variables.param_cols else ()
+        self.positions = (self.variables.rebuild or array_positions(vehicle)
+                          if self.variables.param_cols else ())
         self.devices = tuple(devices) if devices is not None else tuple(jax.local_devices())
         self.batch = dispatch.default_chunk() if batch is None else int(batch)
         if self.batch < 1:

@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import dataclasses
 import importlib
-import weakref
 from collections.abc import Callable, Mapping
 
 
@@ -92,33 +91,19 @@ def preset(name: str) -> Preset:
         ) from None
 
 
-# id(vehicle) -> (weak reference, preset name, overrides) of the vehicles get() built
-_BUILT: dict = {}
-
-
 def get(name: str, **overrides):
     """Build preset ``name`` with keyword overrides of its physical parameters."""
-    vehicle = preset(name).build(**overrides)
-    key = id(vehicle)
-
-    def forget(dead):
-        if _BUILT.get(key, (None,))[0] is dead:
-            del _BUILT[key]
-
-    try:
-        _BUILT[key] = (weakref.ref(vehicle, forget), name, dict(overrides))
-    except TypeError:  # not weak-referenceable: its provenance is not kept
-        pass
-    return vehicle
+    return preset(name).build(**overrides)
 
 
 def provenance(vehicle) -> tuple[str, dict] | None:
-    """``(preset name, overrides)`` that :func:`get` built ``vehicle`` from, or ``None``.
+    """``(preset name, overrides)`` that ``vehicle`` was built from (its ``origin``), or ``None``.
 
-    Kept while the vehicle lives; a vehicle changed afterwards (``eqx.tree_at``,
-    ``replace``) is a new object and has none.
+    A preset records them on the vehicle it builds (:class:`~flapjax.metadata.Origin`); a
+    vehicle changed afterwards (``eqx.tree_at``, ``replace``) keeps them, so whoever
+    rebuilds from them compares the result with the vehicle.
     """
-    hit = _BUILT.get(id(vehicle))
-    if hit is None or hit[0]() is not vehicle:
+    o = getattr(vehicle, "origin", None)
+    if o is None:
         return None
-    return hit[1], dict(hit[2])
+    return o.preset, o.overrides()

@@ -53,6 +53,7 @@ from flapjax.vehicle import GRAVITY, Surface, Vehicle, as_array
 from flapjax.vehicles.bat.data import WingKinematics, load_kinematics
 from flapjax.vehicles.bat.inertia import BoneMasses
 from flapjax.vehicles.bat.synthetic import bone_masses, synthetic_kinematics, with_defaults
+from flapjax.vehicles.parameters import origin
 
 TITLE = "Bat (Cynopterus brachyotis): articulated segment wings, forward flight"
 BODY_AXES = "body axes (x forward, y left, z up), origin at the trunk's centre of mass"
@@ -70,6 +71,23 @@ DEFAULTS = {
     "trunk_length_m": 0.09,
     "bone_offset_chord": 0.25,  # bones at the leading edge: 0.25 c ahead of the quarter chord
     "rotational": True,
+}
+_P, _C = "published", "chosen"
+_R = "reduced-order bat model (Cynopterus brachyotis)"
+#: name → (unit, provenance, source or reason); see the module docstring
+PARAMETERS = {
+    "mass_g": ("g", _P, f"{_R}, about 34 g"),
+    "wing_mass_fraction": ("1", _P, f"{_R}, about 21 % of the mass in the wings"),
+    "flight_speed": ("m/s", _P, f"{_R}, 4.75 m/s"),
+    "rho": ("kg/m^3", _P, "standard sea-level air"),
+    "lift_coefficient": ("1", _C, "A of the cambered thin plate (the publication's A, B, C are "
+                         "not public here)"),
+    "drag_coefficient_0": ("1", _C, "B of the cambered thin plate"),
+    "drag_coefficient_2": ("1", _C, "C of the cambered thin plate"),
+    "span_m": ("m", _P, f"{_R}, span about 36 cm"),
+    "trunk_length_m": ("m", _C, "trunk ellipsoid length"),
+    "bone_offset_chord": ("1", _C, "bones at the leading edge, 0.25 c ahead of the quarter chord"),
+    "rotational": ("", _C, "rotational (Kramer) force on"),
 }
 
 
@@ -180,10 +198,11 @@ def vehicle(kinematics=None, **overrides) -> BatVehicle:
                        body_mass=as_array(t_mass), body_inertia=as_array(t_inertia))
     info = VehicleInfo(title=TITLE, body_axes=BODY_AXES, sections=SECTIONS,
                        trim_inputs=("frequency_hz", "amplitude_scale", "twist_rad"))
+    built = origin("bat", p, overridden=tuple(overrides)) if kinematics is None else None
     out = BatVehicle(name="bat", mass=as_array(total), inertia_b=as_array(inertia),
                      attitude_wb=as_array(np.eye(3)), surfaces=(_surface(kin, aero),),
                      controls=_controls(kin.frequency_hz), info=info, wing_masses=bones,
-                     flight_speed=as_array(p["flight_speed"]))
+                     flight_speed=as_array(p["flight_speed"]), origin=built)
     out.check()
     return out
 

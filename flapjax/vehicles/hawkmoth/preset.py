@@ -44,20 +44,23 @@ from __future__ import annotations
 import dataclasses
 
 import equinox as eqx
+import jax
+import jax.numpy as jnp
 import numpy as np
 
 from flapjax.actuators import PassiveHinge
 from flapjax.aero.blade_element import AeroModel, LinearCentreOfPressure
 from flapjax.aero.coefficients import UsherwoodHawkmoth
+from flapjax.aero.scaled import Scaled
 from flapjax.controls import symmetric_antisymmetric
 from flapjax.dynamics.wings import wing_mass_properties
 from flapjax.frames import euler_zyx_to_rotmat, rot_y
-from flapjax.geometry import mass as massprops
-from flapjax.geometry.planform import beta_planform
+from flapjax.geometry.planform import beta_planform, concrete
 from flapjax.kinematics.harmonic import HarmonicKinematics
 from flapjax.metadata import VehicleInfo
 from flapjax.vehicle import Surface, Vehicle, as_array
 from flapjax.vehicles.hawkmoth import SECTIONS, TITLE
+from flapjax.vehicles.parameters import first_bad, is_number, origin
 
 DEG = np.pi / 180.0
 
@@ -79,6 +82,8 @@ DEFAULTS = dict(
     stroke_plane_angle_deg=0.0,  # to the horizontal in hover, front edge down
     pitch_axis=0.25,
     rho=1.225,
+    lift_scale=1.0,  # factors on the published fit's C_L and C_D
+    drag_scale=1.0,
 )
 
 _SYM = ("phi_amp", "phi0", "alpha_amp", "alpha0", "theta_amp", "theta0")
@@ -109,78 +114,160 @@ def _inputs():
     return inputs
 
 
-def body_parts(p):
-    """Head, thorax, abdomen ellipsoids head-first along x (nose at x = 0) and the thorax radius."""
-    head, _ = massprops.ellipsoid_of_revolution(
-        "head", p["head_mass"], p["head_length"], -0.5 * p["head_length"],
-        density=p["tissue_density"],
-    )
-    x_thorax = -p["head_length"] - 0.5 * p["thorax_length"]
-    thorax, r_thorax = massprops.ellipsoid_of_revolution(
-        "thorax", p["thorax_mass"], p["thorax_length"], x_thorax, density=p["tissue_density"]
-    )
-    x_abd = -p["head_length"] - p["thorax_length"] - 0.5 * p["abdomen_length"]
-    abdomen, _ = massprops.ellipsoid_of_revolution(
-        "abdomen", p["abdomen_mass"], p["abdomen_length"], x_abd, density=p["tissue_density"]
-    )
-    return [head, thorax, abdomen], np.array([x_thorax, 0.0, r_thorax])
+_P, _C = "published", "chosen"
+_KH = "Kim & Han"
+#: name → (unit, provenance, source or reason); see the module docstring
+PARAMETERS = dict(
+    mass=("kg", _P, f"{_KH}, 1456.33 mg with the wings"),
+    wing_mass=("kg", _P, f"{_KH}, 48.33 mg each"),
+    wing_length=("m", _P, f"{_KH}, R = 48.30 mm"),
+    wing_area=("m^2", _P, f"{_KH}, 883.75 mm^2"),
+    r2_hat=("1", _P, f"{_KH}"),
+    head_mass=("kg", _P, f"{_KH}"),
+    thorax_mass=("kg", _P, f"{_KH}"),
+    abdomen_mass=("kg", _P, f"{_KH}"),
+    head_length=("m", _C, "segment lengths summing to the published 40.16 mm body length"),
+    thorax_length=("m", _C, "segment lengths summing to the published 40.16 mm body length"),
+    abdomen_length=("m", _C, "segment lengths summing to the published 40.16 mm body length"),
+    tissue_density=("kg/m^3", _C, "insect tissue; gives the segments' radii from their masses"),
+    frequency=("Hz", _P, f"{_KH}, 26 Hz"),
+    body_axis_angle_deg=("deg", _C, "hovering Manduca: body about 40 deg nose-up, stroke plane "
+                         "about 15 deg"),
+    stroke_plane_angle_deg=("deg", _C, "stroke plane horizontal in hover"),
+    pitch_axis=("1", _C, "quarter chord, so C_rot = pi/2"),
+    rho=("kg/m^3", _P, "standard sea-level air"),
+    lift_scale=("1", _C, "1: the published Usherwood fit unscaled (a factor on its C_L)"),
+    drag_scale=("1", _C, "1: the published Usherwood fit unscaled (a factor on its C_D)"),
+)
+_POSITIVE = ("mass", "wing_mass", "wing_length", "wing_area", "frequency", "rho")
 
 
-def vehicle(n_strips: int = 5, **overrides) -> Vehicle:
-    """The hawkmoth preset.  ``overrides`` replace any key of ``DEFAULTS`` (SI)."""
-    unknown = set(overrides) - set(DEFAULTS)
+def check(p):
+    """The physical checks (NumPy; scalars or arrays); the full parameter dict, defaults filled."""
+    unknown = set(p) - set(DEFAULTS)
     if unknown:
         raise ValueError(
             f"unknown hawkmoth parameter(s) {sorted(unknown)}; valid: {', '.join(DEFAULTS)}"
         )
-    p = {**DEFAULTS, **overrides}
-    for key in ("mass", "wing_mass", "wing_length", "wing_area", "frequency", "rho"):
-        if not (np.isfinite(p[key]) and p[key] > 0):
-            raise ValueError(f"hawkmoth: {key} must be positive and finite, got {p[key]!r}")
+    p = {**DEFAULTS, **p}
+    for key in _POSITIVE:
+        bad = first_bad(p[key], lambda x: np.isfinite(x) & (x > 0))
+        if bad is not None:
+            raise ValueError(f"hawkmoth: {key} must be positive and finite, got {bad!r}")
     for key in ("body_axis_angle_deg", "stroke_plane_angle_deg"):
-        if not (np.isfinite(p[key]) and -90.0 < p[key] < 90.0):
-            raise ValueError(f"hawkmoth: {key} must lie in (-90, 90) deg, got {p[key]!r}")
-    if p["mass"] <= 2 * p["wing_mass"]:
+        bad = first_bad(p[key], lambda x: np.isfinite(x) & (x > -90.0) & (x < 90.0))
+        if bad is not None:
+            raise ValueError(f"hawkmoth: {key} must lie in (-90, 90) deg, got {bad!r}")
+    for key in ("head_mass", "thorax_mass", "abdomen_mass", "head_length", "thorax_length",
+                "abdomen_length", "tissue_density", "lift_scale", "drag_scale"):
+        bad = first_bad(p[key], lambda x: np.isfinite(x) & (x > 0))
+        if bad is not None:
+            raise ValueError(f"hawkmoth: {key} must be positive and finite, got {bad!r}")
+    m, w = np.broadcast_arrays(np.asarray(p["mass"], float), 2 * np.asarray(p["wing_mass"], float))
+    if np.any(m <= w):
+        k = np.flatnonzero((m <= w).reshape(-1))[0]
+        mass = p["mass"] if m.ndim == 0 else float(m.reshape(-1)[k])
         raise ValueError(
-            f"hawkmoth: mass {p['mass']!r} kg must exceed the two wings' {2 * p['wing_mass']:.6g} kg"
+            f"hawkmoth: mass {mass!r} kg must exceed the two wings' {float(w.reshape(-1)[k]):.6g} kg"
         )
+    return p
+
+
+def _ellipsoid(mass, length, x, density):
+    """Prolate ellipsoid on x (semi-axes L/2, a, a; a from the mass at ``density``):
+    ``(mass, position, inertia about its CoM, radius)`` (as :mod:`flapjax.geometry.mass`)."""
+    a_x = 0.5 * length
+    radius = jnp.sqrt(mass / (density * 4.0 / 3.0 * jnp.pi * a_x))
+    ixx, iyy = 0.4 * mass * radius**2, 0.2 * mass * (a_x**2 + radius**2)
+    zero = 0.0 * x
+    return mass, jnp.stack([x, zero, zero]), jnp.diag(jnp.stack([ixx, iyy, iyy])), radius
+
+
+def body_parts(p):
+    """Head, thorax, abdomen ellipsoids head-first along x (nose at x = 0) and the hinge point
+    on the thorax's upper surface (traceable)."""
+    rho = p["tissue_density"]
+    head = _ellipsoid(p["head_mass"], p["head_length"], -0.5 * p["head_length"], rho)
+    x_thorax = -p["head_length"] - 0.5 * p["thorax_length"]
+    thorax = _ellipsoid(p["thorax_mass"], p["thorax_length"], x_thorax, rho)
+    x_abd = -p["head_length"] - p["thorax_length"] - 0.5 * p["abdomen_length"]
+    abdomen = _ellipsoid(p["abdomen_mass"], p["abdomen_length"], x_abd, rho)
+    return [head[:3], thorax[:3], abdomen[:3]], jnp.stack([x_thorax, 0.0 * x_thorax, thorax[3]])
+
+
+def _assemble(parts):
+    """Total mass, CoM and inertia about it (parallel axis), as :func:`flapjax.geometry.mass.assemble`."""
+    mass = sum(m for m, _, _ in parts)
+    com = sum(m * x for m, x, _ in parts) / mass
+    inertia = jnp.zeros((3, 3))
+    for m, x, i in parts:
+        d = x - com
+        inertia = inertia + i + m * (jnp.dot(d, d) * jnp.eye(3) - jnp.outer(d, d))
+    return mass, com, inertia
+
+
+def _controls(frequency):
+    with jax.ensure_compile_time_eval():  # constants: the control map's matrices stay concrete
+        c = symmetric_antisymmetric(HarmonicKinematics.param_names, _inputs(), {})
+    e = np.zeros(len(HarmonicKinematics.param_names))
+    e[HarmonicKinematics.param_names.index("frequency")] = 1.0
+    b = c.b_left + frequency * e
+    return eqx.tree_at(lambda c: (c.b_left, c.b_right), c, (b, b))
+
+
+def build(p, n_strips: int = 5) -> Vehicle:
+    """The hawkmoth from the full parameter dict ``p`` (pure ``jax.numpy``; no checks)."""
+    p = {k: (as_array(v) if is_number(v) else v) for k, v in p.items()}
     # a total-mass override scales the three segments alike (the wings keep their mass)
     segments = p["head_mass"] + p["thorax_mass"] + p["abdomen_mass"]
     k = (p["mass"] - 2 * p["wing_mass"]) / segments
-    for seg in ("head_mass", "thorax_mass", "abdomen_mass"):
-        p[seg] *= k
-    parts, hinge_nose = body_parts(p)
-    wings_mass = 2 * p["wing_mass"]
+    q = {**p, **{seg: p[seg] * k for seg in ("head_mass", "thorax_mass", "abdomen_mass")}}
+    parts, hinge_nose = body_parts(q)
     # wings as point masses at the hinges, both sides
-    left = massprops.point_mass("wings", wings_mass, hinge_nose)
-    _, com, inertia_long = massprops.assemble([*parts, left])
-    hinge_long = hinge_nose - com
-    hinge_long[1] = 0.0
+    wings = (2 * p["wing_mass"], hinge_nose, jnp.zeros((3, 3)))
+    _, com, inertia_long = _assemble([*parts, wings])
+    hinge_long = (hinge_nose - com) * jnp.asarray([1.0, 0.0, 1.0])
     # long-axis coordinates → body axes parallel to the stroke plane
-    R_b_long = np.asarray(rot_y(-p["body_axis_angle_deg"] * DEG))
+    R_b_long = rot_y(-p["body_axis_angle_deg"] * DEG)
     inertia = R_b_long @ inertia_long @ R_b_long.T
-    hinge_b = R_b_long @ hinge_long
+    coefficients = UsherwoodHawkmoth()
+    if not (_unit(p["lift_scale"]) and _unit(p["drag_scale"])):
+        coefficients = Scaled(coefficients, p["lift_scale"], p["drag_scale"])
     wing = Surface(
         planform=beta_planform(p["wing_length"], p["wing_area"], p["r2_hat"], n_strips=n_strips,
                                pitch_axis=p["pitch_axis"]),
-        hinge_b=as_array(hinge_b),
+        hinge_b=R_b_long @ hinge_long,
         R_bs=as_array(np.eye(3)),
         kinematics=HarmonicKinematics(),
-        aero=AeroModel(UsherwoodHawkmoth(), rho=p["rho"]),
-        mass=as_array(p["wing_mass"]),
+        aero=AeroModel(coefficients, rho=p["rho"]),
+        mass=p["wing_mass"],
         pairing="mirror",
     )
+    zero = 0.0 * p["stroke_plane_angle_deg"]
     return Vehicle(
         name="hawkmoth",
-        mass=as_array(p["mass"]),
-        inertia_b=as_array(inertia),
-        attitude_wb=as_array(euler_zyx_to_rotmat(0.0, p["stroke_plane_angle_deg"] * DEG, 0.0)),
+        mass=p["mass"],
+        inertia_b=inertia,
+        attitude_wb=euler_zyx_to_rotmat(zero, p["stroke_plane_angle_deg"] * DEG, zero),
         surfaces=(wing,),
-        controls=symmetric_antisymmetric(
-            HarmonicKinematics.param_names, _inputs(), {"frequency": p["frequency"]}
-        ),
+        controls=_controls(p["frequency"]),
         info=INFO,
-    ).check()
+        origin=origin("hawkmoth", p, options=(("n_strips", n_strips),)),
+    )
+
+
+def _unit(x) -> bool:
+    """A concrete scale of exactly 1 (the published fit, unwrapped); a traced one is kept."""
+    return concrete(x) and float(x) == 1.0
+
+
+def vehicle(n_strips: int = 5, **overrides) -> Vehicle:
+    """The hawkmoth preset.  ``overrides`` replace any key of ``DEFAULTS`` (SI)."""
+    p = check(overrides)
+    v = build(p, n_strips)
+    v = dataclasses.replace(v, origin=origin("hawkmoth", p, overridden=tuple(overrides),
+                                             options=(("n_strips", n_strips),)))
+    return v.check()
 
 
 def passive_pitch_vehicle(n_strips: int = 5, *, stiffness=2.0e-4, damping_ratio=0.1,
@@ -210,5 +297,5 @@ def passive_pitch_vehicle(n_strips: int = 5, *, stiffness=2.0e-4, damping_ratio=
     info = base.info.replace(title="Hawkmoth with passively pitching wings on a torsional hinge")
     return dataclasses.replace(
         eqx.tree_at(lambda v: (v.surfaces, v.controls), base, ((surface,), controls)),
-        name="hawkmoth-passive-pitch", actuators=(hinge,), info=info,
+        name="hawkmoth-passive-pitch", actuators=(hinge,), info=info, origin=None,
     )

@@ -44,6 +44,8 @@ command is ``A sin(2π f t) + φ̄``, filtered by the actuator.
 
 from __future__ import annotations
 
+import dataclasses
+
 import jax.numpy as jnp
 import numpy as np
 
@@ -55,6 +57,7 @@ from flapjax.geometry.planform import beta_planform
 from flapjax.kinematics.held import HeldAngles
 from flapjax.metadata import VehicleInfo
 from flapjax.vehicle import Surface, Vehicle, as_array
+from flapjax.vehicles.parameters import first_bad, is_number, origin
 
 DEG = np.pi / 180.0
 
@@ -89,28 +92,66 @@ _POSITIVE = ("mass", "inertia_xx", "inertia_yy", "inertia_zz", "frequency", "win
              "actuator_damping_ratio", "max_stroke_deg", "rho", "lift_coefficient")
 _NONNEGATIVE = ("root_offset", "hinge_damping", "rotational_damping", "drag_coefficient_0",
                 "drag_coefficient_2")
+_P, _C = "published", "chosen"
+_MD = "shared/params/robobee.md"
+#: name → (unit, provenance, source or reason); see the module docstring
+PARAMETERS = dict(
+    mass=("kg", _P, "Ma et al. 2013 (Science 340:603), 80 mg"),
+    inertia_xx=("kg*m^2", _P, "public RoboBee simulators (Fuller et al.: 1.5e-9)"),
+    inertia_yy=("kg*m^2", _P, "public RoboBee simulators (Fuller et al.: 1.5e-9)"),
+    inertia_zz=("kg*m^2", _P, "public RoboBee simulators (Fuller et al.: 0.5e-9)"),
+    frequency=("Hz", _P, "Ma et al. 2013, drive frequency"),
+    wing_length=("m", _P, "Fuller et al."),
+    wing_area=("m^2", _P, "Jafferis et al. 2016"),
+    r2_hat=("1", _P, "Jafferis et al. 2016 / Whitney & Wood planform"),
+    root_offset=("m", _P, "Fuller et al. (about 3 mm from the body axis)"),
+    stroke_plane_height=("m", _P, "Fuller et al.'s wing aerodynamic centre above the CoM (7 mm)"),
+    wing_mass=("kg", _C, "0.75 mg makes the thin-plate wing's stroke inertia the published "
+               "51 mg*mm^2 (Jafferis et al. 2016)"),
+    pitch_axis=("1", _C, "flexure at the leading edge"),
+    hinge_stiffness=("N*m/rad", _P, "polyimide flexure estimate 1.1e-5; public models "
+                     "0.75-1.1e-5"),
+    hinge_damping=("N*m*s/rad", _P, "public RoboBee models"),
+    actuator_frequency=("Hz", _P, "Steinmeyer et al. 2019 lumped piezo model"),
+    actuator_damping_ratio=("1", _P, "Steinmeyer et al. 2019 lumped piezo model"),
+    rotational_damping=("1", _C, "C_rd at the upper end of Whitney & Wood's 2-5"),
+    lift_coefficient=("1", _P, "C_L = A sin 2a, Dickinson-style fit used for RoboBee BET"),
+    drag_coefficient_0=("1", _P, "C_D = B - C cos 2a, Dickinson-style fit used for RoboBee BET"),
+    drag_coefficient_2=("1", _P, "C_D = B - C cos 2a, Dickinson-style fit used for RoboBee BET"),
+    max_stroke_deg=("deg", _C, "transmission travel, so the control limits follow"),
+    rho=("kg/m^3", _P, "standard sea-level air"),
+)
 
 
-def _check(p):
+def check(p):
+    """The physical checks (NumPy; scalars or arrays); the full parameter dict, defaults filled."""
     unknown = set(p) - set(DEFAULTS)
     if unknown:
         raise ValueError(f"unknown robobee parameter(s) {sorted(unknown)}; valid: "
                          f"{', '.join(DEFAULTS)}")
     p = {**DEFAULTS, **p}
     for key in _POSITIVE:
-        if not (np.isfinite(p[key]) and p[key] > 0):
-            raise ValueError(f"robobee: {key} must be positive and finite, got {p[key]!r}")
+        bad = first_bad(p[key], lambda x: np.isfinite(x) & (x > 0))
+        if bad is not None:
+            raise ValueError(f"robobee: {key} must be positive and finite, got {bad!r}")
     for key in _NONNEGATIVE + ("stroke_plane_height",):
-        if not np.isfinite(p[key]) or (key in _NONNEGATIVE and p[key] < 0):
-            raise ValueError(f"robobee: {key} must be finite{' and ≥ 0' * (key != 'stroke_plane_height')}, "
-                             f"got {p[key]!r}")
-    if not 0.0 <= p["pitch_axis"] <= 1.0:
-        raise ValueError(f"robobee: pitch_axis must lie on the chord (0..1), got {p['pitch_axis']!r}")
-    if p["max_stroke_deg"] >= 90.0:
+        nonneg = key in _NONNEGATIVE
+        bad = first_bad(p[key], lambda x, nonneg=nonneg: np.isfinite(x) & ((x >= 0) | (not nonneg)))
+        if bad is not None:
+            raise ValueError(f"robobee: {key} must be finite{' and ≥ 0' * nonneg}, got {bad!r}")
+    bad = first_bad(p["pitch_axis"], lambda x: (x >= 0.0) & (x <= 1.0))
+    if bad is not None:
+        raise ValueError(f"robobee: pitch_axis must lie on the chord (0..1), got {bad!r}")
+    bad = first_bad(p["max_stroke_deg"], lambda x: x < 90.0)
+    if bad is not None:
         raise ValueError(f"robobee: max_stroke_deg must be below 90 deg (the wing would enter "
-                         f"the body), got {p['max_stroke_deg']!r}")
-    if p["mass"] <= 2 * p["wing_mass"]:
-        raise ValueError(f"robobee: mass {p['mass']!r} kg must exceed the wings' {2 * p['wing_mass']:.3g} kg")
+                         f"the body), got {bad!r}")
+    m, w = np.broadcast_arrays(np.asarray(p["mass"], float), 2 * np.asarray(p["wing_mass"], float))
+    if np.any(m <= w):
+        k = np.flatnonzero((m <= w).reshape(-1))[0]
+        mass = p["mass"] if m.ndim == 0 else float(m.reshape(-1)[k])
+        raise ValueError(f"robobee: mass {mass!r} kg must exceed the wings' "
+                         f"{float(w.reshape(-1)[k]):.3g} kg")
     return p
 
 
@@ -118,7 +159,7 @@ def actuator(p=None) -> SecondOrderActuator:
     """The stroke actuator of the left wing's surface (each member carries its own states)."""
     p = {**DEFAULTS, **(p or {})}
     i = PARAM_NAMES.index("amplitude")
-    return SecondOrderActuator(omega_n=as_array(2 * np.pi * p["actuator_frequency"]),
+    return SecondOrderActuator(omega_n=as_array(2 * jnp.pi * as_array(p["actuator_frequency"])),
                                zeta=as_array(p["actuator_damping_ratio"]), gain=as_array(1.0),
                                surface=0, coordinate="stroke", params=(i, i + 4))
 
@@ -130,44 +171,58 @@ def _controls(p, gain):
     a_l, a_r = np.zeros((n, 3)), np.zeros((n, 3))
     for a, roll in ((a_l, 0.5), (a_r, -0.5)):
         a[amp, 0], a[bias, 1], a[amp, 2] = 1.0, -1.0, roll
-    b = np.zeros(n)
-    b[PARAM_NAMES.index("frequency")] = b[PARAM_NAMES.index("drive_frequency")] = p["frequency"]
-    travel = p["max_stroke_deg"] * DEG
-    limits = [(0.0, travel / gain), (-travel, travel), (-2 * travel / gain, 2 * travel / gain)]
+    e = np.zeros(n)
+    e[PARAM_NAMES.index("frequency")] = e[PARAM_NAMES.index("drive_frequency")] = 1.0
+    b = as_array(p["frequency"]) * e
+    travel = as_array(p["max_stroke_deg"]) * DEG
+    one = jnp.ones_like(travel)
+    limits = [(0.0 * one, travel / gain), (-travel, travel), (-2 * travel / gain, 2 * travel / gain)]
     ranges = [(0.25 * travel / gain, 0.9 * travel / gain), (-0.1 * travel, 0.1 * travel),
               (-0.2 * travel / gain, 0.2 * travel / gain)]
     return ControlSpace(names=INPUTS, units=("rad",) * 3,
-                        nominal=jnp.asarray([0.6 * travel / gain, 0.0, 0.0]),
-                        ranges=jnp.asarray(ranges), limits=jnp.asarray(limits),
-                        A_left=jnp.asarray(a_l), b_left=jnp.asarray(b),
-                        A_right=jnp.asarray(a_r), b_right=jnp.asarray(b))
+                        nominal=jnp.stack([0.6 * travel / gain, 0.0 * one, 0.0 * one]),
+                        ranges=jnp.stack([jnp.stack(r) for r in ranges]),
+                        limits=jnp.stack([jnp.stack(r) for r in limits]),
+                        A_left=jnp.asarray(a_l), b_left=b, A_right=jnp.asarray(a_r), b_right=b,
+                        active=tuple(int(i) for i in np.flatnonzero(
+                            (np.abs(a_l) + np.abs(a_r)).sum(1))))
 
 
-def vehicle(n_strips: int = 6, **overrides) -> Vehicle:
-    """The RoboBee preset; ``overrides`` replace any key of ``DEFAULTS`` (SI, degrees where named)."""
-    p = _check(overrides)
+def build(p, n_strips: int = 6) -> Vehicle:
+    """The RoboBee from the full parameter dict ``p`` (pure ``jax.numpy``; no checks)."""
+    p = {k: (as_array(v) if is_number(v) else v) for k, v in p.items()}
     aero = AeroModel(ThinPlate(p["lift_coefficient"], p["drag_coefficient_0"],
                                p["drag_coefficient_2"]), rho=p["rho"],
                      centre_of_pressure=LinearCentreOfPressure(), added_mass=True,
                      rotational_damping=p["rotational_damping"])
+    zero = 0.0 * p["root_offset"]
     wing = Surface(
         planform=beta_planform(p["wing_length"], p["wing_area"], p["r2_hat"], n_strips=n_strips,
                                pitch_axis=p["pitch_axis"]),
-        hinge_b=as_array([0.0, p["root_offset"], p["stroke_plane_height"]]),
+        hinge_b=jnp.stack([zero, p["root_offset"], p["stroke_plane_height"]]),
         R_bs=as_array(np.eye(3)), kinematics=HeldAngles(), aero=aero,
-        mass=as_array(p["wing_mass"]), pairing="mirror", params=(0, 4),
+        mass=p["wing_mass"], pairing="mirror", params=(0, 4),
     )
     act = actuator(p)
-    hinge = PassiveHinge(stiffness=as_array(p["hinge_stiffness"]),
-                         damping=as_array(p["hinge_damping"]), surface=0, coordinate="pitch",
-                         params=None)
+    hinge = PassiveHinge(stiffness=p["hinge_stiffness"], damping=p["hinge_damping"], surface=0,
+                         coordinate="pitch", params=None)
     gain, _ = act.response(p["frequency"])
     return Vehicle(
-        name="robobee", mass=as_array(p["mass"]),
-        inertia_b=as_array(np.diag([p["inertia_xx"], p["inertia_yy"], p["inertia_zz"]])),
+        name="robobee", mass=p["mass"],
+        inertia_b=jnp.diag(jnp.stack([p["inertia_xx"], p["inertia_yy"], p["inertia_zz"]])),
         attitude_wb=as_array(np.eye(3)), surfaces=(wing,), actuators=(act, hinge),
-        controls=_controls(p, float(gain)), info=INFO,
-    ).check()
+        controls=_controls(p, gain), info=INFO,
+        origin=origin("robobee", p, options=(("n_strips", n_strips),)),
+    )
+
+
+def vehicle(n_strips: int = 6, **overrides) -> Vehicle:
+    """The RoboBee preset; ``overrides`` replace any key of ``DEFAULTS`` (SI, degrees where named)."""
+    p = check(overrides)
+    v = build(p, n_strips)
+    v = dataclasses.replace(v, origin=origin("robobee", p, overridden=tuple(overrides),
+                                             options=(("n_strips", n_strips),)))
+    return v.check()
 
 
 def stroke_peak(vehicle, u):

@@ -54,12 +54,14 @@ import numpy as np
 from flapjax.aero.blade_element import AeroModel
 from flapjax.aero.coefficients import SamaraFlatPlate
 from flapjax.aero.inflow import MomentumInflow
+from flapjax.aero.scaled import Scaled
 from flapjax.controls import ControlSpace
 from flapjax.geometry import mass as massprops
 from flapjax.geometry.planform import Wing
 from flapjax.kinematics.revolving import RevolvingKinematics
 from flapjax.metadata import VehicleInfo
 from flapjax.vehicle import AbstractThruster, Surface, Vehicle, as_array
+from flapjax.vehicles.parameters import origin
 from flapjax.vehicles.samara import SECTIONS, TITLE
 
 DEG = np.pi / 180.0
@@ -92,6 +94,28 @@ DEFAULTS = dict(
     rho=1.225,
     spin_rate=20.0,  # rad/s, nominal (trim start)
     inflow=True,
+    lift_scale=1.0,  # factors on the published samara_flat_plate C_L and C_D
+    drag_scale=1.0,
+)
+_P, _C = "published", "chosen"
+_B = "Bai et al. 2022"
+_COMPONENT = "component model summing to the published 35.1 g"
+#: name → (unit, provenance, source or reason); see the module docstring
+PARAMETERS = dict(
+    r_root=("m", _P, _B), r_tip=("m", _P, _B),
+    chord_root=("m", _C, "read off the publication's optimised-wing figure (approximate)"),
+    chord_tip=("m", _C, "read off the publication's optimised-wing figure (approximate)"),
+    blade_pitch_deg=("deg", _P, f"{_B}, optimised wing"),
+    wing_mass=("kg", _C, _COMPONENT), motor_mass=("kg", _C, _COMPONENT),
+    body_mass=("kg", _C, _COMPONENT), body_radius=("m", _C, _COMPONENT),
+    body_height=("m", _C, _COMPONENT), body_offset=("m", _C, _COMPONENT),
+    r_m=("m", _C, "propellers near the tips"),
+    kappa_p=("m", _P, f"c_tau / c_T of the propellers ({_B})"),
+    pitch_axis=("1", _C, "quarter chord"), rho=("kg/m^3", _P, "standard sea-level air"),
+    spin_rate=("rad/s", _C, "nominal spin, the trim's start"),
+    inflow=("", _C, "momentum-theory inflow on (the BEMT of the publication)"),
+    lift_scale=("1", _C, "1: the published samara_flat_plate fit unscaled (a factor on C_L)"),
+    drag_scale=("1", _C, "1: the published samara_flat_plate fit unscaled (a factor on C_D)"),
 )
 
 TRIM_FREE = ("spin_rate", "thrust")  # hover-trim inputs (flapjax.analysis.trim)
@@ -149,7 +173,8 @@ def check_positive(name, value):
 
 def _check_params(p):
     for key in ("r_tip", "chord_root", "chord_tip", "wing_mass", "motor_mass", "body_mass",
-                "body_radius", "body_height", "r_m", "rho", "spin_rate"):
+                "body_radius", "body_height", "r_m", "rho", "spin_rate", "lift_scale",
+                "drag_scale"):
         check_positive(key, p[key])
     if not (np.isfinite(p["r_root"]) and p["r_root"] >= 0):
         raise ValueError(f"samara: r_root must be ≥ 0, got {p['r_root']!r} m")
@@ -249,7 +274,10 @@ def vehicle(n_strips: int = 20, **overrides) -> Vehicle:
     # the published fit as it stands: on the rotor the flow meets the blade at 7–13° in hover,
     # far from 0° and 90° where the lift closure of the symmetric fits acts (it would take up
     # to 0.05 off C_L at these angles)
-    aero = AeroModel(SamaraFlatPlate(closure_power=0), rho=p["rho"],
+    coefficients = SamaraFlatPlate(closure_power=0)
+    if (p["lift_scale"], p["drag_scale"]) != (1.0, 1.0):
+        coefficients = Scaled(coefficients, as_array(p["lift_scale"]), as_array(p["drag_scale"]))
+    aero = AeroModel(coefficients, rho=p["rho"],
                      inflow=MomentumInflow(n_blades=2) if p["inflow"] else None)
     blade = Surface(
         planform=planform(p, n_strips),
@@ -270,6 +298,7 @@ def vehicle(n_strips: int = 20, **overrides) -> Vehicle:
         controls=controls(p),
         thrusters=TipPropellers(r_m=as_array(p["r_m"]), kappa_p=as_array(p["kappa_p"])),
         info=INFO,
+        origin=origin("samara", p, overridden=tuple(overrides), options=(("n_strips", n_strips),)),
     ).check()
 
 

@@ -72,12 +72,15 @@ attack through the flip.
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 
+import equinox as eqx
 import numpy as np
 
 from flapjax.aero.blade_element import AeroModel
 from flapjax.aero.coefficients import ConstantCoefficients, Dickinson1999
+from flapjax.aero.scaled import Scaled
 from flapjax.analysis.trim import hover_trim
 from flapjax.controls import ControlSpace
 from flapjax.geometry import mass as massprops
@@ -85,6 +88,7 @@ from flapjax.geometry.planform import rectangular
 from flapjax.kinematics.split_cycle import SplitCycleKinematics
 from flapjax.metadata import VehicleInfo
 from flapjax.vehicle import GRAVITY, Surface, Vehicle, as_array
+from flapjax.vehicles.parameters import origin
 
 DEG = np.pi / 180.0
 R_BP = np.array([[0.0, 0.0, 1.0], [0.0, -1.0, 0.0], [1.0, 0.0, 0.0]])  # publication → ours
@@ -100,6 +104,23 @@ DEFAULTS = dict(
     wing_mass=None,  # kg each; None: WING_MASS for the blade-element model, 0 for the simple one
     flip_sharpness=6.0,
     rho=1.225,
+    lift_scale=1.0,  # factors on the coefficient model's C_L and C_D
+    drag_scale=1.0,
+)
+_P, _C = "published", "chosen"
+_N = "Nogar et al. (after Doman et al.)"
+#: name → (unit, provenance, source or reason); see the module docstring
+PARAMETERS = dict(
+    mass=("kg", _P, f"{_N}, 25 g"), body_size_p=("m", _P, f"{_N}, 10 x 3 x 1 cm"),
+    wing_length=("m", _P, f"{_N}, 7.5 cm"), area_moment=("m^4", _P, f"{_N}, I_A = 416 cm^4"),
+    root_p=("m", _P, f"{_N}, roots at [5, +-1.5, 0] cm in their vehicle frame"),
+    pitch_deg=("deg", _P, f"{_N}, rigid wing pitch 25 deg"),
+    amplitude=("rad", _C, "stroke amplitude of the split-cycle stroke"),
+    wing_mass=("kg", _C, "None: 0.1 g for the blade-element model, 0 for the simple one"),
+    flip_sharpness=("1", _C, "smooth pitch flip at stroke reversal"),
+    rho=("kg/m^3", _P, "standard sea-level air"),
+    lift_scale=("1", _C, "1: the coefficient model unscaled (a factor on C_L)"),
+    drag_scale=("1", _C, "1: the coefficient model unscaled (a factor on C_D)"),
 )
 MODELS = ("simple", "blade_element")
 WING_MASS = 1.0e-4  # kg, each wing of the blade-element model
@@ -121,6 +142,15 @@ def simple_coefficients(pitch_deg: float) -> tuple[float, float]:
 
 
 def _aero(model, p):
+    aero = _unscaled_aero(model, p)
+    if (p["lift_scale"], p["drag_scale"]) == (1.0, 1.0):
+        return aero
+    return eqx.tree_at(lambda a: a.coefficients, aero,
+                       Scaled(aero.coefficients, as_array(p["lift_scale"]),
+                              as_array(p["drag_scale"])))
+
+
+def _unscaled_aero(model, p):
     if model == "simple":
         c_l, c_d = simple_coefficients(p["pitch_deg"])
         return AeroModel(ConstantCoefficients(lift=c_l, drag=c_d), rho=p["rho"], rotational=False)
@@ -165,7 +195,8 @@ def _check(model, overrides) -> dict:
     p = {**DEFAULTS, **overrides}
     if p["wing_mass"] is None:
         p["wing_mass"] = 0.0 if model == "simple" else WING_MASS
-    for key in ("mass", "wing_length", "area_moment", "amplitude", "flip_sharpness", "rho"):
+    for key in ("mass", "wing_length", "area_moment", "amplitude", "flip_sharpness", "rho",
+                "lift_scale", "drag_scale"):
         if not (np.isfinite(p[key]) and p[key] > 0):
             raise ValueError(f"split_cycle_mav: {key} must be positive and finite, got {p[key]!r}")
     if not (np.isfinite(p["wing_mass"]) and p["wing_mass"] >= 0):
@@ -234,4 +265,7 @@ def _key(v):
 def vehicle(model: str = "blade_element", n_strips: int = 8, **overrides) -> Vehicle:
     """The split-cycle MAV, ``model`` ``"simple"`` or ``"blade_element"``; overrides of ``DEFAULTS`` (SI)."""
     p = _check(model, overrides)
-    return _assemble(model, p, int(n_strips), hover_omega(model, n_strips, **overrides))
+    v = _assemble(model, p, int(n_strips), hover_omega(model, n_strips, **overrides))
+    return dataclasses.replace(v, origin=origin(
+        "split_cycle_mav", {**DEFAULTS, **overrides}, overridden=tuple(overrides),
+        options=(("model", model), ("n_strips", int(n_strips)))))

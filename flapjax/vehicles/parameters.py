@@ -1,0 +1,161 @@
+"""A preset's physical parameters: values, units and provenance; the traceable builders.
+
+Every preset module (the module its registry builder names) declares
+
+``DEFAULTS``
+    the overridable parameters and their default values (SI, degrees or grams
+    where the name says so);
+``PARAMETERS``
+    ``name → (unit, provenance, source)``: ``provenance`` is ``"published"``
+    (``source``: where from) or ``"chosen"`` (``source``: the reason);
+
+and a *traceable* preset also
+
+``build(values, **options) -> Vehicle``
+    pure ``jax.numpy`` of the float parameters in ``values`` (a dict with every
+    key of ``DEFAULTS``), structure (strip counts, which parts exist) fixed by
+    ``options``, so ``jax.vmap(build)`` over stacked values is a batch of
+    vehicles and ``jax.jacfwd`` reaches every parameter;
+``check(values)``
+    the physical checks (positive mass, ranges), in NumPy on concrete values,
+    scalars or arrays of them, raising the preset's one-line ``ValueError``
+    naming the parameter and the first bad value.  ``build`` does not check.
+
+Every vehicle a preset builds carries its :class:`~flapjax.metadata.Origin`
+(preset, parameter values, overridden names, options); :func:`parameters`
+reads it, the study (:mod:`flapjax.study.params`) and
+:func:`flapjax.identify` rebuild through it.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import importlib
+import numbers
+
+import jax.numpy as jnp
+import numpy as np
+
+from flapjax.metadata import Origin
+from flapjax.vehicles import registry
+
+PROVENANCES = ("published", "chosen")
+
+
+@dataclasses.dataclass(frozen=True)
+class Parameter:
+    """One overridable physical parameter of a preset, as a vehicle was built with it."""
+
+    name: str
+    value: object  # float (or an array for a batch of vehicles; a switch or tuple as given)
+    unit: str
+    provenance: str  # "published" or "chosen"
+    source: str  # the publication, or why the value was chosen
+    default: object
+
+    @property
+    def overridden(self) -> bool:
+        return not _same(self.value, self.default)
+
+    def as_dict(self) -> dict:
+        value = self.value
+        if isinstance(value, np.ndarray | jnp.ndarray):
+            value = np.asarray(value).tolist()
+        return {"name": self.name, "value": value, "unit": self.unit,
+                "provenance": self.provenance, "source": self.source,
+                "default": self.default, "overridden": self.overridden}
+
+
+def _same(a, b) -> bool:
+    if isinstance(a, bool | str | tuple | type(None)) or isinstance(b, bool | str | tuple | type(None)):
+        return a == b
+    return bool(np.all(np.asarray(a, dtype=float) == np.asarray(b, dtype=float)))
+
+
+def is_number(x) -> bool:
+    """A float parameter (traced as an array leaf), not a switch, ``None`` or a tuple."""
+    if isinstance(x, bool | np.bool_):
+        return False
+    return isinstance(x, numbers.Number | np.ndarray | jnp.ndarray)
+
+
+def module(preset: str):
+    """The module that defines preset ``preset``'s builder (``DEFAULTS``, ``PARAMETERS`` …)."""
+    builder = registry.preset(preset).builder
+    if callable(builder):
+        return importlib.import_module(builder.__module__)
+    return importlib.import_module(str(builder).partition(":")[0])
+
+
+def origin(preset: str, values: dict, overridden=(), options=()) -> Origin:
+    """The :class:`Origin` of a vehicle built from ``values`` (float ones become array leaves)."""
+    nums = {k: jnp.asarray(v, dtype=float) for k, v in values.items() if is_number(v)}
+    static = tuple((k, v) for k, v in values.items() if not is_number(v)) + tuple(options)
+    return Origin(preset=preset, values=nums, static=static, overridden=tuple(overridden))
+
+
+def _origin_of(vehicle_or_name) -> tuple[str, dict, tuple]:
+    if isinstance(vehicle_or_name, str):
+        defaults = dict(module(vehicle_or_name).DEFAULTS)
+        return vehicle_or_name, defaults, ()
+    o = getattr(vehicle_or_name, "origin", None)
+    if o is None:
+        name = getattr(vehicle_or_name, "name", type(vehicle_or_name).__name__)
+        raise ValueError(f"{name} was not built by a preset (it carries no origin), so it has "
+                         f"no preset parameters; build it with flapjax.vehicle(name, **overrides)")
+    values = {k: v for k, v in o.static}
+    values.update({k: (float(v) if np.ndim(v) == 0 else np.asarray(v))
+                   for k, v in o.values.items()})
+    return o.preset, values, o.static
+
+
+def parameters(vehicle_or_name) -> dict[str, Parameter]:
+    """The overridable physical parameters of a preset vehicle, by name, with the values it
+    was built with, their units and provenance (:class:`Parameter`).
+
+    ``vehicle_or_name``: a vehicle built by ``flapjax.vehicle(name, **overrides)`` (or
+    by a batch of its preset's builder), or a preset name (the defaults).
+    """
+    preset, values, _ = _origin_of(vehicle_or_name)
+    mod = module(preset)
+    table = getattr(mod, "PARAMETERS", {})
+    out = {}
+    for name, default in mod.DEFAULTS.items():
+        unit, provenance, source = table.get(name, ("", "chosen", "not documented"))
+        out[name] = Parameter(name, values.get(name, default), unit, provenance, source, default)
+    return out
+
+
+def traceable(preset: str) -> bool:
+    """Whether preset ``preset`` has a traceable ``build`` (and a vectorised ``check``)."""
+    mod = module(preset)
+    return callable(getattr(mod, "build", None)) and callable(getattr(mod, "check", None))
+
+
+def builder(vehicle):
+    """``values → Vehicle`` rebuilding ``vehicle``'s preset with its structure (traceable), and
+    the vehicle's own parameter values; ``ValueError`` for a preset without a traceable build."""
+    preset, values, static = _origin_of(vehicle)
+    if not traceable(preset):
+        raise ValueError(f"preset {preset!r} has no traceable builder (its parameters reach "
+                         "analyses only through concrete rebuilds)")
+    mod = module(preset)
+    options = {k: v for k, v in static if k not in mod.DEFAULTS}
+    base = {k: v for k, v in values.items() if k in mod.DEFAULTS}
+
+    def build(new: dict):
+        return mod.build({**base, **new}, **options)
+
+    return build, base
+
+
+def first_bad(value, ok):
+    """``None`` if ``ok(value)`` holds everywhere, else the first offending value (as given
+    for a scalar, a float for an array's element)."""
+    a = np.asarray(value, dtype=float)
+    good = np.asarray(ok(a), dtype=bool)
+    if np.all(good):
+        return None
+    if a.ndim == 0:
+        return value
+    return float(a.reshape(-1)[np.flatnonzero(~np.broadcast_to(good, a.shape).reshape(-1))[0]])
