@@ -9,8 +9,10 @@ one chunk compiles first, so the points/s are the steady state (compile time
 printed apart); peak RSS is the child's ``ru_maxrss``.  In the same run: the
 vectorised NumPy baseline (:mod:`numpy_baseline`, same model and rule, one
 point at a time), the chunk size's effect (writes and commits against the
-compute), and a design over a physical parameter (``mass``: one preset build
-per point) against the controls-only path.
+compute), and a design over physical parameters (``mass``, ``wing_length``:
+each point's vehicle rebuilt inside the traced batch by the preset's
+traceable builder) against the controls-only path, with its ratio to the
+NumPy baseline of the same child.
 
     python benchmarks/study.py [--max-points 100000] [--devices 1 2 4]
 """
@@ -37,8 +39,8 @@ def _child(points: int, chunk, param: bool) -> dict:
     import flapjax
 
     v = flapjax.vehicle("hawkmoth")
-    names = NAMES + (("mass",) if param else ())
-    ranges = {"mass": (1.3e-3, 1.6e-3)} if param else None
+    names = NAMES + (("mass", "wing_length") if param else ())
+    ranges = {"mass": (1.3e-3, 1.6e-3), "wing_length": (45e-3, 52e-3)} if param else None
     rss0 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
     warm = flapjax.random_design(v, min(points, chunk or 1024), names=names, key=1, ranges=ranges)
     with tempfile.TemporaryDirectory() as tmp:  # compiles, and loads zarr and xarray
@@ -110,6 +112,8 @@ def main():
     ap.add_argument("--max-points", type=int, default=100_000)
     ap.add_argument("--devices", type=int, nargs="+", default=[1, 2, 4])
     ap.add_argument("--skip-extras", action="store_true", help="only the scaling table")
+    ap.add_argument("--param-only", action="store_true",
+                    help="only the physical-parameter study (and its NumPy baseline)")
     args = ap.parse_args()
     if args.child is not None:
         print(json.dumps(_child(args.child, args.chunk, args.param)))
@@ -118,6 +122,9 @@ def main():
 
     print(f"jax {jax.__version__}, {os.cpu_count()} host cores, float64; hawkmoth wrench, "
           f"Gauss rule {SAMPLES} samples/beat, LHS over {', '.join(NAMES)}")
+    if args.param_only:
+        _param_line()
+        return
     np_rate = numpy_rate()
     print(f"NumPy baseline: {np_rate:.0f} points/s here (one point at a time, vectorised over "
           "samples x strips), and in every child after its study\n")
@@ -147,9 +154,16 @@ def main():
         print(f"  chunk {c:>5}: {r['points_per_s']:>7.0f} points/s with the store, "
               f"{r['in_memory_points_per_s']:>7.0f} without, NumPy {r['numpy_points_per_s']:.0f}",
               flush=True)
-    r = run_child(2_000, 1, param=True)
-    print(f"\nphysical parameter (mass) in the design, 2000 points: {r['points_per_s']:.0f} "
-          f"points/s (one preset build per point) vs controls only above")
+    _param_line()
+
+
+def _param_line():
+    r = run_child(20_000, 1, param=True)
+    print(f"\nphysical parameters (mass, wing_length) in the design, 20000 points, 1 device: "
+          f"{r['points_per_s']:.0f} points/s with the store, {r['in_memory_points_per_s']:.0f} "
+          f"without (each point's vehicle rebuilt by the traced preset builder); NumPy baseline "
+          f"{r['numpy_points_per_s']:.0f} points/s in the same child: "
+          f"{r['in_memory_points_per_s'] / r['numpy_points_per_s']:.1f}x", flush=True)
 
 
 if __name__ == "__main__":

@@ -53,6 +53,8 @@ _PUBLIC = {
        for n in ("ConvergenceError", "IntegrationError", "ShootingError", "Status")},
     **{n: ("flapjax.vehicle", n) for n in ("AbstractThruster", "Surface", "Vehicle")},
     "vehicle": ("flapjax.vehicles", "get"),
+    **{n: ("flapjax.vehicles.parameters", n) for n in ("Parameter", "parameters")},
+    **{n: ("flapjax.study.identify", n) for n in ("Identification", "identify")},
 }
 
 __all__ = sorted(_PUBLIC)

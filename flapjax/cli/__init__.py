@@ -21,7 +21,7 @@ from flapjax.cli.common import Parser
 
 # flapjax.cli.presets adds the commands of the presets' own sections (Preset.cli)
 COMMAND_MODULES = ("flapjax.cli.core", "flapjax.cli.analysis", "flapjax.cli.presets", "flapjax.cli.flight",
-                   "flapjax.cli.study")
+                   "flapjax.cli.study", "flapjax.cli.parameters")
 
 
 def _enable_compilation_cache() -> None:

@@ -1,0 +1,338 @@
+"""``identify``: fit a preset's physical parameters to measured cycle-averaged forces.
+
+Data (an :class:`xarray.Dataset`, the layout :func:`flapjax.study` writes for
+``analysis="wrench"`` on a random design): a dimension ``design``; one
+coordinate along it per control input that varies (named as
+``vehicle.controls`` names them, ``units`` in its attrs, the vehicle's SI unit;
+inputs not given are held nominal); the six channels ``Fx Fy Fz`` (``units``
+``N``) and ``Mx My Mz`` (``N*m``), body axes about the CoM.  A grid study's
+dataset is accepted too (its grid dimensions are stacked into ``design``).
+:func:`load_forces` reads a zarr store, a netCDF file or a CSV with columns
+``name[unit]``.
+
+The model of each sample is :func:`~flapjax.analysis.averaging.averaged_wrench`
+of the vehicle rebuilt by its preset's traceable builder
+(:mod:`flapjax.vehicles.parameters`) with the free parameters set.  The fit
+(:func:`identify`) is weighted least squares in the free parameters scaled by
+their starting values, by ``optimistix.LevenbergMarquardt`` on the residual
+``w_c (model − data)``; the Jacobian used for the covariance is ``jax.jacfwd``
+of the residual at the solution (exact, through the actuators' periodic steady
+state where the vehicle has one).
+
+Weights and standard errors.  With ``weights=None`` each channel's noise level
+is estimated: a first fit weights every channel by ``1/RMS`` of its data; the
+residual RMS of each channel ``σ_c`` (with ``n − p`` degrees of freedom shared
+out by sample count) then weights the second fit, ``w_c = 1/σ_c``.  Given
+``weights`` (channel → weight, relative; missing channels weight 0) they are
+used as they are.  The covariance is the Gauss–Newton one, ``s² (JᵀJ)⁻¹`` of
+the weighted residual, scaled by its residual variance ``s² = Σr²/(n − p)``,
+and mapped back to the parameters' units.
+
+Identifiability.  Before fitting, and at the solution, the weighted Jacobian's
+singular values are checked: a condition number above :data:`MAX_CONDITION`
+(or a zero singular value) is refused, naming the parameters that make up the
+weakest direction and the condition number.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from pathlib import Path
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import numpy as np
+import optimistix as optx
+
+from flapjax import status as st
+from flapjax.analysis.averaging import averaged_wrench
+from flapjax.analysis.effectiveness import WRENCH_NAMES, WRENCH_UNITS
+from flapjax.text import table
+from flapjax.vehicles import parameters as preset_parameters
+
+MAX_CONDITION = 1e8  # of the weighted, scaled Jacobian
+RTOL = ATOL = 1e-10
+MAX_STEPS = 100
+_UNIT_ALIASES = {"N*m": {"N*m", "N m", "Nm", "N·m"}, "N": {"N"}}
+
+
+@dataclasses.dataclass(frozen=True)
+class Identification:
+    """The fit: ``values`` and ``std`` (dicts by name, the parameters' units), ``correlation``
+    (``names`` × ``names``), ``residual_rms`` per channel (its unit), ``status``."""
+
+    names: tuple[str, ...]
+    values: dict
+    std: dict
+    correlation: np.ndarray
+    covariance: np.ndarray
+    residual_rms: dict
+    status: st.Status
+    condition: float
+    units: dict
+    initial: dict
+    n_data: int
+    steps: int
+    predicted: np.ndarray  # (n_design, 6) at the solution
+    residuals: np.ndarray  # (n_design, 6) data − model
+
+    @property
+    def converged(self) -> bool:
+        return bool(st.ok(self.status))
+
+    def as_dict(self) -> dict:
+        return {"free": list(self.names), "values": self.values, "std": self.std,
+                "units": self.units, "initial": self.initial,
+                "correlation": np.asarray(self.correlation).tolist(),
+                "residual_rms": self.residual_rms,
+                "residual_units": dict(zip(WRENCH_NAMES, WRENCH_UNITS, strict=True)),
+                "status": st.name(self.status), "converged": self.converged,
+                "condition_number": self.condition, "n_data": self.n_data, "steps": self.steps}
+
+    def summary(self) -> str:
+        rows = [(n, f"{self.initial[n]:.6g}", f"{self.values[n]:.6g}", f"{self.std[n]:.3g}",
+                 self.units[n] or "-") for n in self.names]
+        text = table(["parameter", "start", "fitted", "std", "unit"], rows)
+        rms = ", ".join(f"{c} {v:.3g} {u}" for (c, v), u in
+                        zip(self.residual_rms.items(), WRENCH_UNITS, strict=True))
+        corr = ""
+        if len(self.names) > 1:
+            corr = "\ncorrelation:\n" + table(["", *self.names], [
+                (n, *(f"{x:+.3f}" for x in row)) for n, row in zip(self.names, self.correlation,
+                                                                   strict=True)])
+        return (f"{text}{corr}\nresidual RMS: {rms}\nstatus: {st.describe(self.status)}; "
+                f"{self.steps} steps; condition number {self.condition:.3g}; "
+                f"{self.n_data} samples")
+
+
+# --- data ---------------------------------------------------------------------------------
+
+def _as_design(data):
+    dims = [d for d in data.dims if d not in ("output", "input")]
+    if "design" in data.dims:
+        return data
+    if not dims:
+        raise ValueError("data has no design dimension (a dataset with a 'design' dimension, "
+                         "or the grid dimensions of a study)")
+    return data.stack(design=dims).reset_index("design")
+
+
+def read_data(vehicle, data):
+    """``(controls (m, n), forces (m, 6), channels present)`` from ``data``, checked (NumPy)."""
+    data = _as_design(data)
+    missing = [c for c in WRENCH_NAMES if c not in data.data_vars]
+    if missing:
+        raise ValueError(f"data has no channel(s) {', '.join(missing)} (needs "
+                         f"{', '.join(WRENCH_NAMES)}, units N and N*m)")
+    for name, unit in zip(WRENCH_NAMES, WRENCH_UNITS, strict=True):
+        got = str(data[name].attrs.get("units", ""))
+        if got not in _UNIT_ALIASES[unit]:
+            raise ValueError(f"data variable {name}: units {got!r}, expected {unit!r}")
+        if data[name].dims != ("design",):
+            raise ValueError(f"data variable {name}: dimensions {data[name].dims}, expected "
+                             "('design',)")
+    c = vehicle.controls
+    u = np.repeat(np.asarray(c.nominal, dtype=float)[None], data.sizes["design"], axis=0)
+    for name in data.coords:
+        if name not in c.names:
+            continue
+        got, want = str(data[name].attrs.get("units", "")), c.units[c.index(name)]
+        if got != want:
+            raise ValueError(f"data coordinate {name}: units {got!r}, expected {want!r} "
+                             f"(the vehicle's SI unit)")
+        u[:, c.index(name)] = np.asarray(data[name].values, dtype=float)
+    y = np.stack([np.asarray(data[n].values, dtype=float) for n in WRENCH_NAMES], axis=1)
+    for name, col in zip(WRENCH_NAMES, y.T, strict=True):
+        bad = np.flatnonzero(~np.isfinite(col))
+        if bad.size:
+            raise ValueError(f"data variable {name}: {bad.size} NaN or infinite sample(s), the "
+                             f"first at design index {bad[0]}; drop them (ds.dropna('design'))")
+    for name in c.names:
+        col = u[:, c.index(name)]
+        bad = np.flatnonzero(~np.isfinite(col))
+        if bad.size:
+            raise ValueError(f"data coordinate {name}: NaN at design index {bad[0]}")
+    vehicle.check_controls(u, "of the data")
+    return u, y
+
+
+def load_forces(path):
+    """A force table: a zarr store (as ``flapjax.study(out=…)`` writes), a netCDF file, or a CSV
+    with one column per control and ``Fx … Mz``, each headed ``name[unit]``."""
+    import xarray as xr
+
+    path = Path(path)
+    if path.suffix.lower() == ".csv":
+        return _load_csv(path)
+    if path.suffix.lower() in (".nc", ".netcdf"):
+        return xr.load_dataset(path)
+    return xr.open_zarr(path).load()
+
+
+def _load_csv(path: Path):
+    import xarray as xr
+
+    with path.open() as f:
+        header = f.readline().strip().split(",")
+    values = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+    if values.shape[1] != len(header):
+        raise ValueError(f"{path}: {values.shape[1]} columns but {len(header)} header fields")
+    cols = {}
+    for k, field in enumerate(header):
+        name, _, unit = field.strip().partition("[")
+        if not unit.endswith("]"):
+            raise ValueError(f"{path}: column {field!r} has no unit (write it as name[unit])")
+        cols[name.strip()] = (values[:, k], unit[:-1].strip())
+    data = {n: ("design", v, {"units": u}) for n, (v, u) in cols.items() if n in WRENCH_NAMES}
+    coords = {n: ("design", v, {"units": u}) for n, (v, u) in cols.items()
+              if n not in WRENCH_NAMES}
+    return xr.Dataset(data, coords=coords)
+
+
+# --- the model ----------------------------------------------------------------------------
+
+def _free_names(vehicle, free) -> tuple[str, ...]:
+    if isinstance(free, str):
+        free = (free,)
+    free = tuple(free)
+    if not free:
+        raise ValueError("free must name at least one parameter")
+    table_ = preset_parameters.parameters(vehicle)
+    unknown = [n for n in free if n not in table_]
+    if unknown:
+        raise ValueError(f"free: unknown parameter(s) {', '.join(unknown)} of "
+                         f"{vehicle.origin.preset}; valid: {', '.join(table_)}")
+    if len(set(free)) != len(free):
+        raise ValueError(f"free names a parameter twice: {free}")
+    nonfloat = [n for n in free if n not in vehicle.origin.values]
+    if nonfloat:
+        raise ValueError(f"free: {', '.join(nonfloat)} is not a number (a switch or a tuple) "
+                         "and cannot be fitted")
+    return free
+
+
+class _Model(eqx.Module):
+    """Weighted residual ``w (model(θ₀ x) − data)``, flattened, as a function of scaled ``x``."""
+
+    build: object = eqx.field(static=True)
+    names: tuple[str, ...] = eqx.field(static=True)
+    n_samples: int = eqx.field(static=True)
+    scale: jnp.ndarray
+    us: jnp.ndarray
+    data: jnp.ndarray
+    weights: jnp.ndarray  # (6,)
+
+    def predict(self, x):
+        v = self.build({n: self.scale[k] * x[k] for k, n in enumerate(self.names)})
+        return jax.lax.map(lambda u: averaged_wrench(v, u, self.n_samples), self.us)
+
+    def residual(self, x, args=None):
+        return ((self.predict(x) - self.data) * self.weights).reshape(-1)
+
+
+@eqx.filter_jit
+def _solve(model, x0):
+    solver = optx.LevenbergMarquardt(rtol=RTOL, atol=ATOL)
+    sol = optx.least_squares(model.residual, solver, x0, max_steps=MAX_STEPS, throw=False)
+    jac = jax.jacfwd(model.residual)(sol.value)
+    return sol.value, sol.result, sol.stats["num_steps"], jac, model.predict(sol.value)
+
+
+@eqx.filter_jit
+def _jacobian(model, x):
+    return jax.jacfwd(model.residual)(x)
+
+
+def _refuse_if_unidentifiable(jac, names, where: str) -> float:
+    s, vt = np.linalg.svd(np.asarray(jac), full_matrices=False)[1:]
+    cond = float(s[0] / s[-1]) if s[-1] > 0 else math.inf
+    if not cond <= MAX_CONDITION:
+        weak = vt[-1] / np.max(np.abs(vt[-1]))
+        who = [f"{n} ({w:+.2f})" for n, w in zip(names, weak, strict=True) if abs(w) > 0.1]
+        raise ValueError(
+            f"the parameters {', '.join(who)} cannot be told apart from these data {where}: "
+            f"the weighted Jacobian's condition number is {cond:.3g} (limit "
+            f"{MAX_CONDITION:.0e}); fix some of them, or add samples that move them differently")
+    return cond
+
+
+def identify(vehicle, data, free, *, n_samples=None, weights=None, throw=True) -> Identification:
+    """Fit the parameters ``free`` (override names of ``vehicle``'s preset) to ``data``.
+
+    ``data``: cycle-averaged forces (module docstring); ``n_samples``: the averaging rule,
+    by default the data's ``n_samples`` attribute; ``weights``: channel → weight, or
+    ``None`` to estimate each channel's noise.  ``throw``: raise
+    :class:`~flapjax.status.ConvergenceError` if the fit does not converge (else see
+    ``status``).  Unidentifiable sets are always refused (``ValueError``).
+    """
+    build, base = preset_parameters.builder(vehicle)
+    names = _free_names(vehicle, free)
+    if n_samples is None:
+        n_samples = data.attrs.get("n_samples")
+        if n_samples is None:
+            raise ValueError("data has no n_samples attribute; pass n_samples= (the averaging "
+                             "rule the forces were measured or computed with)")
+    n_samples = int(n_samples)
+    u, y = read_data(vehicle, data)
+    theta0 = np.array([float(base[n]) for n in names])
+    scale = np.where(theta0 != 0.0, np.abs(theta0), 1.0)
+    x0 = jnp.asarray(theta0 / scale)
+    if weights is None:
+        rms = np.sqrt(np.mean(y**2, axis=0))
+        w = 1.0 / np.where(rms > 0, rms, 1.0)
+    else:
+        unknown = set(weights) - set(WRENCH_NAMES)
+        if unknown:
+            raise ValueError(f"weights: unknown channel(s) {sorted(unknown)}; channels "
+                             f"{', '.join(WRENCH_NAMES)}")
+        w = np.array([float(weights.get(c, 0.0)) for c in WRENCH_NAMES])
+        if np.any(~np.isfinite(w)) or np.any(w < 0) or not np.any(w > 0):
+            raise ValueError(f"weights must be finite, ≥ 0 and not all 0, got {weights}")
+    model = _Model(build, names, n_samples, jnp.asarray(scale), jnp.asarray(u), jnp.asarray(y),
+                   jnp.asarray(w))
+    _refuse_if_unidentifiable(_jacobian(model, x0), names, "at the starting values")
+    x, result, steps, jac, pred = _solve(model, x0)
+    if weights is None:  # each channel weighted by its own residual noise, then refitted
+        m, p = y.shape[0], len(names)
+        dof = max(1.0, 1.0 - p / (m * 6))
+        sigma = np.sqrt(np.mean((np.asarray(pred) - y) ** 2, axis=0) / dof)
+        floor = 1e-12 * np.maximum(np.sqrt(np.mean(y**2, axis=0)), 1e-300)
+        w = 1.0 / np.maximum(sigma, floor)
+        w = np.where(np.sqrt(np.mean(y**2, axis=0)) + sigma > 0, w, 0.0)
+        model = eqx.tree_at(lambda mm: mm.weights, model, jnp.asarray(w))
+        x, result, steps2, jac, pred = _solve(model, x)
+        steps = steps + steps2
+    table_ = preset_parameters.parameters(vehicle)
+    units = {k: table_[k].unit for k in names}
+    return _result(model, names, units, theta0, scale, x, result, steps, jac, pred, y, throw)
+
+
+def _result(model, names, units, theta0, scale, x, result, steps, jac, pred, y, throw):
+    jac = np.asarray(jac)
+    cond = _refuse_if_unidentifiable(jac, names, "at the solution")
+    r = np.asarray(model.residual(x))
+    n, p = r.size, len(names)
+    s2 = float(r @ r) / max(n - p, 1)
+    cov_x = s2 * np.linalg.inv(jac.T @ jac)
+    cov = cov_x * np.outer(scale, scale)
+    std = np.sqrt(np.diag(cov))
+    corr = cov / np.outer(std, std)
+    values = np.asarray(x) * scale
+    status = st.from_solver(result)
+    pred = np.asarray(pred)
+    out = Identification(
+        names=names, values={k: float(v) for k, v in zip(names, values, strict=True)},
+        std={k: float(v) for k, v in zip(names, std, strict=True)}, correlation=corr,
+        covariance=cov,
+        residual_rms={c: float(np.sqrt(np.mean((y[:, k] - pred[:, k]) ** 2)))
+                      for k, c in enumerate(WRENCH_NAMES)},
+        status=status, condition=cond,
+        units=units,
+        initial={k: float(v) for k, v in zip(names, theta0, strict=True)},
+        n_data=int(y.size), steps=int(steps), predicted=pred, residuals=y - pred)
+    if throw and not out.converged:
+        raise st.ConvergenceError(f"identify did not converge: {st.describe(status)} after "
+                                  f"{out.steps} steps", out)
+    return out
