@@ -22,7 +22,9 @@ state where the vehicle has one).
 Weights and standard errors.  With ``weights=None`` each channel's noise level
 is estimated: a first fit weights every channel by ``1/RMS`` of its data; the
 residual RMS of each channel ``σ_c`` (with ``n − p`` degrees of freedom shared
-out by sample count) then weights the second fit, ``w_c = 1/σ_c``.  Given
+out by sample count) then weights the second fit, ``w_c = 1/σ_c``, ``σ_c``
+floored at 1e-9 of the largest RMS of its unit group (a channel that is zero by
+symmetry has a round-off residual, not an exact one).  Given
 ``weights`` (channel → weight, relative; missing channels weight 0) they are
 used as they are.  The covariance is the Gauss–Newton one, ``s² (JᵀJ)⁻¹`` of
 the weighted residual, scaled by its residual variance ``s² = Σr²/(n − p)``,
@@ -240,6 +242,34 @@ def _solve(model, x0):
     return sol.value, sol.result, sol.stats["num_steps"], jac, model.predict(sol.value)
 
 
+def _value(model, x0):
+    solver = optx.LevenbergMarquardt(rtol=RTOL, atol=ATOL)
+    return optx.least_squares(model.residual, solver, x0, max_steps=MAX_STEPS, throw=False).value
+
+
+@eqx.filter_jit
+def _batch(model, x0, forces):
+    return jax.vmap(lambda y: _value(eqx.tree_at(lambda m: m.data, model, y), x0))(forces)
+
+
+def monte_carlo(vehicle, data, free, forces, *, weights, n_samples=None) -> np.ndarray:
+    """The fit repeated on each table of ``forces`` ``(draws, n_design, 6)`` (N, N·m; the
+    controls of ``data``) with fixed ``weights``, by ``jax.vmap`` of the solve:
+    ``(draws, len(free))`` fitted values, to set a Monte Carlo spread beside the
+    Gauss–Newton standard errors."""
+    build, base = preset_parameters.builder(vehicle)
+    names = _free_names(vehicle, free)
+    n_samples = int(data.attrs["n_samples"] if n_samples is None else n_samples)
+    u, y = read_data(vehicle, data)
+    theta0 = np.array([float(base[n]) for n in names])
+    scale = np.where(theta0 != 0.0, np.abs(theta0), 1.0)
+    w = np.array([float(weights.get(c, 0.0)) for c in WRENCH_NAMES])
+    model = _Model(build, names, n_samples, jnp.asarray(scale), jnp.asarray(u), jnp.asarray(y),
+                   jnp.asarray(w))
+    xs = _batch(model, jnp.asarray(theta0 / scale), jnp.asarray(forces, dtype=float))
+    return np.asarray(xs) * scale
+
+
 @eqx.filter_jit
 def _jacobian(model, x):
     return jax.jacfwd(model.residual)(x)
@@ -256,6 +286,14 @@ def _refuse_if_unidentifiable(jac, names, where: str) -> float:
             f"the weighted Jacobian's condition number is {cond:.3g} (limit "
             f"{MAX_CONDITION:.0e}); fix some of them, or add samples that move them differently")
     return cond
+
+
+def _noise_floor(y) -> np.ndarray:
+    """Per channel, 1e-9 × the largest data RMS of its unit group (forces, moments): a channel
+    that is zero by symmetry, whose residual is round-off, is not weighted as exact."""
+    rms = np.sqrt(np.mean(y**2, axis=0))
+    group = np.array([rms[:3].max()] * 3 + [rms[3:].max()] * 3)
+    return 1e-9 * np.where(group > 0, group, 1.0)
 
 
 def identify(vehicle, data, free, *, n_samples=None, weights=None, throw=True) -> Identification:
@@ -281,7 +319,7 @@ def identify(vehicle, data, free, *, n_samples=None, weights=None, throw=True) -
     x0 = jnp.asarray(theta0 / scale)
     if weights is None:
         rms = np.sqrt(np.mean(y**2, axis=0))
-        w = 1.0 / np.where(rms > 0, rms, 1.0)
+        w = 1.0 / np.maximum(rms, 1e3 * _noise_floor(y))
     else:
         unknown = set(weights) - set(WRENCH_NAMES)
         if unknown:
@@ -298,9 +336,7 @@ def identify(vehicle, data, free, *, n_samples=None, weights=None, throw=True) -
         m, p = y.shape[0], len(names)
         dof = max(1.0, 1.0 - p / (m * 6))
         sigma = np.sqrt(np.mean((np.asarray(pred) - y) ** 2, axis=0) / dof)
-        floor = 1e-12 * np.maximum(np.sqrt(np.mean(y**2, axis=0)), 1e-300)
-        w = 1.0 / np.maximum(sigma, floor)
-        w = np.where(np.sqrt(np.mean(y**2, axis=0)) + sigma > 0, w, 0.0)
+        w = 1.0 / np.maximum(sigma, _noise_floor(y))
         model = eqx.tree_at(lambda mm: mm.weights, model, jnp.asarray(w))
         x, result, steps2, jac, pred = _solve(model, x)
         steps = steps + steps2
