@@ -231,7 +231,7 @@ class _Model(eqx.Module):
         return jax.lax.map(lambda u: averaged_wrench(v, u, self.n_samples), self.us)
 
     def residual(self, x, args=None):
-        return ((self.predict(x) - self.data) * self.weights).reshape(-1)
+        return ((self.predict(x) - self.data) * self.weights[None, :]).reshape(-1)
 
 
 @eqx.filter_jit
