@@ -171,10 +171,10 @@ def test_hawkmoth_truth_recovery_and_an_unidentifiable_set_is_refused(tmp_path, 
         assert abs(fit.values[name] - want) < 3 * fit.std[name], (name, fit.values, fit.std)
         assert fit.std[name] < 0.01
     assert np.allclose(np.diag(fit.correlation), 1.0)
-    # rho scales every force as lift_scale and drag_scale together do: refused, named
-    with pytest.raises(ValueError, match=r"lift_scale.*drag_scale.*rho.*cannot be told apart"
-                                         r".*condition number"):
-        flapjax.identify(flapjax.vehicle("hawkmoth"), ds, ("lift_scale", "drag_scale", "rho"))
+    # the hover attitude does not enter a tethered wrench in body axes: refused, named
+    with pytest.raises(ValueError, match=r"^the parameters stroke_plane_angle_deg \(\+1.00\) "
+                                         r"cannot be told apart.*condition number is"):
+        flapjax.identify(flapjax.vehicle("hawkmoth"), ds, ("lift_scale", "stroke_plane_angle_deg"))
     # the command line on a CSV of the same table, with the figure
     csv = tmp_path / "forces.csv"
     cols = ["phi_amp", "alpha_amp", "alpha0", "d_phi_amp", "Fx", "Fy", "Fz", "Mx", "My", "Mz"]

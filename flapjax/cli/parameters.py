@@ -63,12 +63,11 @@ def cmd_identify(args):
     plot = output_file(args.plot, "--plot")
     if not args.data.exists():
         raise CLIError(f"--data {args.data}: no such file or store")
-    import flapjax
-    from flapjax.study.identify import load_forces
+    from flapjax.study.identify import identify, load_forces
 
     data = load_forces(args.data)
-    result = flapjax.identify(flapjax.vehicle(args.vehicle), data, free, n_samples=args.samples,
-                              throw=False)
+    result = identify(registry.get(args.vehicle), data, free, n_samples=args.samples,
+                      throw=False)
     if plot is not None:
         from flapjax.study.identify_figure import fit_figure
 
