@@ -106,7 +106,7 @@ class Identification:
                                                                    strict=True)])
         return (f"{text}{corr}\nresidual RMS: {rms}\nstatus: {st.describe(self.status)}; "
                 f"{self.steps} steps; condition number {self.condition:.3g}; "
-                f"{self.n_data} samples")
+                f"{self.n_data} data values")
 
 
 # --- data ---------------------------------------------------------------------------------

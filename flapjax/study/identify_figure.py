@@ -49,5 +49,4 @@ def fit_figure(result, data=None, title: str = ""):
                        for n in result.names)
     head = title or "Identification: fitted model against the data (top), residuals (bottom)"
     fig.suptitle(wrap(f"{head}\n{fitted}; dashed: ±1 residual RMS", 15.0))
-    fig.tight_layout()
     return fig
