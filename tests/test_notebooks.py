@@ -17,6 +17,7 @@ EXPECTED = {
     "robobee.ipynb": ["pitch amplitude at the trim", "hover trim converged: True"],
     "split_cycle_mav.ipynb": ["hover frequency from trim", "non-zero pattern", "round trip"],
     "bat.ipynb": ["camber raises the cycle-averaged lift", "largest fit residual"],
+    "wing_design.ipynb": ["gradient check", "power at trim fell from"],
 }
 
 

@@ -30,7 +30,8 @@ from flapjax.vehicles import parameters as preset_parameters
 def trimmed(vehicle, values, n_samples=TRIM_SAMPLES):
     """``(rebuilt vehicle, TrimResult)``: the vehicle with ``values`` set, trimmed in hover."""
     build, _ = preset_parameters.builder(vehicle)
-    problem = make_problem(vehicle, n_samples=n_samples)  # concrete: from the vehicle as built
+    with jax.ensure_compile_time_eval():  # concrete, also under jit: from the vehicle as built
+        problem = make_problem(vehicle, n_samples=n_samples)
     v = build(values)
     u_base = v.controls.nominal
     return v, solve(problem, v, u_base, _initial(problem, u_base))
