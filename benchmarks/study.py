@@ -42,7 +42,11 @@ def _child(points: int, chunk, param: bool) -> dict:
     names = NAMES + (("mass", "wing_length") if param else ())
     ranges = {"mass": (1.3e-3, 1.6e-3), "wing_length": (45e-3, 52e-3)} if param else None
     rss0 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-    warm = flapjax.random_design(v, min(points, chunk or 1024), names=names, key=1, ranges=ranges)
+    # the warm-up compiles the program the timed study runs: a design of one whole chunk
+    from flapjax.study.run import CPU_CHUNK
+
+    warm = flapjax.random_design(v, min(points, chunk or CPU_CHUNK), names=names, key=1,
+                                 ranges=ranges)
     with tempfile.TemporaryDirectory() as tmp:  # compiles, and loads zarr and xarray
         t0 = time.perf_counter()
         flapjax.study(v, warm, n_samples=SAMPLES, chunk=chunk, progress=False,
@@ -158,12 +162,16 @@ def main():
 
 
 def _param_line():
+    c = run_child(20_000, 1)
     r = run_child(20_000, 1, param=True)
     print(f"\nphysical parameters (mass, wing_length) in the design, 20000 points, 1 device: "
           f"{r['points_per_s']:.0f} points/s with the store, {r['in_memory_points_per_s']:.0f} "
-          f"without (each point's vehicle rebuilt by the traced preset builder); NumPy baseline "
-          f"{r['numpy_points_per_s']:.0f} points/s in the same child: "
-          f"{r['in_memory_points_per_s'] / r['numpy_points_per_s']:.1f}x", flush=True)
+          f"without (each point's vehicle rebuilt by the traced preset builder), "
+          f"{r['in_memory_points_per_s'] / r['numpy_points_per_s']:.1f}x the NumPy baseline of "
+          f"the same child ({r['numpy_points_per_s']:.0f} points/s); controls only, just before: "
+          f"{c['points_per_s']:.0f} with the store, {c['in_memory_points_per_s']:.0f} without "
+          f"(parameters / controls {r['in_memory_points_per_s'] / c['in_memory_points_per_s']:.2f})",
+          flush=True)
 
 
 if __name__ == "__main__":

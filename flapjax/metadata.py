@@ -44,21 +44,17 @@ class Origin(eqx.Module):
     """The preset and physical parameters a vehicle was built from.
 
     ``preset``: the registry name; ``values``: every float parameter of the
-    preset (its defaults with the overrides applied), SI, as array leaves;
-    ``static``: the parameters that are not numbers (switches, tuples) and the
-    builder's structural options (``n_strips``), as ``(name, value)`` pairs;
-    ``overridden``: the names given as overrides.  A vehicle changed after it
-    was built (``eqx.tree_at``, ``Vehicle.replace``) keeps its origin: whoever
-    rebuilds from it compares the result with the vehicle
+    preset (its defaults with the overrides applied), SI, as array leaves, so
+    that vehicles built with other values share one structure (nothing
+    recompiles); ``static``: the parameters that are not numbers (switches,
+    tuples) and the builder's structural options (``n_strips``), as
+    ``(name, value)`` pairs.  The overrides are the values that differ from the
+    preset's defaults (:func:`flapjax.vehicles.registry.provenance`).  A vehicle
+    changed after it was built (``eqx.tree_at``, ``Vehicle.replace``) keeps its
+    origin: whoever rebuilds from it compares the result with the vehicle
     (:func:`flapjax.study.params.resolve` does).
     """
 
     preset: str = eqx.field(static=True)
     values: dict
     static: tuple = eqx.field(static=True, default=())
-    overridden: tuple[str, ...] = eqx.field(static=True, default=())
-
-    def overrides(self) -> dict:
-        """The keyword overrides (floats) that rebuild the vehicle through its preset."""
-        return {k: float(self.values[k]) if k in self.values else dict(self.static)[k]
-                for k in self.overridden}

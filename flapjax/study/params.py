@@ -190,7 +190,7 @@ def resolve(vehicle, names) -> Variables:
             f"unknown design variable(s) {unknown}: not control inputs of {vehicle.name} "
             f"({', '.join(controls.names)}), and {vehicle.name} was not built by a registered "
             "preset whose parameters could be overridden")
-    preset, base = origin.preset, origin.overrides()
+    preset, base = registry.provenance(vehicle)
     defaults = preset_parameters.module(preset).DEFAULTS
     options = {k: v for k, v in origin.static if k not in defaults}
     clash = sorted(set(base) & {names[k] for k in p_cols})

@@ -22,7 +22,7 @@ and a *traceable* preset also
     naming the parameter and the first bad value.  ``build`` does not check.
 
 Every vehicle a preset builds carries its :class:`~flapjax.metadata.Origin`
-(preset, parameter values, overridden names, options); :func:`parameters`
+(preset, parameter values, options); :func:`parameters`
 reads it, the study (:mod:`flapjax.study.params`) and
 :func:`flapjax.identify` rebuild through it.
 """
@@ -87,11 +87,11 @@ def module(preset: str):
     return importlib.import_module(str(builder).partition(":")[0])
 
 
-def origin(preset: str, values: dict, overridden=(), options=()) -> Origin:
+def origin(preset: str, values: dict, options=()) -> Origin:
     """The :class:`Origin` of a vehicle built from ``values`` (float ones become array leaves)."""
     nums = {k: jnp.asarray(v, dtype=float) for k, v in values.items() if is_number(v)}
     static = tuple((k, v) for k, v in values.items() if not is_number(v)) + tuple(options)
-    return Origin(preset=preset, values=nums, static=static, overridden=tuple(overridden))
+    return Origin(preset=preset, values=nums, static=static)
 
 
 def _origin_of(vehicle_or_name) -> tuple[str, dict, tuple]:

@@ -113,4 +113,19 @@ def provenance(vehicle) -> tuple[str, dict] | None:
     o = getattr(vehicle, "origin", None)
     if o is None:
         return None
-    return o.preset, o.overrides()
+    defaults = getattr(importlib.import_module(_module_of(preset(o.preset).builder)), "DEFAULTS",
+                       {})
+    values = {**dict(o.static), **{k: float(v) for k, v in o.values.items()}}
+    return o.preset, {k: v for k, v in values.items()
+                      if k in defaults and not _same(v, defaults[k])}
+
+
+def _module_of(builder) -> str:
+    return builder.__module__ if callable(builder) else str(builder).partition(":")[0]
+
+
+def _same(a, b) -> bool:
+    try:
+        return bool(a == b) or (float(a) == float(b))
+    except (TypeError, ValueError):
+        return False

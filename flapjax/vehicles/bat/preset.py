@@ -198,7 +198,7 @@ def vehicle(kinematics=None, **overrides) -> BatVehicle:
                        body_mass=as_array(t_mass), body_inertia=as_array(t_inertia))
     info = VehicleInfo(title=TITLE, body_axes=BODY_AXES, sections=SECTIONS,
                        trim_inputs=("frequency_hz", "amplitude_scale", "twist_rad"))
-    built = origin("bat", p, overridden=tuple(overrides)) if kinematics is None else None
+    built = origin("bat", p) if kinematics is None else None
     out = BatVehicle(name="bat", mass=as_array(total), inertia_b=as_array(inertia),
                      attitude_wb=as_array(np.eye(3)), surfaces=(_surface(kin, aero),),
                      controls=_controls(kin.frequency_hz), info=info, wing_masses=bones,

@@ -265,7 +265,7 @@ def vehicle(n_strips: int = 5, **overrides) -> Vehicle:
     """The hawkmoth preset.  ``overrides`` replace any key of ``DEFAULTS`` (SI)."""
     p = check(overrides)
     v = build(p, n_strips)
-    v = dataclasses.replace(v, origin=origin("hawkmoth", p, overridden=tuple(overrides),
+    v = dataclasses.replace(v, origin=origin("hawkmoth", p,
                                              options=(("n_strips", n_strips),)))
     return v.check()
 

@@ -220,7 +220,7 @@ def vehicle(n_strips: int = 6, **overrides) -> Vehicle:
     """The RoboBee preset; ``overrides`` replace any key of ``DEFAULTS`` (SI, degrees where named)."""
     p = check(overrides)
     v = build(p, n_strips)
-    v = dataclasses.replace(v, origin=origin("robobee", p, overridden=tuple(overrides),
+    v = dataclasses.replace(v, origin=origin("robobee", p,
                                              options=(("n_strips", n_strips),)))
     return v.check()
 

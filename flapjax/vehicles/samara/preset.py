@@ -298,7 +298,7 @@ def vehicle(n_strips: int = 20, **overrides) -> Vehicle:
         controls=controls(p),
         thrusters=TipPropellers(r_m=as_array(p["r_m"]), kappa_p=as_array(p["kappa_p"])),
         info=INFO,
-        origin=origin("samara", p, overridden=tuple(overrides), options=(("n_strips", n_strips),)),
+        origin=origin("samara", p, options=(("n_strips", n_strips),)),
     ).check()
 
 

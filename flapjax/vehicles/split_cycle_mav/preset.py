@@ -267,5 +267,5 @@ def vehicle(model: str = "blade_element", n_strips: int = 8, **overrides) -> Veh
     p = _check(model, overrides)
     v = _assemble(model, p, int(n_strips), hover_omega(model, n_strips, **overrides))
     return dataclasses.replace(v, origin=origin(
-        "split_cycle_mav", {**DEFAULTS, **overrides}, overridden=tuple(overrides),
+        "split_cycle_mav", {**DEFAULTS, **overrides},
         options=(("model", model), ("n_strips", int(n_strips)))))
