@@ -13,9 +13,11 @@ dataset is accepted too (its grid dimensions are stacked into ``design``).
 The model of each sample is :func:`~flapjax.analysis.averaging.averaged_wrench`
 of the vehicle rebuilt by its preset's traceable builder
 (:mod:`flapjax.vehicles.parameters`) with the free parameters set.  The fit
-(:func:`identify`) is weighted least squares in the free parameters scaled by
-their starting values, by ``optimistix.LevenbergMarquardt`` on the residual
-``w_c (model − data)``; the Jacobian used for the covariance is ``jax.jacfwd``
+(:func:`identify`) is weighted least squares by ``optimistix.LevenbergMarquardt``
+on the residual ``w_c (model − data)``, in the logarithm of each free parameter
+that starts positive (it stays positive: a trial step cannot make a hinge
+stiffness or a damping negative) and in the parameter scaled by its starting
+value otherwise; the Jacobian used for the covariance is ``jax.jacfwd``
 of the residual at the solution (exact, through the actuators' periodic steady
 state where the vehicle has one).
 
@@ -216,22 +218,33 @@ def _free_names(vehicle, free) -> tuple[str, ...]:
 
 
 class _Model(eqx.Module):
-    """Weighted residual ``w (model(θ₀ x) − data)``, flattened, as a function of scaled ``x``."""
+    """Weighted residual ``w (model(θ(x)) − data)``, flattened, as a function of the fit's
+    unknowns ``x``: ``θ = θ₀ exp(x)`` for a parameter that starts positive (it stays
+    positive), ``θ = |θ₀| x`` (or ``x``) otherwise.  A non-finite model value (a trial step
+    where the actuators' steady state does not exist) is a large residual, so the step is
+    rejected."""
 
     build: object = eqx.field(static=True)
     names: tuple[str, ...] = eqx.field(static=True)
     n_samples: int = eqx.field(static=True)
+    positive: tuple[bool, ...] = eqx.field(static=True)
     scale: jnp.ndarray
     us: jnp.ndarray
     data: jnp.ndarray
     weights: jnp.ndarray  # (6,)
 
+    def theta(self, x):
+        return jnp.stack([self.scale[k] * (jnp.exp(x[k]) if pos else x[k])
+                          for k, pos in enumerate(self.positive)])
+
     def predict(self, x):
-        v = self.build({n: self.scale[k] * x[k] for k, n in enumerate(self.names)})
+        theta = self.theta(x)
+        v = self.build({n: theta[k] for k, n in enumerate(self.names)})
         return jax.lax.map(lambda u: averaged_wrench(v, u, self.n_samples), self.us)
 
     def residual(self, x, args=None):
-        return ((self.predict(x) - self.data) * self.weights[None, :]).reshape(-1)
+        r = ((self.predict(x) - self.data) * self.weights[None, :]).reshape(-1)
+        return jnp.where(jnp.isfinite(r), r, 1e10)
 
 
 @eqx.filter_jit
@@ -261,13 +274,12 @@ def monte_carlo(vehicle, data, free, forces, *, weights, n_samples=None) -> np.n
     names = _free_names(vehicle, free)
     n_samples = int(data.attrs["n_samples"] if n_samples is None else n_samples)
     u, y = read_data(vehicle, data)
-    theta0 = np.array([float(base[n]) for n in names])
-    scale = np.where(theta0 != 0.0, np.abs(theta0), 1.0)
+    _, scale, positive, x0 = _unknowns(base, names)
     w = np.array([float(weights.get(c, 0.0)) for c in WRENCH_NAMES])
-    model = _Model(build, names, n_samples, jnp.asarray(scale), jnp.asarray(u), jnp.asarray(y),
-                   jnp.asarray(w))
-    xs = _batch(model, jnp.asarray(theta0 / scale), jnp.asarray(forces, dtype=float))
-    return np.asarray(xs) * scale
+    model = _Model(build, names, n_samples, positive, jnp.asarray(scale), jnp.asarray(u),
+                   jnp.asarray(y), jnp.asarray(w))
+    xs = _batch(model, x0, jnp.asarray(forces, dtype=float))
+    return np.asarray(jax.vmap(model.theta)(xs))
 
 
 @eqx.filter_jit
@@ -286,6 +298,15 @@ def _refuse_if_unidentifiable(jac, names, where: str) -> float:
             f"the weighted Jacobian's condition number is {cond:.3g} (limit "
             f"{MAX_CONDITION:.0e}); fix some of them, or add samples that move them differently")
     return cond
+
+
+def _unknowns(base, names):
+    """``(θ₀, scale, positive, x₀)``: the starting values and the fit's unknowns at them."""
+    theta0 = np.array([float(base[n]) for n in names])
+    scale = np.where(theta0 != 0.0, np.abs(theta0), 1.0)
+    positive = tuple(bool(t > 0) for t in theta0)
+    x0 = jnp.asarray(np.where(positive, 0.0, theta0 / scale))
+    return theta0, scale, positive, x0
 
 
 def _noise_floor(y) -> np.ndarray:
@@ -314,9 +335,7 @@ def identify(vehicle, data, free, *, n_samples=None, weights=None, throw=True) -
                              "rule the forces were measured or computed with)")
     n_samples = int(n_samples)
     u, y = read_data(vehicle, data)
-    theta0 = np.array([float(base[n]) for n in names])
-    scale = np.where(theta0 != 0.0, np.abs(theta0), 1.0)
-    x0 = jnp.asarray(theta0 / scale)
+    theta0, scale, positive, x0 = _unknowns(base, names)
     if weights is None:
         rms = np.sqrt(np.mean(y**2, axis=0))
         w = 1.0 / np.maximum(rms, 1e3 * _noise_floor(y))
@@ -328,8 +347,8 @@ def identify(vehicle, data, free, *, n_samples=None, weights=None, throw=True) -
         w = np.array([float(weights.get(c, 0.0)) for c in WRENCH_NAMES])
         if np.any(~np.isfinite(w)) or np.any(w < 0) or not np.any(w > 0):
             raise ValueError(f"weights must be finite, ≥ 0 and not all 0, got {weights}")
-    model = _Model(build, names, n_samples, jnp.asarray(scale), jnp.asarray(u), jnp.asarray(y),
-                   jnp.asarray(w))
+    model = _Model(build, names, n_samples, positive, jnp.asarray(scale), jnp.asarray(u),
+                   jnp.asarray(y), jnp.asarray(w))
     _refuse_if_unidentifiable(_jacobian(model, x0), names, "at the starting values")
     x, result, steps, jac, pred = _solve(model, x0)
     if weights is None:  # each channel weighted by its own residual noise, then refitted
@@ -342,20 +361,21 @@ def identify(vehicle, data, free, *, n_samples=None, weights=None, throw=True) -
         steps = steps + steps2
     table_ = preset_parameters.parameters(vehicle)
     units = {k: table_[k].unit for k in names}
-    return _result(model, names, units, theta0, scale, x, result, steps, jac, pred, y, throw)
+    return _result(model, names, units, theta0, x, result, steps, jac, pred, y, throw)
 
 
-def _result(model, names, units, theta0, scale, x, result, steps, jac, pred, y, throw):
+def _result(model, names, units, theta0, x, result, steps, jac, pred, y, throw):
     jac = np.asarray(jac)
     cond = _refuse_if_unidentifiable(jac, names, "at the solution")
     r = np.asarray(model.residual(x))
     n, p = r.size, len(names)
     s2 = float(r @ r) / max(n - p, 1)
     cov_x = s2 * np.linalg.inv(jac.T @ jac)
-    cov = cov_x * np.outer(scale, scale)
+    values = np.asarray(model.theta(x))
+    d = np.where(model.positive, values, np.asarray(model.scale))  # dθ/dx
+    cov = cov_x * np.outer(d, d)
     std = np.sqrt(np.diag(cov))
     corr = cov / np.outer(std, std)
-    values = np.asarray(x) * scale
     status = st.from_solver(result)
     pred = np.asarray(pred)
     out = Identification(
