@@ -242,3 +242,24 @@ def test_hover_eigenvalue_derivative_in_hinge_stiffness_matches_central_differen
           - hover_eigenvalue(bee, {"hinge_stiffness": k - h}, N)) / (2 * h)
     assert np.isfinite(g) and abs(g) > 0
     np.testing.assert_allclose(g, fd, rtol=1e-5)
+
+
+@pytest.mark.slow
+def test_hawkmoth_standard_errors_match_a_monte_carlo_over_noise():
+    from flapjax.study import identify as ident
+
+    truth = flapjax.vehicle("hawkmoth", lift_scale=1.1, drag_scale=0.93)
+    ds, clean, sigma = _force_table(truth, 16, ("phi_amp", "alpha_amp", "alpha0", "d_phi_amp"),
+                                    5, 0.01, 6)
+    moth = flapjax.vehicle("hawkmoth")
+    free = ("lift_scale", "drag_scale")
+    weights = dict(zip(("Fx", "Fy", "Fz", "Mx", "My", "Mz"), 1.0 / sigma, strict=True))
+    ref = flapjax.identify(moth, ds, free, weights=weights)
+    draws = 200
+    noise = np.random.default_rng(7).standard_normal((draws, *clean.shape)) * sigma
+    values = ident.monte_carlo(moth, ds, free, clean + noise, weights=weights)
+    assert values.shape == (draws, 2) and np.all(np.isfinite(values))
+    mc_std = values.std(axis=0, ddof=1)
+    for k, (name, want) in enumerate(zip(free, (1.1, 0.93), strict=True)):
+        assert abs(ref.std[name] / mc_std[k] - 1.0) < 0.3, (name, ref.std, mc_std)
+        assert abs(values[:, k].mean() - want) < 3 * mc_std[k] / np.sqrt(draws) + 1e-3 * want
