@@ -236,7 +236,9 @@ def test_hover_eigenvalue_derivative_in_hinge_stiffness_matches_central_differen
 
     bee = flapjax.vehicle("robobee")
     k = bee.origin.values["hinge_stiffness"]
-    g = jax.grad(lambda x: hover_eigenvalue(bee, {"hinge_stiffness": x}, N))(k)
+    # forward mode: the actuators' steady-state shooting has a while loop reverse mode
+    # cannot transpose
+    g = jax.jacfwd(lambda x: hover_eigenvalue(bee, {"hinge_stiffness": x}, N))(k)
     h = 1e-5 * float(k)
     fd = (hover_eigenvalue(bee, {"hinge_stiffness": k + h}, N)
           - hover_eigenvalue(bee, {"hinge_stiffness": k - h}, N)) / (2 * h)

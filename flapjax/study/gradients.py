@@ -12,7 +12,9 @@ by its implicit adjoint, and through the eigenvalues of the averaged model.
   in hover (the preset's default free inputs and equations);
 * :func:`hover_eigenvalue` — the largest real part (1/s) among the
   eigenvalues of the cycle-averaged 6-DOF model linearised about that trim
-  (the fastest departure from hover).
+  (the fastest departure from hover).  Differentiate it in forward mode (``jax.jacfwd``): for a
+  vehicle with actuators the periodic steady state's shooting contains a
+  ``while_loop`` that reverse mode cannot transpose.
 """
 
 from __future__ import annotations
