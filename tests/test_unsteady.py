@@ -1,0 +1,87 @@
+"""Unsteady strip aerodynamics: Wagner's state model against the exact Wagner and Theodorsen
+functions, regularity at U = 0, the quasi-steady limit, and the aero states in the vehicle."""
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from flapjax.aero import unsteady as us
+
+#: the points the issue names (0 is 0⁺)
+S_POINTS = [0.0, 2.0, 10.0, 20.0, 100.0]
+K_POINTS = [0.1, 0.3, 1.0]
+#: the two-exponential fit cannot follow the exact function's algebraic tail (1 − O(1/s)) nor
+#: Theodorsen's logarithmic behaviour near k = 0: its error on these points is below 1 % of the
+#: steady lift for φ(s) and below 2 % for C(k) (measured 0.009 at s = 100 and 0.014 at k = 0.3).
+PHI_TOL, C_TOL = 0.01, 0.02
+
+
+def test_exact_wagner_two_inversions_agree():
+    """The exact reference: the cosine inversion of Im C against the sine inversion of Re C."""
+    from scipy.integrate import quad
+
+    def sine(s):
+        f = lambda k: (np.real(us.theodorsen_exact(k)) - 0.5) / k
+        head, _ = quad(lambda k: f(k) * np.sin(k * s), 0.0, 1.0, limit=400)
+        tail, _ = quad(f, 1.0, np.inf, weight="sin", wvar=s, limlst=200)
+        return 0.5 + 2.0 / np.pi * (head + tail)
+
+    s = np.array([1.0, 5.0, 50.0])
+    np.testing.assert_allclose(us.wagner_exact(s), [sine(x) for x in s], atol=1e-8)
+    assert us.wagner_exact([0.0])[0] == 0.5
+    assert abs(us.wagner_exact([1e4])[0] - 1.0) < 1e-3  # the lift builds to its steady value
+
+
+def test_indicial_lift_integrates_its_own_equations():
+    """The integrated step response equals the model's closed form 1 − Σ A exp(−β s)."""
+    m = us.Wagner()
+    s = np.array([0.0, 0.7, 2.0, 10.0, 20.0, 100.0])
+    closed = 1.0 - sum(a * np.exp(-b * s) for a, b in zip(m.gains, m.rates, strict=True))
+    np.testing.assert_allclose(np.asarray(us.indicial_lift(m, s)), closed, atol=1e-10)
+
+
+def test_indicial_lift_against_exact_wagner():
+    m = us.Wagner()
+    phi = np.asarray(us.indicial_lift(m, S_POINTS))
+    assert phi[0] == pytest.approx(0.5, abs=1e-14)  # half the lift at once
+    np.testing.assert_allclose(phi, us.wagner_exact(S_POINTS), atol=PHI_TOL)
+
+
+def test_frequency_response_against_theodorsen():
+    m = us.Wagner()
+    c = us.frequency_response(m, K_POINTS)
+    np.testing.assert_allclose(c, us.theodorsen_exact(K_POINTS), atol=C_TOL)
+    # the state matrices give Jones' closed form, and the exact limits C(0) = 1, C(∞) = ½
+    k = np.asarray(K_POINTS)
+    closed = 1.0 - sum(a * 1j * k / (1j * k + b) for a, b in zip(m.gains, m.rates, strict=True))
+    np.testing.assert_allclose(c, closed, atol=1e-14)
+    assert us.frequency_response(m, [0.0])[0] == pytest.approx(1.0, abs=1e-14)
+    assert abs(us.frequency_response(m, [1e9])[0] - 0.5) < 1e-8
+    assert abs(us.theodorsen_exact([1e6])[0] - 0.5) < 1e-6
+
+
+def test_wrong_coefficients_fail_the_reference():
+    """The reference test can fail: a lag ten times too slow misses Wagner's function."""
+    slow = us.Wagner(rates=(0.00455, 0.03))
+    err = np.abs(np.asarray(us.indicial_lift(slow, S_POINTS)) - us.wagner_exact(S_POINTS))
+    assert err.max() > 5 * PHI_TOL
+
+
+def test_states_regular_at_zero_speed():
+    """At U = 0 the rates vanish (states hold) and their derivatives are finite."""
+    m = us.Wagner()
+    x = jnp.array([[0.3, -0.2]])
+    rate = lambda u: m.rates_of(u, jnp.array([0.01]), jnp.array([1.0]), x)
+    assert np.all(np.asarray(rate(jnp.zeros(1))) == 0.0)
+    d = jax.jacfwd(rate)(jnp.zeros(1))
+    assert np.all(np.isfinite(np.asarray(d)))
+
+
+def test_bad_parameters_are_named():
+    with pytest.raises(ValueError, match="lift must be one of"):
+        us.Wagner(lift="lev")
+    with pytest.raises(ValueError, match="rate must be positive"):
+        us.Wagner(rates=(0.1, -0.3))
+    with pytest.raises(ValueError, match="s must be"):
+        us.indicial_lift(us.Wagner(), [-1.0])
