@@ -200,7 +200,7 @@ def initial_state(vehicle, u=None, *, t0: float = 0.0, wing_inertia=True, aerody
     if not hasattr(model, "hover_state"):
         raise ValueError("the initial state is required (y0) for a model without hover_state()")
     veh = getattr(model, "vehicle", None)
-    if veh is None or not veh.actuators:
+    if veh is None or not veh.has_states:
         return model.hover_state()
     u0 = veh.controls.nominal if u is None else jnp.asarray(u, dtype=float)
     ss = steady_state.periodic_steady_state(veh, u0)

@@ -98,6 +98,10 @@ class Surface(eqx.Module):
             raise ValueError(f"{where}: air density rho must be positive, got {rho} kg/m^3")
         if self.kinematics.articulated and self.aero.added_mass:
             raise ValueError(f"{where}: {ARTICULATED_ADDED_MASS}")
+        if self.kinematics.articulated and self.aero.unsteady is not None:
+            raise ValueError(f"{where}: an unsteady aero model (unsteady="
+                             f"{type(self.aero.unsteady).__name__}) is not available for "
+                             "articulated segments; build its AeroModel with unsteady=None")
 
 
 class AbstractThruster(eqx.Module):
@@ -187,6 +191,17 @@ class Vehicle(eqx.Module):
     def reference_length(self):
         """Longest surface tip radius from its hinge (m): the length scale of moments."""
         return jnp.max(jnp.stack([s.planform.tip_radius for s in self.surfaces]))
+
+    @property
+    def unsteady(self) -> bool:
+        """Whether any surface carries unsteady strip states (:mod:`flapjax.aero.unsteady`)."""
+        return any(s.aero.unsteady is not None for s in self.surfaces)
+
+    @property
+    def has_states(self) -> bool:
+        """Whether the vehicle has states besides the rigid body's (actuators, unsteady aero):
+        its cycle averages then go through their tethered periodic steady state."""
+        return bool(self.actuators) or self.unsteady
 
     @property
     def mirrored(self) -> bool:

@@ -54,6 +54,7 @@ import equinox as eqx
 import jax
 import jax.numpy as jnp
 
+from flapjax.aero import unsteady
 from flapjax.aero.coefficients import AbstractCoefficients
 from flapjax.geometry.planform import Wing
 from flapjax.kinematics.base import WingMotion
@@ -95,6 +96,8 @@ class AeroModel(eqx.Module):
     # induced-velocity model: ``induced_velocity(wing, aero, R_sg, omega_g, hinge_v_s)``
     # -> (n,) m/s along -z_s per strip; None = no inflow
     inflow: eqx.Module | None = None
+    # unsteady strip model (:class:`flapjax.aero.unsteady.Wagner`); None = quasi-steady
+    unsteady: eqx.Module | None = None
 
 
 def _damped(aero) -> bool:
@@ -153,24 +156,59 @@ def rotational_damping(wing: Wing, aero: AeroModel, omega_y):
     return q * k2 * c**3 * dr, -q * k3 * c**4 * dr
 
 
-def strip_forces(wing: Wing, aero: AeroModel, m: WingMotion, hinge_v_s, w_s):
-    """General strip path for a body in steady motion.
-
-    ``hinge_v_s``: velocity of the hinge point due to the body's motion, and
-    ``w_s``: body angular velocity, both in the stroke-plane frame S.
-    Returns ``(F_g, M_g)``: force and moment about the hinge, wing frame.
-    """
+def strip_flow(wing: Wing, aero: AeroModel, m: WingMotion, hinge_v_s, w_s):
+    """``(u_c, u_n, omega, v_hinge, w_g)``: the strips' chordwise-plane velocity (inflow
+    included), the wing's total angular velocity, the hinge velocity and body rate, all in G."""
     R = m.R_sg
     w_g = R.T @ w_s
     omega = w_g + m.omega_g  # total wing angular velocity, G
     v_hinge = R.T @ hinge_v_s
-    r, c, dr = wing.r, wing.chord, wing.width
+    r = wing.r
     u_c = v_hinge[0] - r * omega[2]
     u_n = v_hinge[2] + r * omega[0]
     if aero.inflow is not None:
         v_i = aero.inflow.induced_velocity(wing, aero, R, omega, hinge_v_s)
         u_c, u_n = u_c + v_i * R[2, 0], u_n + v_i * R[2, 2]  # + v_i z_s, in G
+    return u_c, u_n, omega, v_hinge, w_g
+
+
+def added_mass_force(wing: Wing, aero: AeroModel, m: WingMotion, v_hinge, w_g):
+    """Per strip ``(f_n, x_h)``: the added-mass force at the half chord and its offset from the axis."""
+    r, c, dr = wing.r, wing.chord, wing.width
+    x_h = (wing.pitch_axis - 0.5) * c
+    p = jnp.stack([x_h, r, jnp.zeros_like(r)])  # (3, n) half-chord points, G
+    # d/dt of the G-frame velocity of the points, the body moving steadily:
+    # d/dt U_g = -Ω×v_h - Ω×(w_g×p) + w_g×(Ω×p) + Ω̇×p  (Ω relative to the body)
+    om, dom = m.omega_g[:, None], m.domega_g[:, None]
+    cross = lambda a, b: jnp.cross(a, b, axis=0)
+    rate = (
+        -cross(om, jnp.broadcast_to(v_hinge[:, None], p.shape))
+        - cross(om, cross(w_g[:, None], p))
+        + cross(w_g[:, None], cross(om, p))
+        + cross(dom, p)
+    )
+    return -0.25 * jnp.pi * aero.rho * c**2 * dr * rate[2], x_h
+
+
+def has_apparent_mass(aero: AeroModel) -> bool:
+    """Whether the added-mass force is on: the switch, or an unsteady model with apparent mass."""
+    return bool(aero.added_mass) or (aero.unsteady is not None and aero.unsteady.apparent_mass)
+
+
+def strip_forces(wing: Wing, aero: AeroModel, m: WingMotion, hinge_v_s, w_s, aero_state=None):
+    """General strip path for a body in steady motion.
+
+    ``hinge_v_s``: velocity of the hinge point due to the body's motion, and
+    ``w_s``: body angular velocity, both in the stroke-plane frame S.
+    ``aero_state``: the strips' unsteady states (n, size) where ``aero.unsteady``
+    is set (``None``: their steady values, :func:`unsteady_forces`).
+    Returns ``(F_g, M_g)``: force and moment about the hinge, wing frame.
+    """
+    u_c, u_n, omega, v_hinge, w_g = strip_flow(wing, aero, m, hinge_v_s, w_s)
     speed = safe_norm2(u_c, u_n)
+    if aero.unsteady is not None:
+        return unsteady_forces(wing, aero, m, (u_c, u_n, omega, v_hinge, w_g), speed, aero_state)
+    r, c, dr = wing.r, wing.chord, wing.width
     f_c, f_n, alpha = _strip_translational(aero, u_c, u_n, speed)
     half_rho_cdr = 0.5 * aero.rho * c * dr
     f_c, f_n = half_rho_cdr * f_c, half_rho_cdr * f_n
@@ -188,21 +226,57 @@ def strip_forces(wing: Wing, aero: AeroModel, m: WingMotion, hinge_v_s, w_s):
         force = force + jnp.stack([0.0, 0.0, jnp.sum(f_rd)])
         moment = moment + jnp.stack([jnp.sum(r * f_rd), jnp.sum(m_rd), 0.0])
     if aero.added_mass:
-        x_h = (wing.pitch_axis - 0.5) * c
-        p = jnp.stack([x_h, r, jnp.zeros_like(r)])  # (3, n) half-chord points, G
-        # d/dt of the G-frame velocity of the points, the body moving steadily:
-        # d/dt U_g = -Ω×v_h - Ω×(w_g×p) + w_g×(Ω×p) + Ω̇×p  (Ω relative to the body)
-        om, dom = m.omega_g[:, None], m.domega_g[:, None]
-        cross = lambda a, b: jnp.cross(a, b, axis=0)
-        rate = (
-            -cross(om, jnp.broadcast_to(v_hinge[:, None], p.shape))
-            - cross(om, cross(w_g[:, None], p))
-            + cross(w_g[:, None], cross(om, p))
-            + cross(dom, p)
-        )
-        f_am = -0.25 * jnp.pi * aero.rho * c**2 * dr * rate[2]
+        f_am, x_h = added_mass_force(wing, aero, m, v_hinge, w_g)
         force = force + jnp.stack([0.0, 0.0, jnp.sum(f_am)])
         moment = moment + jnp.stack([jnp.sum(r * f_am), -jnp.sum(x_h * f_am), 0.0])
+    return force, moment
+
+
+def unsteady_states_rate(wing: Wing, aero: AeroModel, m: WingMotion, hinge_v_s, w_s, aero_state):
+    """``ẋ`` (n, size) of the strips' Wagner states (:mod:`flapjax.aero.unsteady`)."""
+    u_c, u_n, omega, _, _ = strip_flow(wing, aero, m, hinge_v_s, w_s)
+    w34 = unsteady.three_quarter_downwash(wing, u_n, omega[1])
+    return aero.unsteady.rates_of(safe_norm2(u_c, u_n), 0.5 * wing.chord, w34, aero_state)
+
+
+def unsteady_equilibrium(wing: Wing, aero: AeroModel, m: WingMotion, hinge_v_s, w_s):
+    """The strips' Wagner states of steady motion at this instant, ``x_k = A_k w₃/₄`` (n, size)."""
+    _, u_n, omega, _, _ = strip_flow(wing, aero, m, hinge_v_s, w_s)
+    return aero.unsteady.equilibrium(unsteady.three_quarter_downwash(wing, u_n, omega[1]))
+
+
+def unsteady_forces(wing: Wing, aero: AeroModel, m: WingMotion, flow, speed, x):
+    """The unsteady strip (:mod:`flapjax.aero.unsteady`): lagged circulatory force, Kramer's
+    pitch-rate lift, apparent mass with Theodorsen's moment; ``x`` ``None`` = steady states."""
+    u_c, u_n, omega, v_hinge, w_g = flow
+    model = aero.unsteady
+    r, c, dr = wing.r, wing.chord, wing.width
+    w34 = unsteady.three_quarter_downwash(wing, u_n, omega[1])
+    x = model.equilibrium(w34) if x is None else x
+    delta = model.deficit(w34, x)
+    if model.lift == "fitted":  # the fit at the lagged flow (U_c, U_n − δ), true speed
+        f_c, f_n, alpha = _strip_translational(aero, u_c, u_n - delta, speed)
+    else:  # the fit, plus the thin-airfoil lift of δ perpendicular to U
+        f_c, f_n, alpha = _strip_translational(aero, u_c, u_n, speed)
+        f_c, f_n = f_c - 2.0 * jnp.pi * delta * u_n, f_n + 2.0 * jnp.pi * delta * u_c
+    half_rho_cdr = 0.5 * aero.rho * c * dr
+    f_c, f_n = half_rho_cdr * f_c, half_rho_cdr * f_n
+    x_cp = (wing.pitch_axis - aero.centre_of_pressure(acute_angle(alpha))) * c
+    f_rot = jnp.pi * (0.75 - wing.pitch_axis) * aero.rho * (-omega[1]) * speed * c**2 * dr
+    fn_cp = f_n + f_rot
+    force = jnp.stack([jnp.sum(f_c), jnp.zeros_like(jnp.sum(f_c)), jnp.sum(fn_cp)])
+    moment = jnp.stack([jnp.sum(r * fn_cp), -jnp.sum(x_cp * fn_cp), -jnp.sum(r * f_c)])
+    if _damped(aero):
+        f_rd, m_rd = rotational_damping(wing, aero, omega[1])
+        force = force + jnp.stack([0.0, 0.0, jnp.sum(f_rd)])
+        moment = moment + jnp.stack([jnp.sum(r * f_rd), jnp.sum(m_rd), 0.0])
+    if model.apparent_mass:
+        f_am, x_h = added_mass_force(wing, aero, m, v_hinge, w_g)
+        # the total pitch acceleration about the span, the body's rate held: d/dt(w_g + Ω_g)
+        domega_y = jnp.cross(w_g, m.omega_g)[1] + m.domega_g[1]
+        d_my = unsteady.pitch_moment_correction(wing, aero.rho, speed, omega[1], domega_y)
+        force = force + jnp.stack([0.0, 0.0, jnp.sum(f_am)])
+        moment = moment + jnp.stack([jnp.sum(r * f_am), -jnp.sum(x_h * f_am) + jnp.sum(d_my), 0.0])
     return force, moment
 
 

@@ -236,3 +236,24 @@ def wagner_exact(s):
         raise ValueError(f"wagner_exact: s must be ≥ 0, got {s}")
     return np.vectorize(one, otypes=[float])(s)
 
+
+
+def resolve(unsteady) -> Wagner | None:
+    """A preset's ``unsteady`` argument: ``False``/``None`` → ``None``, ``True`` → :class:`Wagner`,
+    a model → itself."""
+    if unsteady is None or unsteady is False:
+        return None
+    if unsteady is True:
+        return Wagner()
+    if isinstance(unsteady, Wagner):
+        return unsteady
+    raise ValueError(f"unsteady must be True, False or a Wagner model, got {unsteady!r}")
+
+
+def with_unsteady(vehicle, unsteady=True):
+    """``vehicle`` with every surface's aero model given the unsteady strip model
+    (:func:`resolve`; ``False`` makes every surface quasi-steady again)."""
+    model = resolve(unsteady)
+    surfaces = tuple(eqx.tree_at(lambda s: s.aero.unsteady, s, model, is_leaf=lambda x: x is None)
+                     for s in vehicle.surfaces)
+    return eqx.tree_at(lambda v: v.surfaces, vehicle, surfaces).check()

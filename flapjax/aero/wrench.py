@@ -30,7 +30,13 @@ from __future__ import annotations
 import jax
 import jax.numpy as jnp
 
-from flapjax.aero.blade_element import factorised_forces, segment_loads, strip_forces
+from flapjax.aero.blade_element import (
+    factorised_forces,
+    segment_loads,
+    strip_forces,
+    unsteady_equilibrium,
+    unsteady_states_rate,
+)
 from flapjax.frames import PAIR_PHASE, pair_pseudovector, pair_vector, pair_wrench
 
 
@@ -44,19 +50,37 @@ def _rotate_chordwise(r, v):
     return r[:, 0] * v[0] + r[:, 2] * v[2]
 
 
-def stroke_wrench(surface, motion, v_b=None, w_b=None):
-    """One sample: ``(F_s, M_s)`` of the first-member formula, S frame, moment about the hinge."""
+def stroke_wrench(surface, motion, v_b=None, w_b=None, aero_state=None):
+    """One sample: ``(F_s, M_s)`` of the first-member formula, S frame, moment about the hinge.
+
+    ``aero_state``: the member's unsteady strip states (n, size) where the surface's
+    aero model is unsteady (``None``: their steady values); such a surface always
+    takes the strip path (the states differ from strip to strip).
+    """
     if motion.translation_s is not None:  # articulated segments: a frame per strip
         points, forces, couples = segment_loads(
             surface.planform, surface.aero, motion, *body_motion_s(surface, v_b, w_b))
         moment = jnp.sum(jnp.cross(points, forces, axis=0) + couples, axis=1)
         return jnp.concatenate([jnp.sum(forces, axis=1), moment])
-    if v_b is None and w_b is None and surface.aero.inflow is None:
+    if (v_b is None and w_b is None and surface.aero.inflow is None
+            and surface.aero.unsteady is None):
         f_g, m_g = factorised_forces(surface.planform, surface.aero, motion)
     else:
         f_g, m_g = strip_forces(surface.planform, surface.aero, motion,
-                                *body_motion_s(surface, v_b, w_b))
+                                *body_motion_s(surface, v_b, w_b), aero_state)
     return jnp.concatenate([_rotate_chordwise(motion.R_sg, f_g), _rotate(motion.R_sg, m_g)])
+
+
+def aero_state_rate(surface, motion, aero_state, v_b=None, w_b=None):
+    """``ẋ`` (n, size) of the member's unsteady strip states, first-member formula."""
+    return unsteady_states_rate(surface.planform, surface.aero, motion,
+                                *body_motion_s(surface, v_b, w_b), aero_state)
+
+
+def aero_state_equilibrium(surface, motion, v_b=None, w_b=None):
+    """The member's unsteady strip states of steady motion (n, size), first-member formula."""
+    return unsteady_equilibrium(surface.planform, surface.aero, motion,
+                                *body_motion_s(surface, v_b, w_b))
 
 
 def body_motion_s(surface, v_b=None, w_b=None):

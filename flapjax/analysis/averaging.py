@@ -124,7 +124,7 @@ def member_rule(surface, params, phase, weight):
 def _average(vehicle, u, v_b, w_b, n_samples, method):
     """Cycle-averaged wrench (6,) of surfaces and thrusters (the body of :func:`averaged_wrench`)."""
     phase, weight = rule_for(vehicle, n_samples, method)
-    if vehicle.actuators:
+    if vehicle.has_states:
         total = actuated_average(vehicle, u, phase, weight, v_b, w_b)
     else:
         p_left, p_right = vehicle.controls.wing_params(u)

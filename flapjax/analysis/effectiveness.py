@@ -119,7 +119,7 @@ def surface_effectiveness(surface, controls, params, phase, weight, v_b=None, w_
 
 def _effectiveness(vehicle, u, v_b, w_b, n_samples, method):
     """``(wrench, B)`` at ``u`` (the body of :func:`control_effectiveness`)."""
-    if vehicle.actuators:  # through the actuators' periodic steady state
+    if vehicle.has_states:  # through the actuators' (and aero states') periodic steady state
         avg = lambda x: averaged_wrench(vehicle, x, n_samples, velocity_b=v_b, omega_b=w_b,
                                         method=method)
         return avg(u), jax.jacfwd(avg)(u)

@@ -68,17 +68,22 @@ class SteadyState(eqx.Module):
 
 
 def initial_guess(vehicle, u):
+    """Actuators' own guesses; unsteady aero states from rest (zero)."""
     p = vehicle.controls.wing_params(u)
-    return jnp.concatenate([act.initial_state(act.take(p[m])) for act, m, _ in
-                            coupled.layout(vehicle)])
+    parts = [act.initial_state(act.take(p[m])) for act, m, _ in coupled.layout(vehicle)]
+    n_aero = coupled.state_size(vehicle) - coupled.actuator_size(vehicle)
+    return jnp.concatenate(parts + [jnp.zeros(n_aero)])
 
 
 def state_scale(vehicle, u):
-    """Typical magnitude per state: 1 rad for angles, 2π f rad/s for rates."""
+    """Typical magnitude per state: 1 rad for angles, 2π f rad/s for rates; for the unsteady
+    strip states (downwash, m/s) the surface's mean tip speed scale ``2π f R``."""
     w = 2.0 * jnp.pi / vehicle.period(u)
     one = jnp.ones_like(w)
-    return jnp.concatenate([jnp.stack([one, w] + [one] * (act.size - 2))
-                            for act, _, _ in coupled.layout(vehicle)])
+    parts = [jnp.stack([one, w] + [one] * (act.size - 2)) for act, _, _ in coupled.layout(vehicle)]
+    parts += [w * vehicle.surfaces[k].planform.tip_radius * jnp.ones(n * size)
+              for k, _, _, n, size in coupled.aero_layout(vehicle)]
+    return jnp.concatenate(parts)
 
 
 def flow(vehicle, z0, u, v_b=None, w_b=None, ts=None, steps: int = STEPS):
@@ -154,8 +159,9 @@ def periodic_steady_state(vehicle, u=None, *, v_b=None, w_b=None, tol: float = S
     residual (an ``EquinoxRuntimeError`` under ``jit``); with ``throw=False``
     the result carries ``status``.
     """
-    if not vehicle.actuators:
-        raise ValueError(f"{vehicle.name}: no actuators, so no actuator states to solve for")
+    if not vehicle.has_states:
+        raise ValueError(f"{vehicle.name}: no actuators and no unsteady surfaces, so no "
+                         "states to solve for")
     u = vehicle.controls.nominal if u is None else jnp.asarray(u, dtype=float)
     ss = _solve_jitted(vehicle, u, v_b, w_b, tol=tol, newton_steps=newton_steps)
     if not throw:

@@ -41,7 +41,16 @@ import jax
 import jax.numpy as jnp
 
 from flapjax.actuators import COORDINATES, Load
-from flapjax.aero.wrench import both_members, stroke_wrench, to_body
+from flapjax.aero.blade_element import has_apparent_mass
+from flapjax.aero.unsteady import pitch_inertia_correction
+from flapjax.aero.wrench import (
+    aero_state_equilibrium,
+    aero_state_rate,
+    both_members,
+    paired_state,
+    stroke_wrench,
+    to_body,
+)
 from flapjax.dynamics.wings import wing_mass_properties
 from flapjax.frames import PAIR_PHASE, pair_pseudovector, pair_vector
 from flapjax.kinematics.base import motion_from_angles, relative_omega_g
@@ -57,14 +66,65 @@ def layout(vehicle):
     return out
 
 
-def state_size(vehicle) -> int:
+def actuator_size(vehicle) -> int:
+    """Actuator states (all actuators, all members)."""
     return sum(act.size for act, _, _ in layout(vehicle))
+
+
+def aero_layout(vehicle):
+    """``[(surface index, member, start, n_strips, size)]`` of the unsteady strip states
+    (:mod:`flapjax.aero.unsteady`), after the actuator states, in state-vector order."""
+    out, start = [], actuator_size(vehicle)
+    for k, s in enumerate(vehicle.surfaces):
+        if s.aero.unsteady is None:
+            continue
+        n, size = int(s.planform.r.shape[0]), s.aero.unsteady.size
+        for member in range(2 if s.paired else 1):
+            out.append((k, member, start, n, size))
+            start += n * size
+    return out
+
+
+def state_size(vehicle) -> int:
+    """Actuator states, then the unsteady aero states."""
+    return actuator_size(vehicle) + sum(n * size for *_, n, size in aero_layout(vehicle))
 
 
 def state_names(vehicle) -> tuple[str, ...]:
     side = ("left", "right")
-    return tuple(f"{vehicle.surfaces[a.surface].name}_{a.coordinate}_{n}_{side[m]}"
+    acts = tuple(f"{vehicle.surfaces[a.surface].name}_{a.coordinate}_{n}_{side[m]}"
                  for a, m, _ in layout(vehicle) for n in a.state_names)
+    aero = tuple(f"{vehicle.surfaces[k].name}_wagner{j}_strip{i}_{side[m]}"
+                 for k, m, _, n, size in aero_layout(vehicle) for i in range(n) for j in range(size))
+    return acts + aero
+
+
+def aero_states(vehicle, z):
+    """``{(surface index, member): (n_strips, size)}`` of the unsteady states in ``z``."""
+    return {(k, m): z[start:start + n * size].reshape(n, size)
+            for k, m, start, n, size in aero_layout(vehicle)}
+
+
+def aero_equilibrium(vehicle, motions, v_b=None, w_b=None):
+    """Every unsteady state at its steady-motion value for ``motions`` (state order, flat)."""
+    parts = []
+    for k, m, _, _, _ in aero_layout(vehicle):
+        s = vehicle.surfaces[k]
+        vb, wb = (v_b, w_b) if m == 0 else paired_state(s.pairing, v_b, w_b)
+        parts.append(aero_state_equilibrium(s, motions[k][m], vb, wb).reshape(-1))
+    return jnp.concatenate(parts) if parts else jnp.zeros(0)
+
+
+def aero_rates(vehicle, motions, z, v_b=None, w_b=None):
+    """``ẋ`` of every unsteady state, concatenated in state order; ``motions`` per surface and
+    member (first-member formula each), the body in motion ``(v_b, w_b)`` (``None``: at rest)."""
+    states = aero_states(vehicle, z)
+    parts = []
+    for k, m, _, _, _ in aero_layout(vehicle):
+        s = vehicle.surfaces[k]
+        vb, wb = (v_b, w_b) if m == 0 else paired_state(s.pairing, v_b, w_b)
+        parts.append(aero_state_rate(s, motions[k][m], states[(k, m)], vb, wb).reshape(-1))
+    return jnp.concatenate(parts) if parts else jnp.zeros(0)
 
 
 def _member_world(pairing, member, *vectors):
@@ -126,14 +186,17 @@ def added_mass_inertia(surface, index):
     for the other coordinates, whose accelerations the force does not see
     directly, or without added mass).
     """
-    if not surface.aero.added_mass or COORDINATES[index] != "pitch":
+    if not has_apparent_mass(surface.aero) or COORDINATES[index] != "pitch":
         return 0.0
     wing = surface.planform
     x_h = (wing.pitch_axis - 0.5) * wing.chord
-    return 0.25 * jnp.pi * surface.aero.rho * jnp.sum(wing.chord**2 * wing.width * x_h**2)
+    out = 0.25 * jnp.pi * surface.aero.rho * jnp.sum(wing.chord**2 * wing.width * x_h**2)
+    if surface.aero.unsteady is not None:  # Theodorsen's moment beyond the added-mass force's
+        out = out + pitch_inertia_correction(wing, surface.aero.rho)
+    return out
 
 
-def hinge_equation(surface, motion, angles, index, v, w, dv, dw, g_b):
+def hinge_equation(surface, motion, angles, index, v, w, dv, dw, g_b, aero_state=None):
     """``(G, e·J_H e + added-mass inertia)`` of the module docstring for one member
     (first-member world): ``G`` is affine in the coordinate's own acceleration with that slope."""
     wm = wing_mass_properties(surface.planform, surface.mass)
@@ -145,13 +208,15 @@ def hinge_equation(surface, motion, angles, index, v, w, dv, dw, g_b):
     aw = dw + dom + jnp.cross(w, om)
     h = surface.hinge_b
     a_h = dv + jnp.cross(w, v) + jnp.cross(dw, h) + jnp.cross(w, jnp.cross(w, h))
-    m_aero = surface.R_bs @ stroke_wrench(surface, motion, v, w)[3:]
+    m_aero = surface.R_bs @ stroke_wrench(surface, motion, v, w, aero_state)[3:]
     g = J @ aw + jnp.cross(ww, J @ ww) + jnp.cross(s, a_h) - m_aero - jnp.cross(s, g_b)
     return e @ g, e @ J @ e + added_mass_inertia(surface, index)
 
 
-def slot_rows(vehicle, t, u, slots, qdd, motions, v, w, dv, dw, g_b):
-    """Residual ``q̈ − field(…)[1]`` of every inertial slot (kinematic slots: none)."""
+def slot_rows(vehicle, t, u, slots, qdd, motions, v, w, dv, dw, g_b, aero=None):
+    """Residual ``q̈ − field(…)[1]`` of every inertial slot (kinematic slots: none);
+    ``aero``: :func:`aero_states` (unsteady surfaces)."""
+    aero = {} if aero is None else aero
     rows = []
     for j, (act, member, z, cmd) in enumerate(slots):
         if not act.inertial:
@@ -160,7 +225,8 @@ def slot_rows(vehicle, t, u, slots, qdd, motions, v, w, dv, dw, g_b):
         vm, dvm, gm = _member_world(s.pairing, member, v, dv, g_b)
         wm, dwm = _member_rates(s.pairing, member, w, dw)
         motion, angles = motions[act.surface][member]
-        g, inertia = hinge_equation(s, motion, angles, act.index, vm, wm, dvm, dwm, gm)
+        g, inertia = hinge_equation(s, motion, angles, act.index, vm, wm, dvm, dwm, gm,
+                                    aero.get((act.surface, member)))
         # G is affine in this coordinate's own acceleration: the load excludes it
         load = Load(force=-(g - inertia * qdd[j]), inertia=inertia)
         rows.append(qdd[j] - act.field(t, z, cmd, load)[1])
@@ -204,7 +270,7 @@ def _one_per_member(vehicle, slots) -> bool:
     whose slope :func:`hinge_equation` includes: each row then decouples (see below)."""
     seen = [(a.surface, m) for a, m, _, _ in slots if a.inertial]
     return len(seen) == len(set(seen)) and not any(
-        vehicle.surfaces[a.surface].aero.added_mass and a.coordinate != "pitch"
+        has_apparent_mass(vehicle.surfaces[a.surface].aero) and a.coordinate != "pitch"
         for a, _, _, _ in slots if a.inertial)
 
 
@@ -225,9 +291,11 @@ def tethered_accelerations(vehicle, t, z, u, v_b=None, w_b=None):
     if not idx:
         return slots, qdd
 
+    aero = aero_states(vehicle, z)
+
     def rows(q):
         motions = member_motions(vehicle, t, u, slots, q)
-        return slot_rows(vehicle, t, u, slots, q, motions, v, w, zero, zero, zero)
+        return slot_rows(vehicle, t, u, slots, q, motions, v, w, zero, zero, zero, aero)
 
     if _one_per_member(vehicle, slots):
         # each row is q̈_j − q̈_j(load at q̈ = 0): the row at q̈ = 0 is −q̈_j
@@ -236,19 +304,26 @@ def tethered_accelerations(vehicle, t, z, u, v_b=None, w_b=None):
 
 
 def tethered_rates(vehicle, t, z, u, v_b=None, w_b=None):
-    """``ż`` of the actuator states with the body in steady motion (default at rest), no gravity."""
+    """``ż`` of the actuator and unsteady aero states with the body in steady motion (default
+    at rest), no gravity."""
     slots, qdd = tethered_accelerations(vehicle, t, z, u, v_b, w_b)
-    return slot_rates(t, slots, qdd)
+    dz = slot_rates(t, slots, qdd)
+    if not aero_layout(vehicle):
+        return dz
+    motions = member_motions(vehicle, t, u, slots, qdd)
+    motions = tuple(tuple(m for m, _ in pair) for pair in motions)
+    return jnp.concatenate([dz, aero_rates(vehicle, motions, z, v_b, w_b)])
 
 
 def tethered_wrench(vehicle, t, z, u, v_b=None, w_b=None):
     """Aerodynamic wrench (6,) of every surface, B about the CoM, actuator states ``z`` applied."""
     slots, qdd = tethered_accelerations(vehicle, t, z, u, v_b, w_b)
     motions = member_motions(vehicle, t, u, slots, qdd)
+    aero = aero_states(vehicle, z)
     total = jnp.zeros(6)
-    for surface, pair in zip(vehicle.surfaces, motions, strict=True):
-        def side(k, lag, vb, wb, s=surface, pair=pair):
-            return to_body(s, stroke_wrench(s, pair[k][0], vb, wb))
+    for j, (surface, pair) in enumerate(zip(vehicle.surfaces, motions, strict=True)):
+        def side(k, lag, vb, wb, s=surface, pair=pair, j=j):
+            return to_body(s, stroke_wrench(s, pair[k][0], vb, wb, aero.get((j, k))))
 
         total = total + both_members(surface, side, v_b, w_b)
     return total

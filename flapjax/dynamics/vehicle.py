@@ -45,7 +45,7 @@ class FlightDynamics(eqx.Module):
 
     @property
     def n_z(self) -> int:
-        """Actuator states (all actuators, all members)."""
+        """Actuator states (all actuators, all members), then unsteady aero states."""
         return coupled.state_size(self.vehicle)
 
     @property
@@ -70,16 +70,42 @@ class FlightDynamics(eqx.Module):
     def aero_wrench(self, t, y, u, motions):
         """Aerodynamic (+ thruster) wrench (6,), B about O, for the current body state."""
         veh = self.vehicle
-        v, w = y[rb.VELOCITY], y[rb.OMEGA]
-        if not self.body_airflow:
-            v, w = jnp.zeros(3), jnp.zeros(3)
+        v, w = self.airflow(y)
+        aero = coupled.aero_states(veh, y[rb.RIGID_SIZE:])
         total = jnp.zeros(6)
-        for surface, m in zip(veh.surfaces, motions, strict=True):
-            side = lambda k, lag, vb, wb, s=surface, m=m: to_body(s, stroke_wrench(s, m[k], vb, wb))
+        for j, (surface, m) in enumerate(zip(veh.surfaces, motions, strict=True)):
+            def side(k, lag, vb, wb, s=surface, m=m, j=j):
+                return to_body(s, stroke_wrench(s, m[k], vb, wb, aero.get((j, k))))
+
             total = total + both_members(surface, side, v, w)
         if veh.thrusters is not None:
             total = total + veh.thrusters.wrench(veh, t, u, v, w)
         return total
+
+    def airflow(self, y):
+        """Body velocity and rate as the strips see them (zero without ``body_airflow``)."""
+        if not self.body_airflow:
+            return jnp.zeros(3), jnp.zeros(3)
+        return y[rb.VELOCITY], y[rb.OMEGA]
+
+    def aero_rates(self, y, motions):
+        """``ẋ`` of the unsteady strip states (:mod:`flapjax.aero.unsteady`); empty if none."""
+        if not coupled.aero_layout(self.vehicle):
+            return jnp.zeros(0)
+        return coupled.aero_rates(self.vehicle, motions, y[rb.RIGID_SIZE:], *self.airflow(y))
+
+    def with_steady_aero(self, t, y, u):
+        """``y`` with its unsteady strip states replaced by their steady-motion values for the
+        body state and wing motion at ``t`` (no actuators: prescribed motions)."""
+        veh = self.vehicle
+        if not coupled.aero_layout(veh):
+            return y
+        if veh.actuators:
+            raise ValueError(f"{veh.name}: steady aero states of a vehicle with actuators need the "
+                             "actuators' periodic steady state (flapjax.analysis.steady_state)")
+        y = y[:rb.RIGID_SIZE + coupled.actuator_size(veh)]
+        x = coupled.aero_equilibrium(veh, self.motions(t, y, u), *self.airflow(y))
+        return jnp.concatenate([y, x])
 
     def external_wrench(self, t, y, u, motions, mo):
         """Aerodynamics plus gravity (at the system CoM), B about O."""
@@ -112,7 +138,8 @@ class FlightDynamics(eqx.Module):
         mo = wings.system_momentum(veh, motions, self.wing_inertia)
         ext = self.external_wrench(t, y, u, motions, mo)
         body = wings.newton_euler_residual(mo, v, w, dv, dw, ext[:3], ext[3:])
-        rows = coupled.slot_rows(veh, t, u, slots, qdd, full, v, w, dv, dw, self.gravity_b(y))
+        rows = coupled.slot_rows(veh, t, u, slots, qdd, full, v, w, dv, dw, self.gravity_b(y),
+                                 coupled.aero_states(veh, y[rb.RIGID_SIZE:]))
         return jnp.concatenate([body, rows])
 
     def _coupled(self, t, y, u):
@@ -132,12 +159,13 @@ class FlightDynamics(eqx.Module):
         if self.vehicle.actuators:
             slots, qdd, (dv, dw) = self._coupled(t, y, u)
             dz = coupled.slot_rates(t, slots, qdd)
+            motions = self.motions(t, y, u, slots, qdd) if coupled.aero_layout(self.vehicle) else ()
         else:
             motions, mo = self.momentum_terms(t, y, u)
             ext = self.external_wrench(t, y, u, motions, mo)
             dv, dw = wings.accelerations(mo, y[rb.VELOCITY], y[rb.OMEGA], ext[:3], ext[3:])
             dz = jnp.zeros(0)
-        return jnp.concatenate([dp, dq, dv, dw, dz])
+        return jnp.concatenate([dp, dq, dv, dw, dz, self.aero_rates(y, motions)])
 
     def momentum_world(self, t, y, u):
         """Total linear momentum and angular momentum about the world origin, in W."""

@@ -48,6 +48,7 @@ import numpy as np
 
 from flapjax.actuators import PassiveHinge
 from flapjax.aero.blade_element import AeroModel, LinearCentreOfPressure
+from flapjax.aero.unsteady import with_unsteady
 from flapjax.aero.coefficients import UsherwoodHawkmoth
 from flapjax.controls import symmetric_antisymmetric
 from flapjax.dynamics.wings import wing_mass_properties
@@ -126,8 +127,14 @@ def body_parts(p):
     return [head, thorax, abdomen], np.array([x_thorax, 0.0, r_thorax])
 
 
-def vehicle(n_strips: int = 5, **overrides) -> Vehicle:
-    """The hawkmoth preset.  ``overrides`` replace any key of ``DEFAULTS`` (SI)."""
+def vehicle(n_strips: int = 5, *, unsteady=False, **overrides) -> Vehicle:
+    """The hawkmoth preset.  ``overrides`` replace any key of ``DEFAULTS`` (SI).
+
+    ``unsteady``: ``True`` (or a :class:`~flapjax.aero.unsteady.Wagner`) gives the wing the
+    unsteady strip model (:mod:`flapjax.aero.unsteady`), whose states join the vehicle's.
+    """
+    if unsteady is not False:
+        return with_unsteady(vehicle(n_strips, **overrides), unsteady)
     unknown = set(overrides) - set(DEFAULTS)
     if unknown:
         raise ValueError(

@@ -49,6 +49,7 @@ import numpy as np
 
 from flapjax.actuators import PassiveHinge, SecondOrderActuator
 from flapjax.aero.blade_element import AeroModel, LinearCentreOfPressure
+from flapjax.aero.unsteady import with_unsteady
 from flapjax.aero.coefficients import ThinPlate
 from flapjax.controls import ControlSpace
 from flapjax.geometry.planform import beta_planform
@@ -143,8 +144,14 @@ def _controls(p, gain):
                         A_right=jnp.asarray(a_r), b_right=jnp.asarray(b))
 
 
-def vehicle(n_strips: int = 6, **overrides) -> Vehicle:
-    """The RoboBee preset; ``overrides`` replace any key of ``DEFAULTS`` (SI, degrees where named)."""
+def vehicle(n_strips: int = 6, *, unsteady=False, **overrides) -> Vehicle:
+    """The RoboBee preset; ``overrides`` replace any key of ``DEFAULTS`` (SI, degrees where named).
+
+    ``unsteady``: ``True`` (or a :class:`~flapjax.aero.unsteady.Wagner`) gives the wing the
+    unsteady strip model (:mod:`flapjax.aero.unsteady`), whose states join the vehicle's.
+    """
+    if unsteady is not False:
+        return with_unsteady(vehicle(n_strips, **overrides), unsteady)
     p = _check(overrides)
     aero = AeroModel(ThinPlate(p["lift_coefficient"], p["drag_coefficient_0"],
                                p["drag_coefficient_2"]), rho=p["rho"],

@@ -54,6 +54,8 @@ _LAZY = {
         "FlightParameters", "body_forces", "flight_parameters", "full_linearisation",
         "hover_state", "vector_field"),
         "flapjax.vehicles.samara.dynamics"),
+    **dict.fromkeys(("HoverModes", "hover_modes", "lumped_modes"),
+                    "flapjax.vehicles.samara.modes"),
     **dict.fromkeys((
         "DEFAULTS", "PUBLISHED", "TRIM_EQUATIONS", "TRIM_FREE", "TipPropellers",
         "component_model", "planform", "spinning_inertia", "vehicle"),

@@ -42,6 +42,7 @@ import optimistix as optx
 
 from flapjax import status as st
 from flapjax.aero.coefficients import SamaraFlatPlate
+from flapjax.aero.unsteady import with_unsteady
 from flapjax.controls import ControlSpace
 from flapjax.dynamics import rigid_body as rb
 from flapjax.dynamics.vehicle import FlightDynamics
@@ -70,7 +71,7 @@ def _controls(p) -> ControlSpace:
     )
 
 
-def spinning_vehicle(n_strips: int = 20, *, closure_power: int = LIFT_CLOSURE,
+def spinning_vehicle(n_strips: int = 20, *, closure_power: int = LIFT_CLOSURE, unsteady=False,
                      **overrides) -> Vehicle:
     """The samara in its spinning frame, a :class:`~flapjax.Vehicle` for ``flapjax.simulate``.
 
@@ -78,7 +79,13 @@ def spinning_vehicle(n_strips: int = 20, *, closure_power: int = LIFT_CLOSURE,
     ``closure_power``: the lift closure of the flat-plate fit
     (:class:`~flapjax.aero.coefficients.AbstractSymmetricFit`; 0 = the published
     fit, whose lift jumps by 0.26 where a strip's flow crosses 0°).
+    ``unsteady``: ``True`` (or a :class:`~flapjax.aero.unsteady.Wagner`) gives the blade the
+    unsteady strip model (:mod:`flapjax.aero.unsteady`: Wagner lag of the ¾-chord downwash,
+    apparent mass and Theodorsen's pitch-rate moment); its states follow the rigid ones.
     """
+    if unsteady is not False:
+        return with_unsteady(spinning_vehicle(n_strips, closure_power=closure_power, **overrides),
+                             unsteady)
     rotating = preset.vehicle(n_strips, **overrides)
     p = {**preset.DEFAULTS, **overrides}
     mass, _, inertia = preset.component_model(p, wings="hub")
@@ -103,7 +110,8 @@ def hover_state(omega_z, position_w=(0.0, 0.0, 0.0)):
 def _hover_solve(dyn, x0, scale, rtol, atol, max_steps):
     def residual(x, _):
         omega_z, thrust = x[0] * scale[0], x[1] * scale[1]
-        f = dyn(0.0, hover_state(omega_z), jnp.stack([thrust, 0.0]))
+        u = jnp.stack([thrust, 0.0])
+        f = dyn(0.0, dyn.with_steady_aero(0.0, hover_state(omega_z), u), u)
         return jnp.stack([f[rb.VELOCITY][2], f[rb.OMEGA][2] * scale[2]])
 
     return optx.root_find(residual, optx.Newton(rtol, atol), x0, max_steps=max_steps, throw=False)
@@ -132,7 +140,8 @@ def spinning_hover(vehicle: Vehicle | None = None, *, rtol=1e-12, atol=1e-12, ma
     scale = jnp.asarray([p0, t0, float(v.surface.planform.r[-1])])  # rad/s, N, m
     sol = _hover_solve(dyn, jnp.asarray([-1.0, 1.0]), scale, rtol, atol, max_steps)
     x = np.asarray(sol.value) * np.asarray(scale[:2])
-    f = dyn(0.0, hover_state(x[0]), jnp.asarray([x[1], 0.0]))
+    u = jnp.asarray([x[1], 0.0])
+    f = dyn(0.0, dyn.with_steady_aero(0.0, hover_state(x[0]), u), u)
     res = float(max(abs(f[rb.VELOCITY][2]), abs(f[rb.OMEGA][2]) * float(scale[2])))
     status = st.from_solver(sol.result)
     if throw and not st.ok(status):

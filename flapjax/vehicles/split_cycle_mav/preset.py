@@ -77,6 +77,7 @@ import functools
 import numpy as np
 
 from flapjax.aero.blade_element import AeroModel
+from flapjax.aero.unsteady import with_unsteady
 from flapjax.aero.coefficients import ConstantCoefficients, Dickinson1999
 from flapjax.analysis.trim import hover_trim
 from flapjax.controls import ControlSpace
@@ -231,7 +232,15 @@ def _key(v):
     return tuple(v) if isinstance(v, (tuple, list, np.ndarray)) else v
 
 
-def vehicle(model: str = "blade_element", n_strips: int = 8, **overrides) -> Vehicle:
-    """The split-cycle MAV, ``model`` ``"simple"`` or ``"blade_element"``; overrides of ``DEFAULTS`` (SI)."""
+def vehicle(model: str = "blade_element", n_strips: int = 8, *, unsteady=False,
+            **overrides) -> Vehicle:
+    """The split-cycle MAV, ``model`` ``"simple"`` or ``"blade_element"``; overrides of ``DEFAULTS`` (SI).
+
+    ``unsteady``: ``True`` (or a :class:`~flapjax.aero.unsteady.Wagner`) gives the wing the
+    unsteady strip model (:mod:`flapjax.aero.unsteady`); the control map keeps the
+    quasi-steady model's hover frequency ω₀, so both are compared at the same controls.
+    """
+    if unsteady is not False:
+        return with_unsteady(vehicle(model, n_strips, **overrides), unsteady)
     p = _check(model, overrides)
     return _assemble(model, p, int(n_strips), hover_omega(model, n_strips, **overrides))
