@@ -48,8 +48,8 @@ import numpy as np
 
 from flapjax.actuators import PassiveHinge
 from flapjax.aero.blade_element import AeroModel, LinearCentreOfPressure
-from flapjax.aero.unsteady import with_unsteady
 from flapjax.aero.coefficients import UsherwoodHawkmoth
+from flapjax.aero.unsteady import with_unsteady
 from flapjax.controls import symmetric_antisymmetric
 from flapjax.dynamics.wings import wing_mass_properties
 from flapjax.frames import euler_zyx_to_rotmat, rot_y

@@ -49,8 +49,8 @@ import numpy as np
 
 from flapjax.actuators import PassiveHinge, SecondOrderActuator
 from flapjax.aero.blade_element import AeroModel, LinearCentreOfPressure
-from flapjax.aero.unsteady import with_unsteady
 from flapjax.aero.coefficients import ThinPlate
+from flapjax.aero.unsteady import with_unsteady
 from flapjax.controls import ControlSpace
 from flapjax.geometry.planform import beta_planform
 from flapjax.kinematics.held import HeldAngles

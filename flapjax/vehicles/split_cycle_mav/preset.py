@@ -77,8 +77,8 @@ import functools
 import numpy as np
 
 from flapjax.aero.blade_element import AeroModel
-from flapjax.aero.unsteady import with_unsteady
 from flapjax.aero.coefficients import ConstantCoefficients, Dickinson1999
+from flapjax.aero.unsteady import with_unsteady
 from flapjax.analysis.trim import hover_trim
 from flapjax.controls import ControlSpace
 from flapjax.geometry import mass as massprops
