@@ -85,3 +85,95 @@ def test_bad_parameters_are_named():
         us.Wagner(rates=(0.1, -0.3))
     with pytest.raises(ValueError, match="s must be"):
         us.indicial_lift(us.Wagner(), [-1.0])
+
+
+# --- the unsteady strip in the vehicle ---------------------------------------------------
+
+import flapjax  # noqa: E402
+from flapjax.analysis.steady_state import periodic_steady_state  # noqa: E402
+from flapjax.dynamics.vehicle import FlightDynamics  # noqa: E402
+from flapjax.vehicles.samara import spinning  # noqa: E402
+
+
+def test_steady_spin_is_the_quasi_steady_strip():
+    """A blade in steady motion, states at their steady values: the unsteady strip's field is the
+    quasi-steady one (lag, Kramer at zero pitch rate, apparent mass all vanish)."""
+    qs = spinning.spinning_vehicle(n_strips=4)
+    us_ = spinning.spinning_vehicle(n_strips=4, unsteady=True)
+    y = spinning.hover_state(-24.9).at[7:10].set(jnp.array([0.3, -0.2, 0.1]))  # moving steadily
+    u = qs.controls.nominal
+    f_qs = FlightDynamics(qs)(0.0, y, u)
+    dyn = FlightDynamics(us_)
+    y_us = dyn.with_steady_aero(0.0, y, u)
+    f_us = dyn(0.0, y_us, u)
+    assert y_us.shape == (13 + 2 * 4 * 2,)
+    np.testing.assert_allclose(np.asarray(f_us[:13]), np.asarray(f_qs), rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(np.asarray(f_us[13:]), 0.0, atol=1e-12)  # states at rest
+    # away from their steady values the states move, and the forces differ
+    f_off = dyn(0.0, y_us.at[13:].set(0.0), u)
+    assert np.all(np.asarray(f_off[13:]) != 0.0)
+    assert abs(float(f_off[9] - f_us[9])) > 1e-3 * abs(float(f_us[9]))
+
+
+def test_state_names_and_switch(hawkmoth):
+    v = flapjax.vehicle("hawkmoth", n_strips=3, unsteady=True)
+    dyn = FlightDynamics(v)
+    assert dyn.n_z == 3 * 2 * 2 and v.has_states and not hawkmoth.has_states
+    assert dyn.state_names[13] == "wing_wagner0_strip0_left"
+    assert flapjax.aero.unsteady.with_unsteady(v, False).surface.aero.unsteady is None
+    with pytest.raises(ValueError, match="unsteady must be"):
+        flapjax.vehicle("hawkmoth", unsteady="yes")
+
+
+def test_aero_states_are_periodic():
+    """The tethered periodic steady state carries the aero states (not reset each cycle):
+    closure residual ≤ 1e-9 scaled, and the states move over the wingbeat."""
+    v = flapjax.vehicle("hawkmoth", n_strips=3, unsteady=True)
+    ss = periodic_steady_state(v)
+    assert float(ss.scaled_residual) <= 1e-9
+    from flapjax.analysis.steady_state import states_at
+    zs = np.asarray(states_at(v, ss.z0, v.controls.nominal, np.linspace(0, 1, 9)))
+    np.testing.assert_allclose(zs[-1], zs[0], atol=1e-9 * np.abs(zs).max())
+    assert np.ptp(zs, axis=0).min() > 1e-3 * np.abs(zs).max()
+    # mirror symmetry of the wingbeat: left and right states equal at the same phase
+    np.testing.assert_allclose(zs[:, :6], zs[:, 6:], atol=1e-12 * np.abs(zs).max())
+
+
+@pytest.mark.slow
+def test_effectiveness_through_aero_states_matches_differences():
+    """jacfwd through the periodic aero states against central differences (float64)."""
+    v = flapjax.vehicle("hawkmoth", n_strips=3, unsteady=True)
+    u0 = v.controls.nominal
+    b = np.asarray(flapjax.control_effectiveness(v, u0).matrix)
+    h = 1e-5
+    for j in (0, 1):
+        e = np.zeros_like(np.asarray(u0))
+        e[j] = h
+        fd = (np.asarray(flapjax.averaged_wrench(v, u0 + e)) -
+              np.asarray(flapjax.averaged_wrench(v, u0 - e))) / (2 * h)
+        np.testing.assert_allclose(b[:, j], fd, rtol=1e-6, atol=1e-9 * np.abs(b).max())
+
+
+@pytest.mark.slow
+def test_slow_motion_recovers_quasi_steady():
+    """Reduced frequency k = c/(2Φr) ∝ chord: as the chord shrinks the unsteady mean lift
+    tends to the quasi-steady one (Kramer's force and added mass on, as the unsteady strip has
+    them), at first order in k."""
+    def ratio(scale):
+        area = flapjax.vehicles.hawkmoth.DEFAULTS["wing_area"] * scale
+        qs = flapjax.vehicle("hawkmoth", n_strips=3, wing_area=area)
+        qs = eqx_added_mass(qs)
+        us_ = flapjax.vehicle("hawkmoth", n_strips=3, wing_area=area, unsteady=True)
+        return float(flapjax.averaged_wrench(us_)[2] / flapjax.averaged_wrench(qs)[2])
+
+    big, small = abs(ratio(1.0) - 1.0), abs(ratio(0.1) - 1.0)
+    assert small < 0.2 * big and small < 0.01
+
+
+def eqx_added_mass(v):
+    """``v`` with its wing's added-mass switch on."""
+    import dataclasses
+
+    import equinox as eqx
+    return eqx.tree_at(lambda x: x.surfaces[0].aero, v,
+                       dataclasses.replace(v.surface.aero, added_mass=True))
