@@ -177,3 +177,21 @@ def eqx_added_mass(v):
     import equinox as eqx
     return eqx.tree_at(lambda x: x.surfaces[0].aero, v,
                        dataclasses.replace(v.surface.aero, added_mass=True))
+
+
+def test_hinge_slope_includes_theodorsen_inertia(monkeypatch):
+    """The passive pitch hinge's known slope (added mass + Theodorsen's apparent inertia) gives
+    the same accelerations as the general affine solve, which differentiates the moment."""
+    from flapjax.dynamics import coupled
+
+    v = flapjax.vehicle("robobee", n_strips=3, unsteady=True)
+    u = v.controls.nominal
+    n_act = coupled.actuator_size(v)
+    z = jnp.concatenate([jnp.array([0.3, 40.0, 0.5, -300.0, 0.3, 40.0, 0.5, -300.0])[:n_act],
+                         0.1 * jnp.arange(coupled.state_size(v) - n_act)])
+    t = 0.3 / float(1.0 / v.period(u))
+    _, fast = coupled.tethered_accelerations(v, t, z, u)
+    monkeypatch.setattr(coupled, "_one_per_member", lambda *a: False)
+    _, general = coupled.tethered_accelerations(v, t, z, u)
+    np.testing.assert_allclose(np.asarray(jnp.stack(fast)), np.asarray(jnp.stack(general)),
+                               rtol=1e-10)

@@ -54,6 +54,7 @@ _LAZY = {
         "FlightParameters", "body_forces", "flight_parameters", "full_linearisation",
         "hover_state", "vector_field"),
         "flapjax.vehicles.samara.dynamics"),
+    **dict.fromkeys(("OnSpinning", "blade_element_step"), "flapjax.vehicles.samara.blade_loop"),
     **dict.fromkeys(("HoverModes", "hover_modes", "lumped_modes"),
                     "flapjax.vehicles.samara.modes"),
     **dict.fromkeys((
