@@ -195,3 +195,29 @@ def test_hinge_slope_includes_theodorsen_inertia(monkeypatch):
     _, general = coupled.tethered_accelerations(v, t, z, u)
     np.testing.assert_allclose(np.asarray(jnp.stack(fast)), np.asarray(jnp.stack(general)),
                                rtol=1e-10)
+
+
+@pytest.mark.slow
+def test_samara_hover_modes():
+    """The hover is an equilibrium of the linearised field (f(x₀) = 0), the constraint
+    |g_b| = 1 gives one zero eigenvalue, and the pitch-rate physics (Theodorsen's moment, the
+    ¾-chord downwash) damps rotation about the blade span: the span-rate entry and the
+    least-stable real part both fall."""
+    from flapjax.vehicles.samara import modes
+
+    qs = modes.hover_modes(spinning.spinning_vehicle(n_strips=6))
+    us_v = spinning.spinning_vehicle(n_strips=6, unsteady=True)
+    us_ = modes.hover_modes(us_v)
+    assert qs.eigenvalues.shape == (9,) and us_.eigenvalues.shape == (9 + 2 * 6 * 2,)
+    for m in (qs, us_):
+        assert np.min(np.abs(m.eigenvalues)) < 1e-8 * np.max(np.abs(m.eigenvalues))
+    dyn = FlightDynamics(us_v)
+    u = jnp.asarray([us_.hover.thrust, 0.0])
+    y = dyn.with_steady_aero(0.0, spinning.hover_state(us_.hover.omega_z), u)
+    x0 = jnp.concatenate([jnp.zeros(3), y[10:13], jnp.array([0.0, 0.0, 1.0]), y[13:]])
+    f = np.asarray(modes.reduced_field(dyn, x0, u))
+    assert np.max(np.abs(f[:6])) < 1e-9 and np.max(np.abs(f[9:])) < 1e-9
+    i = qs.state_names.index("omega_y")
+    assert us_.A[i, i] < qs.A[i, i]
+    assert us_.eigenvalues[0].real < qs.eigenvalues[0].real
+    assert qs.hover.omega_z == pytest.approx(us_.hover.omega_z, rel=1e-10)  # steady: same hover

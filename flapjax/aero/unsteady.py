@@ -226,8 +226,10 @@ def wagner_exact(s):
         if si == 0.0:
             return 0.5
         g = lambda k: np.imag(theodorsen_exact(k)) / k
-        # the integrand has a log singularity at 0: split it off, Fourier weight beyond
-        head, _ = quad(lambda k: g(k) * np.cos(k * si), 0.0, 1.0, limit=400)
+        # G/k has a log singularity at 0: on (0, 1] integrate in t = ln k (down to k = e⁻⁶⁰),
+        # beyond by QUADPACK's Fourier-weighted rule
+        head, _ = quad(lambda t: g(np.exp(t)) * np.cos(np.exp(t) * si) * np.exp(t), -60.0, 0.0,
+                       limit=400)
         tail, _ = quad(g, 1.0, np.inf, weight="cos", wvar=si, limlst=200)
         return 1.0 + 2.0 / np.pi * (head + tail)
 
