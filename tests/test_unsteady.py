@@ -221,3 +221,14 @@ def test_samara_hover_modes():
     assert us_.A[i, i] < qs.A[i, i]
     assert us_.eigenvalues[0].real < qs.eigenvalues[0].real
     assert qs.hover.omega_z == pytest.approx(us_.hover.omega_z, rel=1e-10)  # steady: same hover
+
+
+@pytest.mark.slow
+def test_apparent_mass_has_no_mean_force():
+    """The apparent-mass force is −d/dt of the apparent momentum: over a periodic wingbeat on a
+    body at rest its mean vanishes (the circulatory part is the same with it or without it)."""
+    on = flapjax.vehicle("hawkmoth", n_strips=3, unsteady=us.Wagner())
+    off = flapjax.vehicle("hawkmoth", n_strips=3, unsteady=us.Wagner(apparent_mass=False))
+    f_on = np.asarray(flapjax.averaged_wrench(on, n_samples=128))[:3]
+    f_off = np.asarray(flapjax.averaged_wrench(off, n_samples=128))[:3]
+    np.testing.assert_allclose(f_on, f_off, atol=1e-6 * float(on.weight))

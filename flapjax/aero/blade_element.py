@@ -256,9 +256,9 @@ def unsteady_forces(wing: Wing, aero: AeroModel, m: WingMotion, flow, speed, x):
     delta = model.deficit(w34, x)
     if model.lift == "fitted":  # the fit at the lagged flow (U_c, U_n − δ), true speed
         f_c, f_n, alpha = _strip_translational(aero, u_c, u_n - delta, speed)
-    else:  # the fit, plus the thin-airfoil lift of δ perpendicular to U
+    else:  # the fit, plus the attached-flow normal force of δ (no leading-edge suction)
         f_c, f_n, alpha = _strip_translational(aero, u_c, u_n, speed)
-        f_c, f_n = f_c - 2.0 * jnp.pi * delta * u_n, f_n + 2.0 * jnp.pi * delta * u_c
+        f_n = f_n + 2.0 * jnp.pi * delta * u_c
     half_rho_cdr = 0.5 * aero.rho * c * dr
     f_c, f_n = half_rho_cdr * f_c, half_rho_cdr * f_n
     x_cp = (wing.pitch_axis - aero.centre_of_pressure(acute_angle(alpha))) * c
@@ -272,11 +272,15 @@ def unsteady_forces(wing: Wing, aero: AeroModel, m: WingMotion, flow, speed, x):
         moment = moment + jnp.stack([jnp.sum(r * f_rd), jnp.sum(m_rd), 0.0])
     if model.apparent_mass:
         f_am, x_h = added_mass_force(wing, aero, m, v_hinge, w_g)
+        # the turning of the apparent momentum m_a U_n z_g with the strip: −m_a U_n (ω × z_g)·x_g
+        m_a = 0.25 * jnp.pi * aero.rho * c**2 * dr
+        f_am_c = -m_a * (u_n - omega[1] * x_h) * omega[1]
         # the total pitch acceleration about the span, the body's rate held: d/dt(w_g + Ω_g)
         domega_y = jnp.cross(w_g, m.omega_g)[1] + m.domega_g[1]
         d_my = unsteady.pitch_moment_correction(wing, aero.rho, speed, omega[1], domega_y)
-        force = force + jnp.stack([0.0, 0.0, jnp.sum(f_am)])
-        moment = moment + jnp.stack([jnp.sum(r * f_am), -jnp.sum(x_h * f_am) + jnp.sum(d_my), 0.0])
+        force = force + jnp.stack([jnp.sum(f_am_c), 0.0, jnp.sum(f_am)])
+        moment = moment + jnp.stack([jnp.sum(r * f_am), -jnp.sum(x_h * f_am) + jnp.sum(d_my),
+                                     -jnp.sum(r * f_am_c)])
     return force, moment
 
 

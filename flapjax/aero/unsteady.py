@@ -42,8 +42,10 @@ How the lag meets the fitted (LEV-augmented) coefficients (``Wagner.lift``)
       The whole LEV-inclusive force then builds up with the wake (the LEV's
       own circulation is shed into the same wake).
     * ``"attached"``: only the attached-flow (thin-airfoil) part lags: the
-      fitted quasi-steady force plus the thin-airfoil lift of ``δ``,
-      ``2π δ (−U_n, U_c)`` per unit ``½ρcΔr`` (perpendicular to ``U``).
+      fitted quasi-steady force plus the attached-flow normal force of ``δ``,
+      ``2π δ U_c`` per unit ``½ρcΔr`` along the chord normal (the flat plate's
+      potential normal force ``2π U_c w`` without leading-edge suction, which the
+      leading-edge vortex takes: Polhamus' analogy).
 
     Both are exactly the quasi-steady fit in steady motion and vanish with ``U``.
     The pitch-rate circulatory lift's quasi-steady value is Kramer's
@@ -75,6 +77,18 @@ Non-circulatory (apparent mass), Theodorsen (1935)
     ``ΔM`` — nothing is counted twice.  ``U`` is the strip's speed and ``α̈``
     the time derivative of ``α̇`` with the body's rate held (as the added-mass
     force takes it).
+
+    The added-mass force (Sane & Dickinson's form) is the normal part
+    ``−m_a U̇_n z_g`` of the rate of change of the strip's apparent momentum
+    ``m_a U_n z_g`` (``m_a = πρb²Δr``, ``U_n`` at the half chord, components in G).
+    The unsteady strip adds the part from the turning of ``z_g``,
+    ``−m_a U_n (ω × z_g)``, whose chordwise component is ``−m_a U_n ω_y`` (the
+    spanwise one is dropped, as every strip force's).  The apparent-mass force is
+    then ``−d/dt(m_a U_n z_g)`` (Kirchhoff's; Lamb, *Hydrodynamics*, ch. VI), whose
+    mean over a periodic motion of the wing on a body at rest is zero, as
+    potential-flow theory requires (the normal part alone is not: +48 % of the
+    hawkmoth's quasi-steady mean lift, ``benchmarks/unsteady.py``).  It acts at the
+    half chord; Theodorsen's small-angle ``L_nc`` is its linearisation.
 
 Validation functions (NumPy / JAX on the model's own state matrices):
 :func:`indicial_lift` (the step response, by integrating the state equations),
