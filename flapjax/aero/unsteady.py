@@ -240,11 +240,13 @@ def wagner_exact(s):
         if si == 0.0:
             return 0.5
         g = lambda k: np.imag(theodorsen_exact(k)) / k
-        # G/k has a log singularity at 0: on (0, 1] integrate in t = ln k (down to k = e⁻⁶⁰),
-        # beyond by QUADPACK's Fourier-weighted rule
-        head, _ = quad(lambda t: g(np.exp(t)) * np.cos(np.exp(t) * si) * np.exp(t), -60.0, 0.0,
-                       limit=400)
-        tail, _ = quad(g, 1.0, np.inf, weight="cos", wvar=si, limlst=200)
+        # G/k has a log singularity at 0: on (0, a], a = min(1, 1/s) (less than a sixth of a
+        # period of the cosine), integrate in t = ln k down to k = e⁻⁶⁰; beyond a by
+        # QUADPACK's Fourier-weighted rule
+        a = min(1.0, 1.0 / si)
+        head, _ = quad(lambda t: g(np.exp(t)) * np.cos(np.exp(t) * si) * np.exp(t), -60.0,
+                       np.log(a), limit=400)
+        tail, _ = quad(g, a, np.inf, weight="cos", wvar=si, limlst=200)
         return 1.0 + 2.0 / np.pi * (head + tail)
 
     s = np.asarray(s, float)
