@@ -157,27 +157,18 @@ def test_effectiveness_through_aero_states_matches_differences():
 @pytest.mark.slow
 def test_slow_motion_recovers_quasi_steady():
     """Reduced frequency k = c/(2Φr) ∝ chord: as the chord shrinks the unsteady mean lift
-    tends to the quasi-steady one (Kramer's force and added mass on, as the unsteady strip has
-    them).  The slow state (β₁ = 0.0455) is quasi-steady only for k ≪ 0.05: the hawkmoth's
-    k ≈ 0.6 at r₂ needs the chord a hundredth for that; there Re(1 − C(k)) ≈ A₁(k/β₁)² ≲ 1 %."""
+    tends to the quasi-steady one (the preset's strip: fit and Kramer's force; the unsteady
+    strip's apparent-mass force has no mean, test below).  The slow state (β₁ = 0.0455) is
+    quasi-steady only for k ≪ 0.05: the hawkmoth's k ≈ 0.6 at r₂ needs the chord a hundredth
+    for that; there Re(1 − C(k)) ≈ A₁(k/β₁)² ≲ 1 %."""
     def ratio(scale):
         area = flapjax.vehicles.hawkmoth.DEFAULTS["wing_area"] * scale
         qs = flapjax.vehicle("hawkmoth", n_strips=3, wing_area=area)
-        qs = eqx_added_mass(qs)
         us_ = flapjax.vehicle("hawkmoth", n_strips=3, wing_area=area, unsteady=True)
         return float(flapjax.averaged_wrench(us_)[2] / flapjax.averaged_wrench(qs)[2])
 
     deficits = [abs(ratio(scale) - 1.0) for scale in (1.0, 0.1, 0.01)]
     assert deficits[0] > deficits[1] > deficits[2] and deficits[2] < 0.02
-
-
-def eqx_added_mass(v):
-    """``v`` with its wing's added-mass switch on."""
-    import dataclasses
-
-    import equinox as eqx
-    return eqx.tree_at(lambda x: x.surfaces[0].aero, v,
-                       dataclasses.replace(v.surface.aero, added_mass=True))
 
 
 def test_hinge_slope_includes_theodorsen_inertia(monkeypatch):
