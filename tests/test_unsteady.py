@@ -95,6 +95,7 @@ from flapjax.dynamics.vehicle import FlightDynamics  # noqa: E402
 from flapjax.vehicles.samara import spinning  # noqa: E402
 
 
+@pytest.mark.slow
 def test_steady_spin_is_the_quasi_steady_strip():
     """A blade in steady motion, states at their steady values: the unsteady strip's field is the
     quasi-steady one (lag, Kramer at zero pitch rate, apparent mass all vanish)."""
@@ -171,6 +172,7 @@ def test_slow_motion_recovers_quasi_steady():
     assert deficits[0] > deficits[1] > deficits[2] and deficits[2] < 0.02
 
 
+@pytest.mark.slow
 def test_hinge_slope_includes_theodorsen_inertia(monkeypatch):
     """The passive pitch hinge's known slope (added mass + Theodorsen's apparent inertia) gives
     the same accelerations as the general affine solve, which differentiates the moment."""
