@@ -25,11 +25,13 @@ Wagner lag (state space, ``n = len(gains)`` states per strip)
     ``w_eff = w₃/₄``: the quasi-steady strip.
 
     Default coefficients: R. T. Jones (1940), ``A = (0.165, 0.335)``,
-    ``β = (0.0455, 0.3)``.  Chosen because it is the set made for the indicial
-    *lift* of a flat plate in incompressible flow (W. P. Jones' set,
-    0.165/0.041 and 0.335/0.32, was fitted for a finite-aspect-ratio and
-    flutter use), is the one of Leishman's textbook and of Taha, Hajj & Beran
-    (2014), and gives ``φ(0⁺) = 0.5`` and ``C(0) = 1`` exactly.
+    ``β = (0.0455, 0.3)``.  Chosen because it is a fit to Wagner's function for the
+    two-dimensional flat plate in incompressible flow (the strip's own problem), the
+    set most used in state-space strip models (Leishman's textbook lists it beside
+    W. P. Jones' 0.165/0.041, 0.335/0.32, which differs by a few per cent in the
+    rates), and it gives ``φ(0⁺) = 0.5`` and ``C(0) = 1`` exactly.  Its error
+    against the exact function is measured in ``tests/test_unsteady.py`` (below 1 %
+    of the steady lift at s = 0⁺ … 100, below 0.015 in ``C(k)`` at k = 0.1 … 1).
 
 How the lag meets the fitted (LEV-augmented) coefficients (``Wagner.lift``)
     Let ``δ = w_eff − w₃/₄`` (zero in steady motion).
@@ -89,6 +91,16 @@ Non-circulatory (apparent mass), Theodorsen (1935)
     potential-flow theory requires (the normal part alone is not: +48 % of the
     hawkmoth's quasi-steady mean lift, ``benchmarks/unsteady.py``).  It acts at the
     half chord; Theodorsen's small-angle ``L_nc`` is its linearisation.
+
+Limits
+    The states follow the wing's own motion with the body's rate held, as the
+    added-mass force does: the apparent mass does not react to the body's
+    accelerations in free flight.  The tethered periodic steady state integrates the
+    states with fixed Tsit5 steps (:data:`flapjax.analysis.steady_state.STEPS` per
+    period): stable while ``(U/b) β_max T / STEPS ≲ 3``, i.e. a strip travels at most
+    about ten semichords per step.  Articulated segments refuse the model.  What
+    the choice of ``lift`` changes is measured by ``benchmarks/unsteady.py --lift-modes``
+    (hawkmoth: the lag takes a large share of the mean lift at its k ≈ 0.6).
 
 Validation functions (NumPy / JAX on the model's own state matrices):
 :func:`indicial_lift` (the step response, by integrating the state equations),
