@@ -123,7 +123,8 @@ def samara_modes():
         print(f"    A[omega_y, omega_y] = {a[names.index('omega_y'), names.index('omega_y')]:+.4g} /s, "
               f"A[omega_y, v_x] = {a[names.index('omega_y'), names.index('v_x')]:+.4g} /(m s)")
     print(f"  criterion: least-stable real part {m.eigenvalues[0].real:+.3f} /s against the "
-          f"lumped {lumped[np.argmax(lumped.real * (np.abs(lumped) > 1e-9))].real:+.3f} /s + 1")
+          f"lumped {np.max(np.where(np.abs(lumped) > 1e-9, lumped.real, -np.inf)):+.3f} /s + 1 "
+          "(the lumped model's zero, the |g| = 1 constraint, left out)")
 
 
 def main():
