@@ -52,6 +52,7 @@ from flapjax.actuators import PassiveHinge
 from flapjax.aero.blade_element import AeroModel, LinearCentreOfPressure
 from flapjax.aero.coefficients import UsherwoodHawkmoth
 from flapjax.aero.scaled import Scaled
+from flapjax.aero.unsteady import with_unsteady
 from flapjax.controls import symmetric_antisymmetric
 from flapjax.dynamics.wings import wing_mass_properties
 from flapjax.frames import euler_zyx_to_rotmat, rot_y
@@ -261,8 +262,16 @@ def _unit(x) -> bool:
     return concrete(x) and float(x) == 1.0
 
 
-def vehicle(n_strips: int = 5, **overrides) -> Vehicle:
-    """The hawkmoth preset.  ``overrides`` replace any key of ``DEFAULTS`` (SI)."""
+def vehicle(n_strips: int = 5, *, unsteady=False, **overrides) -> Vehicle:
+    """The hawkmoth preset.  ``overrides`` replace any key of ``DEFAULTS`` (SI).
+
+    ``unsteady``: ``True`` (or a :class:`~flapjax.aero.unsteady.Wagner`) gives the wing the
+    unsteady strip model (:mod:`flapjax.aero.unsteady`), whose states join the vehicle's.
+    """
+    if unsteady is not False:
+        v = with_unsteady(vehicle(n_strips, **overrides), unsteady)
+        return dataclasses.replace(v, origin=dataclasses.replace(
+            v.origin, static=v.origin.static + (("unsteady", unsteady),)))
     p = check(overrides)
     v = build(p, n_strips)
     v = dataclasses.replace(v, origin=origin("hawkmoth", p,

@@ -52,6 +52,7 @@ import numpy as np
 from flapjax.actuators import PassiveHinge, SecondOrderActuator
 from flapjax.aero.blade_element import AeroModel, LinearCentreOfPressure
 from flapjax.aero.coefficients import ThinPlate
+from flapjax.aero.unsteady import with_unsteady
 from flapjax.controls import ControlSpace
 from flapjax.geometry.planform import beta_planform
 from flapjax.kinematics.held import HeldAngles
@@ -216,8 +217,16 @@ def build(p, n_strips: int = 6) -> Vehicle:
     )
 
 
-def vehicle(n_strips: int = 6, **overrides) -> Vehicle:
-    """The RoboBee preset; ``overrides`` replace any key of ``DEFAULTS`` (SI, degrees where named)."""
+def vehicle(n_strips: int = 6, *, unsteady=False, **overrides) -> Vehicle:
+    """The RoboBee preset; ``overrides`` replace any key of ``DEFAULTS`` (SI, degrees where named).
+
+    ``unsteady``: ``True`` (or a :class:`~flapjax.aero.unsteady.Wagner`) gives the wing the
+    unsteady strip model (:mod:`flapjax.aero.unsteady`), whose states join the vehicle's.
+    """
+    if unsteady is not False:
+        v = with_unsteady(vehicle(n_strips, **overrides), unsteady)
+        return dataclasses.replace(v, origin=dataclasses.replace(
+            v.origin, static=v.origin.static + (("unsteady", unsteady),)))
     p = check(overrides)
     v = build(p, n_strips)
     v = dataclasses.replace(v, origin=origin("robobee", p,

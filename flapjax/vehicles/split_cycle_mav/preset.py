@@ -81,6 +81,7 @@ import numpy as np
 from flapjax.aero.blade_element import AeroModel
 from flapjax.aero.coefficients import ConstantCoefficients, Dickinson1999
 from flapjax.aero.scaled import Scaled
+from flapjax.aero.unsteady import with_unsteady
 from flapjax.analysis.trim import hover_trim
 from flapjax.controls import ControlSpace
 from flapjax.geometry import mass as massprops
@@ -262,8 +263,20 @@ def _key(v):
     return tuple(v) if isinstance(v, (tuple, list, np.ndarray)) else v
 
 
-def vehicle(model: str = "blade_element", n_strips: int = 8, **overrides) -> Vehicle:
-    """The split-cycle MAV, ``model`` ``"simple"`` or ``"blade_element"``; overrides of ``DEFAULTS`` (SI)."""
+def vehicle(model: str = "blade_element", n_strips: int = 8, *, unsteady=False,
+            **overrides) -> Vehicle:
+    """The split-cycle MAV, ``model`` ``"simple"`` or ``"blade_element"``; overrides of ``DEFAULTS`` (SI).
+
+    The unsteady model keeps the quasi-steady model's hover frequency ω₀ in the control
+    map, so both are compared at the same controls.
+
+    ``unsteady``: ``True`` (or a :class:`~flapjax.aero.unsteady.Wagner`) gives the wing the
+    unsteady strip model (:mod:`flapjax.aero.unsteady`), whose states join the vehicle's.
+    """
+    if unsteady is not False:
+        v = with_unsteady(vehicle(model, n_strips, **overrides), unsteady)
+        return dataclasses.replace(v, origin=dataclasses.replace(
+            v.origin, static=v.origin.static + (("unsteady", unsteady),)))
     p = _check(model, overrides)
     v = _assemble(model, p, int(n_strips), hover_omega(model, n_strips, **overrides))
     return dataclasses.replace(v, origin=origin(
