@@ -220,12 +220,10 @@ def _newton(problem, dyn, y0, u, setup, tol, max_iter, progress=None):
     """Newton on the closure residual, then the monodromy at the orbit, with the status and
     the residual history (2-norms, SI, per iterate).
 
-    The unknowns are the free rate components (and wing states) of ``y₀`` and the free
-    inputs, each scaled by its typical size; position and attitude at ``t = 0`` stay
-    fixed.  The equations are the solved chart components of ``Φ_T(y₀) ⊖ y₀``, each
-    scaled.  Newton runs from the host, one jitted step per iterate
-    (:func:`~flapjax.analysis.periodic_map.fixed_point_stepped`), so each residual is
-    reported as it comes without a host callback in the compiled programs.
+    Unknowns: the free rate components (and wing states) of ``y₀`` and the free inputs,
+    scaled; position and attitude at ``t = 0`` stay fixed.  Equations: the solved chart
+    components of ``Φ_T(y₀) ⊖ y₀``, scaled.  Newton from the host, one jitted step per
+    iterate (``periodic_map.fixed_point_stepped``: no host callback compiled in).
     Returns ``(y0, u, residual, Floquet analysis, status, iterations, history, flow failed)``.
     """
     scale = state_scale(dyn.vehicle, u, dyn.n_z)
