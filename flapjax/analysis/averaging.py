@@ -84,6 +84,14 @@ def rule_for(vehicle, n: int, method: str = "auto"):
     return quadrature(int(n), method, breaks)
 
 
+def resolved_method(vehicle, method: str) -> str:
+    """The rule ``"auto"`` stands for on ``vehicle`` (the same phases and weights as
+    :func:`rule_for`), so that one compiled program serves both spellings."""
+    if method != "auto":
+        return method
+    return "gauss" if reversal_phases(vehicle) else "trapezoid"
+
+
 def cycle_average(g, period, n: int = DEFAULT_SAMPLES, method: str = "trapezoid", breaks=None):
     """Average of ``g(t)`` (any pytree of arrays) over ``[0, period)``."""
     phase, weight = quadrature(int(n), method, breaks)
@@ -186,7 +194,7 @@ def averaged_wrench(
     u = concrete_controls(vehicle, u)
     return dispatch.call(
         _average, vehicle, u, _opt(velocity_b), _opt(omega_b),
-        static=(int(n_samples), method),
+        static=(int(n_samples), resolved_method(vehicle, method)),
     )
 
 

@@ -28,6 +28,7 @@ from flapjax.analysis.averaging import (
     averaged_wing_wrench,
     averaged_wrench,
     concrete_controls,
+    resolved_method,
     rule_for,
     side_average,
 )
@@ -151,7 +152,7 @@ def control_effectiveness(
     u = concrete_controls(vehicle, u0)
     wrench0, matrix = dispatch.call(
         _effectiveness, vehicle, u, _opt(velocity_b), _opt(omega_b),
-        static=(int(n_samples), method),
+        static=(int(n_samples), resolved_method(vehicle, method)),
     )
     c = vehicle.controls
     out = (lambda x: x) if isinstance(matrix, jax.core.Tracer) else np.asarray

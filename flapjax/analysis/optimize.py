@@ -39,6 +39,7 @@ from flapjax.analysis import dispatch
 from flapjax.analysis.averaging import (
     concrete_controls,
     member_rule,
+    resolved_method,
     rule_for,
     wing_motions,
 )
@@ -84,7 +85,8 @@ def aerodynamic_power(vehicle, u=None, n_samples: int = TRIM_SAMPLES, *, method:
 
     Traceable like :func:`~flapjax.averaged_wrench`; a float for concrete inputs.
     """
-    p = dispatch.call(_power, vehicle, concrete_controls(vehicle, u), static=(int(n_samples), method))
+    p = dispatch.call(_power, vehicle, concrete_controls(vehicle, u),
+                      static=(int(n_samples), resolved_method(vehicle, method)))
     return p if isinstance(p, jax.core.Tracer) else float(p)
 
 

@@ -30,6 +30,7 @@ from flapjax.analysis.averaging import (
     averaged_wrench,
     checked_controls,
     member_rule,
+    resolved_method,
     rule_for,
 )
 from flapjax.analysis.effectiveness import WRENCH_UNITS
@@ -192,7 +193,7 @@ def stability_derivatives(vehicle, trim=None, *, n_samples=None, method=None) ->
         n = DEFAULT_SAMPLES if n_samples is None else n_samples
         method = "auto" if method is None else method
     d, u_ref = dispatch.call(_derivatives_and_speed, vehicle, jnp.asarray(u),
-                             static=(int(n), method))
+                             static=(int(n), resolved_method(vehicle, method)))
     area = float(vehicle.wing.area)
     radius = float(vehicle.wing.tip_radius)
     c_bar = area / radius

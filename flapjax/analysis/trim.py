@@ -42,7 +42,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from flapjax.analysis import dispatch
-from flapjax.analysis.averaging import DEFAULT_SAMPLES, checked_controls
+from flapjax.analysis.averaging import DEFAULT_SAMPLES, checked_controls, resolved_method
 from flapjax.analysis.effectiveness import WRENCH_NAMES
 from flapjax.analysis.scales import ATTITUDE_SCALE, input_scale, wrench_scale
 from flapjax.analysis.trim_result import (  # noqa: F401  (re-exported)
@@ -152,7 +152,8 @@ def make_problem(vehicle, free=None, u_base=None, *, equations=None, n_samples=T
     return TrimProblem(
         free=free, input_index=index, attitude=attitude,
         equations=_parse_equations(vehicle, equations, free, index, attitude, u_base),
-        scale=scale, n_samples=int(n_samples), method=method, tol=float(tol),
+        scale=scale, n_samples=int(n_samples), method=resolved_method(vehicle, method),
+        tol=float(tol),
         max_steps=int(max_steps),
     )
 
