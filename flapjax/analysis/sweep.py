@@ -19,7 +19,7 @@ import numpy as np
 from jax.sharding import PartitionSpec
 
 from flapjax.analysis import dispatch
-from flapjax.analysis.averaging import DEFAULT_SAMPLES, averaged_wrench
+from flapjax.analysis.averaging import DEFAULT_SAMPLES, averaged_wrench, resolved_method
 from flapjax.analysis.effectiveness import control_effectiveness
 
 
@@ -77,6 +77,17 @@ def check_grid(vehicle, us, name: str = "us") -> np.ndarray:
     return vehicle.check_controls(us, name)
 
 
+#: grids of up to this many rows are padded (repeating the last row) to a power of two, at least 16
+SMALL_GRID = 64
+
+
+def padded_rows(m: int) -> int:
+    """Rows a grid of ``m`` is evaluated on: a small grid rounds up to 16, 32 or 64 rows, so
+    that sweeps of similar lengths share one compiled program instead of compiling one per
+    length (each row is computed on its own; the padding only costs its run time)."""
+    return max(16, 1 << (m - 1).bit_length()) if m <= SMALL_GRID else m
+
+
 def sweep_batch(
     vehicle, us, n_samples: int = DEFAULT_SAMPLES, *, chunk: int | None = None,
     quantity: str = "wrench", method: str = "auto", devices=None, progress=None, velocity_b=None,
@@ -99,16 +110,18 @@ def sweep_batch(
         raise ValueError(f"chunk must be ≥ 1, got {chunk}")
     devices = tuple(devices or ())
     n_dev = max(len(devices), 1)
-    block = us.shape[0] if progress is None else max(chunk * n_dev * 8, chunk * n_dev)
+    block = us.shape[0] if progress is None else chunk * n_dev * 16
     out = []
     for start in range(0, us.shape[0], block):
         part = us[start:start + block]
-        pad = (-part.shape[0]) % (n_dev * min(chunk, part.shape[0]))
+        rows = padded_rows(part.shape[0])
+        pad = rows - part.shape[0] + (-rows) % (n_dev * min(chunk, rows))
         padded = np.concatenate([part, np.repeat(part[-1:], pad, axis=0)]) if pad else part
         per_device = min(chunk, padded.shape[0] // n_dev)
         v_b = None if velocity_b is None else jnp.asarray(velocity_b, dtype=float)
         res = dispatch.call(_map_rows, vehicle, padded, v_b,
-                            static=(quantity, int(n_samples), method, per_device, devices))
+                            static=(quantity, int(n_samples), resolved_method(vehicle, method),
+                                    per_device, devices))
         out.append(np.asarray(res)[: part.shape[0]])
         if progress is not None:
             progress(min(start + block, us.shape[0]), us.shape[0])
