@@ -17,7 +17,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from flapjax.analysis import steady_state
+from flapjax.analysis import dispatch, steady_state
 from flapjax.dynamics import coupled
 from flapjax.figures import pyplot, styled
 from flapjax.vehicles.robobee.preset import PARAM_NAMES
@@ -41,13 +41,8 @@ def _harmonic(x):
     return jnp.abs(c), jnp.angle(c * 1j)  # phase of sin: x = a sin(2πs + φ)
 
 
-def forced_response(vehicle, frequencies, u=None):
-    """Dict of arrays over ``frequencies`` (Hz): ``stroke_amplitude``, ``stroke_phase``,
-    ``pitch_amplitude``, ``pitch_phase``, ``pitch_peak`` (rad) and ``residual`` (module docstring)."""
-    u = vehicle.controls.nominal if u is None else jnp.asarray(u, dtype=float)
-    freqs = jnp.asarray(frequencies, dtype=float)
-    if freqs.ndim != 1 or not np.all(np.asarray(freqs) > 0):
-        raise ValueError(f"drive frequencies must be a 1-D array of positive Hz, got {frequencies!r}")
+def _responses(vehicle, u, freqs):
+    """The module docstring's quantities at each of ``freqs`` (Hz), one vmap."""
     phase = np.arange(N_PHASE) / N_PHASE
     names = coupled.state_names(vehicle)
     stroke, pitch = names.index("wing_stroke_angle_left"), names.index("wing_pitch_angle_left")
@@ -62,7 +57,20 @@ def forced_response(vehicle, frequencies, u=None):
                     pitch_phase=p_p, pitch_peak=jnp.max(jnp.abs(zs[:, pitch])),
                     residual=ss.scaled_residual)
 
-    out = jax.jit(jax.vmap(one))(freqs)
+    return jax.vmap(one)(freqs)
+
+
+def forced_response(vehicle, frequencies, u=None):
+    """Dict of arrays over ``frequencies`` (Hz): ``stroke_amplitude``, ``stroke_phase``,
+    ``pitch_amplitude``, ``pitch_phase``, ``pitch_peak`` (rad) and ``residual`` (module docstring).
+
+    One compiled sweep per vehicle structure and number of frequencies
+    (:func:`flapjax.analysis.dispatch.call`), reused by later calls."""
+    u = vehicle.controls.nominal if u is None else jnp.asarray(u, dtype=float)
+    freqs = jnp.asarray(frequencies, dtype=float)
+    if freqs.ndim != 1 or not np.all(np.asarray(freqs) > 0):
+        raise ValueError(f"drive frequencies must be a 1-D array of positive Hz, got {frequencies!r}")
+    out = dispatch.call(_responses, vehicle, u, freqs)
     return {k: np.asarray(x) for k, x in out.items()}
 
 
