@@ -137,9 +137,8 @@ def test_report_writes_every_artifact(capsys, tmp_path):
     assert csv[0].startswith("output,unit,phi_amp [rad]") and len(csv) == 7
 
 
-@pytest.mark.slow
-@pytest.mark.parametrize("vehicle", ["robobee", "samara", "split_cycle_mav", "bat"])
-def test_every_report_file_is_strict_json(capsys, tmp_path, vehicle):
+def check_report_is_strict_json(capsys, tmp_path, vehicle):
+    """``flapjax report VEHICLE --samples 16``: every file strict JSON, every null with its reason."""
     import warnings
 
     out_dir = tmp_path / vehicle
@@ -152,6 +151,15 @@ def test_every_report_file_is_strict_json(capsys, tmp_path, vehicle):
     for name, doc in docs.items():  # a null says why
         nulls = [k for k, x in doc.items() if x is None and k != "trim_converged"]
         assert not nulls or "null_reasons" in doc, (name, nulls)
+    return docs
+
+
+# the RoboBee's report is checked in test_robobee.py, where its trim, effectiveness and flights
+# are compiled once for that file's own checks
+@pytest.mark.slow
+@pytest.mark.parametrize("vehicle", ["samara", "split_cycle_mav", "bat"])
+def test_every_report_file_is_strict_json(capsys, tmp_path, vehicle):
+    check_report_is_strict_json(capsys, tmp_path, vehicle)
 
 
 _STARTUP = """

@@ -183,7 +183,7 @@ def test_forced_response_follows_the_actuator_filter(bee):
     frequency; the passive pitch responds with it."""
     from flapjax.vehicles.robobee.response import forced_response
 
-    freqs = np.array([60.0, 120.0, 180.0])
+    freqs = np.linspace(40.0, 260.0, 23)  # the report's grid (one compiled sweep for both)
     r = forced_response(bee, freqs)
     gain = np.array([float(bee.actuators[0].response(f)[0]) for f in freqs])
     np.testing.assert_allclose(r["stroke_amplitude"], gain * float(bee.controls.nominal[0]),
@@ -192,3 +192,13 @@ def test_forced_response_follows_the_actuator_filter(bee):
     assert np.all(r["pitch_amplitude"] > 1 * DEG)
     with pytest.raises(ValueError, match="positive Hz"):
         forced_response(bee, [0.0, 100.0])
+
+
+@pytest.mark.slow
+def test_every_report_file_is_strict_json(capsys, tmp_path, trim, effectiveness):
+    """``flapjax report robobee``; here, after the trim, effectiveness, flights and forced
+    response above, whose compiled programs the report's own calls reuse."""
+    from test_cli import check_report_is_strict_json
+
+    docs = check_report_is_strict_json(capsys, tmp_path, "robobee")
+    assert set(docs["flight.json"]["flights"]) == {"none", "pid"}
