@@ -1,6 +1,12 @@
 import os
+import tempfile
 
 os.environ.setdefault("MPLBACKEND", "Agg")
+# JAX's persistent compilation cache (flapjax keeps programs that took >= 1 s to compile): the
+# notebooks' kernels, the commands run in subprocesses and the other worker read a program one
+# process of the run compiled instead of compiling it again, and a second run starts warm.
+# FLAPJAX_CACHE_DIR (set by .ci/run) names another folder; an empty one gives a cold run.
+os.environ.setdefault("FLAPJAX_CACHE_DIR", os.path.join(tempfile.gettempdir(), "flapjax-test-cache"))
 
 import jax  # noqa: E402
 
