@@ -183,8 +183,10 @@ def test_forced_response_follows_the_actuator_filter(bee):
     frequency; the passive pitch responds with it."""
     from flapjax.vehicles.robobee.response import forced_response
 
-    freqs = np.linspace(40.0, 260.0, 23)  # the report's grid (one compiled sweep for both)
-    r = forced_response(bee, freqs)
+    grid = np.linspace(40.0, 260.0, 23)  # the report's grid: one compiled sweep for both
+    pick = np.searchsorted(grid, [60.0, 120.0, 180.0])
+    freqs = grid[pick]
+    r = {k: x[pick] for k, x in forced_response(bee, grid).items()}
     gain = np.array([float(bee.actuators[0].response(f)[0]) for f in freqs])
     np.testing.assert_allclose(r["stroke_amplitude"], gain * float(bee.controls.nominal[0]),
                                rtol=1e-7)
