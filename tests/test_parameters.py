@@ -191,9 +191,9 @@ def test_hawkmoth_truth_recovery_and_an_unidentifiable_set_is_refused(tmp_path, 
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=False, reason="known failure: a Levenberg-Marquardt trial step reaches "
-                   "controls/parameters where a linear solve inside the RoboBee model gets NaN "
-                   "(EquinoxRuntimeError from lineax), which ends the fit")
+@pytest.mark.skip(reason="known failure, not yet fixed: a Levenberg-Marquardt trial step reaches "
+                  "controls/parameters where a linear solve inside the RoboBee model gets NaN, "
+                  "which ends the fit (each attempt costs about 20 min of compile and solve)")
 def test_robobee_recovers_lift_coefficient_and_rotational_damping_with_honest_errors():
     truth = flapjax.vehicle("robobee", lift_coefficient=1.95, rotational_damping=3.5)
     ds, clean, sigma = _force_table(truth, 12, ("phi0", "phi_p", "phi_r"), 2, 0.01, 3)

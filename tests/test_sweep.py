@@ -108,9 +108,9 @@ def test_sweep_batch_memory_does_not_grow_with_the_grid(hawkmoth, monkeypatch):
     used = []
     real_call = dispatch.call
 
-    def spy(fn, vehicle, *args, static=()):
+    def spy(fn, vehicle, *args, static=(), **options):
         used.append((fn, static))
-        return real_call(fn, vehicle, *args, static=static)
+        return real_call(fn, vehicle, *args, static=static, **options)
 
     monkeypatch.setattr(dispatch, "call", spy)
     us = np.repeat(np.asarray(hawkmoth.controls.nominal)[None], 256, axis=0)

@@ -8,8 +8,8 @@ a host callback; JAX never writes a program with a host callback to its
 persistent compilation cache, so every derivative of a trim or a steady state
 (effectiveness matrices, trims of vehicles with actuators, linearisations) would
 compile again in each new process.  :class:`ImplicitAdjoint` is the same adjoint
-with the check folded into the value: a tangent solve that fails (a singular
-``∂f/∂y``) gives NaN tangents, which the concrete entry points then report.
+without that check (lineax's ``throw=False``): a singular ``∂f/∂y`` gives
+non-finite tangents from the factorisation, which the concrete entry points report.
 """
 
 from __future__ import annotations
@@ -68,8 +68,9 @@ def _implicit_jvp(primals, tangents):
 
     operator = lx.JacobianLinearOperator(_for_jac, root, (fn_rewrite, residual, inputs), tags=tags)
     _, jvp_diff = jax.jvp(for_jvp, (diff,), (t_inputs,))
+    # unchecked (a check on the tangent solve's result could not be transposed for
+    # reverse mode); a singular ∂f/∂y gives non-finite tangents from the factorisation
     sol = lx.linear_solve(operator, jvp_diff, linear_solver, throw=False)
-    failed = sol.result != lx.RESULTS.successful
-    t_root = jtu.tree_map(lambda x: jnp.where(failed, jnp.nan, -x), sol.value)
+    t_root = jtu.tree_map(lambda x: -x, sol.value)
     t_residual = jax.custom_derivatives.zero_from_primal(residual, symbolic_zeros=True)
     return (root, residual), (t_root, t_residual)
