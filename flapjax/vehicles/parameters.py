@@ -94,6 +94,16 @@ def origin(preset: str, values: dict, options=()) -> Origin:
     return Origin(preset=preset, values=nums, static=static)
 
 
+def unsteady_variant(vehicle, unsteady):
+    """``vehicle`` with the unsteady strip model (:func:`flapjax.aero.unsteady.with_unsteady`),
+    the choice kept in its origin so that whoever rebuilds it builds the same model."""
+    from flapjax.aero.unsteady import with_unsteady
+
+    v = with_unsteady(vehicle, unsteady)
+    return dataclasses.replace(v, origin=dataclasses.replace(
+        v.origin, static=v.origin.static + (("unsteady", unsteady),)))
+
+
 def _origin_of(vehicle_or_name) -> tuple[str, dict, tuple]:
     if isinstance(vehicle_or_name, str):
         defaults = dict(module(vehicle_or_name).DEFAULTS)

@@ -52,7 +52,6 @@ from flapjax.actuators import PassiveHinge
 from flapjax.aero.blade_element import AeroModel, LinearCentreOfPressure
 from flapjax.aero.coefficients import UsherwoodHawkmoth
 from flapjax.aero.scaled import Scaled
-from flapjax.aero.unsteady import with_unsteady
 from flapjax.controls import symmetric_antisymmetric
 from flapjax.dynamics.wings import wing_mass_properties
 from flapjax.frames import euler_zyx_to_rotmat, rot_y
@@ -61,7 +60,7 @@ from flapjax.kinematics.harmonic import HarmonicKinematics
 from flapjax.metadata import VehicleInfo
 from flapjax.vehicle import Surface, Vehicle, as_array
 from flapjax.vehicles.hawkmoth import SECTIONS, TITLE
-from flapjax.vehicles.parameters import first_bad, is_number, origin
+from flapjax.vehicles.parameters import first_bad, is_number, origin, unsteady_variant
 
 DEG = np.pi / 180.0
 
@@ -269,9 +268,7 @@ def vehicle(n_strips: int = 5, *, unsteady=False, **overrides) -> Vehicle:
     unsteady strip model (:mod:`flapjax.aero.unsteady`), whose states join the vehicle's.
     """
     if unsteady is not False:
-        v = with_unsteady(vehicle(n_strips, **overrides), unsteady)
-        return dataclasses.replace(v, origin=dataclasses.replace(
-            v.origin, static=v.origin.static + (("unsteady", unsteady),)))
+        return unsteady_variant(vehicle(n_strips, **overrides), unsteady)
     p = check(overrides)
     v = build(p, n_strips)
     v = dataclasses.replace(v, origin=origin("hawkmoth", p,

@@ -52,13 +52,12 @@ import numpy as np
 from flapjax.actuators import PassiveHinge, SecondOrderActuator
 from flapjax.aero.blade_element import AeroModel, LinearCentreOfPressure
 from flapjax.aero.coefficients import ThinPlate
-from flapjax.aero.unsteady import with_unsteady
 from flapjax.controls import ControlSpace
 from flapjax.geometry.planform import beta_planform
 from flapjax.kinematics.held import HeldAngles
 from flapjax.metadata import VehicleInfo
 from flapjax.vehicle import Surface, Vehicle, as_array
-from flapjax.vehicles.parameters import first_bad, is_number, origin
+from flapjax.vehicles.parameters import first_bad, is_number, origin, unsteady_variant
 
 DEG = np.pi / 180.0
 
@@ -224,9 +223,7 @@ def vehicle(n_strips: int = 6, *, unsteady=False, **overrides) -> Vehicle:
     unsteady strip model (:mod:`flapjax.aero.unsteady`), whose states join the vehicle's.
     """
     if unsteady is not False:
-        v = with_unsteady(vehicle(n_strips, **overrides), unsteady)
-        return dataclasses.replace(v, origin=dataclasses.replace(
-            v.origin, static=v.origin.static + (("unsteady", unsteady),)))
+        return unsteady_variant(vehicle(n_strips, **overrides), unsteady)
     p = check(overrides)
     v = build(p, n_strips)
     v = dataclasses.replace(v, origin=origin("robobee", p,

@@ -81,7 +81,6 @@ import numpy as np
 from flapjax.aero.blade_element import AeroModel
 from flapjax.aero.coefficients import ConstantCoefficients, Dickinson1999
 from flapjax.aero.scaled import Scaled
-from flapjax.aero.unsteady import with_unsteady
 from flapjax.analysis.trim import hover_trim
 from flapjax.controls import ControlSpace
 from flapjax.geometry import mass as massprops
@@ -89,7 +88,7 @@ from flapjax.geometry.planform import rectangular
 from flapjax.kinematics.split_cycle import SplitCycleKinematics
 from flapjax.metadata import VehicleInfo
 from flapjax.vehicle import GRAVITY, Surface, Vehicle, as_array
-from flapjax.vehicles.parameters import origin
+from flapjax.vehicles.parameters import origin, unsteady_variant
 
 DEG = np.pi / 180.0
 R_BP = np.array([[0.0, 0.0, 1.0], [0.0, -1.0, 0.0], [1.0, 0.0, 0.0]])  # publication → ours
@@ -274,9 +273,7 @@ def vehicle(model: str = "blade_element", n_strips: int = 8, *, unsteady=False,
     unsteady strip model (:mod:`flapjax.aero.unsteady`), whose states join the vehicle's.
     """
     if unsteady is not False:
-        v = with_unsteady(vehicle(model, n_strips, **overrides), unsteady)
-        return dataclasses.replace(v, origin=dataclasses.replace(
-            v.origin, static=v.origin.static + (("unsteady", unsteady),)))
+        return unsteady_variant(vehicle(model, n_strips, **overrides), unsteady)
     p = _check(model, overrides)
     v = _assemble(model, p, int(n_strips), hover_omega(model, n_strips, **overrides))
     return dataclasses.replace(v, origin=origin(
