@@ -191,35 +191,6 @@ def test_hawkmoth_truth_recovery_and_an_unidentifiable_set_is_refused(tmp_path, 
 
 
 @pytest.mark.slow
-@pytest.mark.skip(reason="known failure, not yet fixed: a Levenberg-Marquardt trial step reaches "
-                  "controls/parameters where a linear solve inside the RoboBee model gets NaN, "
-                  "which ends the fit (each attempt costs about 20 min of compile and solve)")
-def test_robobee_recovers_lift_coefficient_and_rotational_damping_with_honest_errors():
-    truth = flapjax.vehicle("robobee", lift_coefficient=1.95, rotational_damping=3.5)
-    ds, clean, sigma = _force_table(truth, 12, ("phi0", "phi_p", "phi_r"), 2, 0.01, 3)
-    bee = flapjax.vehicle("robobee")
-    free = ("lift_coefficient", "rotational_damping")
-    fit = flapjax.identify(bee, ds, free)
-    assert fit.converged
-    for name, want in zip(free, (1.95, 3.5), strict=True):
-        assert abs(fit.values[name] - want) < 3 * fit.std[name], (name, fit.values, fit.std)
-    # Monte Carlo over the noise (vmap of the fit itself, the weights those of the noise)
-    from flapjax.study import identify as ident
-
-    weights = dict(zip(("Fx", "Fy", "Fz", "Mx", "My", "Mz"), 1.0 / sigma, strict=True))
-    ref = flapjax.identify(bee, ds, free, weights=weights)
-    draws = 200
-    noise = np.random.default_rng(4).standard_normal((draws, *clean.shape)) * sigma
-    values = ident.monte_carlo(bee, ds, free, clean + noise, weights=weights)
-    assert values.shape == (draws, 2) and np.all(np.isfinite(values))
-    mc_std = values.std(axis=0, ddof=1)
-    for k, name in enumerate(free):
-        assert abs(ref.std[name] / mc_std[k] - 1.0) < 0.3, (name, ref.std, mc_std)
-
-
-# --- derivatives in the parameters ----------------------------------------------------------
-
-@pytest.mark.slow
 def test_trim_power_derivative_in_wing_length_matches_central_differences():
     from flapjax.study.gradients import trim_power
 

@@ -269,11 +269,7 @@ def vehicle(n_strips: int = 5, *, unsteady=False, **overrides) -> Vehicle:
     """
     if unsteady is not False:
         return unsteady_variant(vehicle(n_strips, **overrides), unsteady)
-    p = check(overrides)
-    v = build(p, n_strips)
-    v = dataclasses.replace(v, origin=origin("hawkmoth", p,
-                                             options=(("n_strips", n_strips),)))
-    return v.check()
+    return build(check(overrides), n_strips).check()  # build records the origin
 
 
 def passive_pitch_vehicle(n_strips: int = 5, *, stiffness=2.0e-4, damping_ratio=0.1,

@@ -44,8 +44,6 @@ command is ``A sin(2π f t) + φ̄``, filtered by the actuator.
 
 from __future__ import annotations
 
-import dataclasses
-
 import jax.numpy as jnp
 import numpy as np
 
@@ -224,11 +222,7 @@ def vehicle(n_strips: int = 6, *, unsteady=False, **overrides) -> Vehicle:
     """
     if unsteady is not False:
         return unsteady_variant(vehicle(n_strips, **overrides), unsteady)
-    p = check(overrides)
-    v = build(p, n_strips)
-    v = dataclasses.replace(v, origin=origin("robobee", p,
-                                             options=(("n_strips", n_strips),)))
-    return v.check()
+    return build(check(overrides), n_strips).check()  # build records the origin
 
 
 def stroke_peak(vehicle, u):
