@@ -107,9 +107,10 @@ def scipy_fly(model, duration):
     import jax.numpy as jnp
     from scipy.integrate import solve_ivp
 
+    from flapjax.control.base import Blend
     from flapjax.vehicles.split_cycle_mav import closed_loop as cl
 
-    field = jax.jit(lambda t, x, a: model.field(t, x, a))
+    field = jax.jit(lambda t, x, a: model(t, x, a))
     ctrl = jax.jit(lambda t, x: model.controller(t, x, cl.MANOEUVRE, None)[0])
     mean = jax.jit(cl.wingbeat_mean)
     T = model.period
@@ -119,8 +120,8 @@ def scipy_fly(model, duration):
     u_prev = np.asarray(model.controller.u_trim)
     states, times, n_eval = [], [], 0
     for k in range(n):
-        u = ctrl(t_meas, jnp.asarray(meas))
-        args = (u, jnp.asarray(u_prev), k * T, jnp.inf)
+        u = ctrl(t_meas, jnp.asarray(meas))  # the mean's time: half a wingbeat back
+        args = Blend(jnp.asarray(u_prev), u, jnp.asarray(k * T), jnp.asarray(T))
         ts = np.linspace(k * T, (k + 1) * T, cl.SAVES + 1)
         sol = solve_ivp(lambda t, x, a=args: np.asarray(field(t, jnp.asarray(x), a)),
                         (ts[0], ts[-1]), y, method="RK45", t_eval=ts[1:], rtol=1e-8, atol=1e-10)
@@ -129,8 +130,9 @@ def scipy_fly(model, duration):
         times.append(t_meas)
         meas, t_meas = np.asarray(mean(jnp.asarray(y), jnp.asarray(sol.y.T))), (k + 0.5) * T
         y, u_prev = sol.y[:, -1], np.asarray(u)
-    run = {"t_state": np.asarray(times)[None], "state": np.asarray(states)[None],
-           "voltages": [None], "volts": np.zeros((1, n, cl.SAVES, 2)), "clipped": np.zeros((1, n))}
+    run = {"t": np.arange(n) * T, "t_state": np.asarray(times)[None], "state": np.asarray(states)[None],
+           "voltages": [None], "volts": np.zeros((1, n, cl.SAVES, 2)), "clipped": np.zeros((1, n)),
+           "status": ["successful"], "t_fail": np.array([np.inf])}
     return run, n_eval
 
 

@@ -46,7 +46,7 @@ _PUBLIC = {
     **{n: ("flapjax.analysis.trim", n) for n in ("TrimError", "TrimResult", "hover_trim")},
     **{n: ("flapjax.simulate", n) for n in ("Trajectory", "lqr_controller", "simulate")},
     **{n: ("flapjax.flight", n) for n in ("Flight", "fly", "initial_state")},
-    **{n: ("flapjax.control.base", n) for n in ("AbstractController", "WingbeatMean")},
+    **{n: ("flapjax.control.base", n) for n in ("AbstractController", "WingbeatMean", "CosineHold")},
     **{n: ("flapjax.study.design", n) for n in ("grid", "random_design")},
     **{n: ("flapjax.study.run", n) for n in ("open_study", "study")},
     **{n: ("flapjax.status", n)

@@ -21,7 +21,8 @@ with a PID controller at ``rtol``/``atol``, or ``steps`` equal steps) saving
 are one ``lax.scan``.
 
 Failure.  An interval whose solve fails (``max_steps`` reached, a non-finite
-state) ends the flight: ``Flight.status`` is the first failure's
+state), or whose sample the controller cannot act on (its ``envelope``: the
+vehicle fell or tumbled, ``outside_envelope``), ends the flight: ``Flight.status`` is the first failure's
 :class:`~flapjax.status.Status` and ``Flight.t_fail`` the start of that
 interval (s; ``inf`` when the whole horizon was flown); the later intervals are
 not integrated and their saved states repeat the last good one.  ``throw=True``
@@ -51,19 +52,10 @@ import numpy as np
 
 from flapjax import status as st
 from flapjax.analysis import steady_state
-from flapjax.control.base import AbstractController
+from flapjax.control.base import AbstractController, Held
 from flapjax.dynamics.models import StateAccess, as_model, check_state, is_traced
 from flapjax.dynamics.stepping import unit_interval
 from flapjax.status import Status
-
-
-class Constant(eqx.Module):
-    """Controls held at ``value`` (a function of time for the solver)."""
-
-    value: jnp.ndarray
-
-    def __call__(self, t):
-        return self.value
 
 
 class Setup(eqx.Module):
@@ -98,8 +90,13 @@ def setup(solver=None, rtol=1e-7, atol=1e-9, max_steps=4096, saves=8, adjoint=No
 def solve_interval(model, setup: Setup, y0, t_a, t_b, u_fun):
     """One solve on ``[t_a, t_b]`` with controls ``u_fun(t)``; ``(ys, status, steps)``."""
     frac = np.arange(1, setup.n_save + 1) / setup.n_save
-    # on the interval's normalised time (stepping.unit_interval: no host callback)
-    term = diffrax.ODETerm(unit_interval(lambda t, y, a: model(t, y, a(t)), t_a, t_b - t_a))
+    # on the interval's normalised time (stepping.unit_interval: no host callback); a model
+    # that takes its controls as a function of time (control_path) gets u_fun itself
+    if getattr(model, "control_path", False):
+        field = model
+    else:
+        field = lambda t, y, a: model(t, y, a(t))  # noqa: E731
+    term = diffrax.ODETerm(unit_interval(field, t_a, t_b - t_a))
     if setup.steps is None:
         ctrl, dt0 = diffrax.PIDController(rtol=setup.rtol, atol=setup.atol), None
     else:
@@ -124,12 +121,14 @@ def interval(model, setup: Setup, controller, reference, u_fun, carry, times):
     """
     y, mem, meas, status, t_fail = carry
     ta, tb = times
-    alive = st.ok(status)
+    flying = st.ok(status)
     if controller is None:
-        uf, mem_next, info = u_fun, mem, {}
+        uf, mem_next, info, inside = u_fun, mem, {}, jnp.asarray(True)
     else:
         u_k, mem_next, info = controller(ta, meas, reference, mem)
-        uf = Constant(u_k)
+        uf = controller.hold(ta, tb, u_k, mem)
+        inside = controller.envelope(ta, meas)
+    alive = flying & inside
 
     def run(y):
         return solve_interval(model, setup, y, ta, tb, uf)
@@ -147,7 +146,8 @@ def interval(model, setup: Setup, controller, reference, u_fun, carry, times):
     meas_next = ys[-1] if controller is None else controller.measure(ta, tb, y, ys)
     keep = lambda new, old: jax.tree.map(lambda a, b: jnp.where(good, a, b), new, old)
     carry = (ys[-1], keep(mem_next, mem), keep(meas_next, meas),
-             st.first(status, (alive & ~st.ok(s), s)), jnp.where(alive & ~good, ta, t_fail))
+             st.first(status, (flying & ~inside, Status.outside_envelope), (alive & ~st.ok(s), s)),
+             jnp.where(flying & ~good, ta, t_fail))
     return carry, (ys, us, info, s, steps, jnp.sqrt(y @ y))
 
 
@@ -158,12 +158,13 @@ def run_intervals(model, setup, controller, reference, u_fun, carry, t_a, t_b):
         carry, (t_a, t_b))
 
 
-def start_carry(controller, reference, y0, t0, memory=None):
+def start_carry(controller, reference, y0, t0, memory=None, measured=None):
     """The loop's carry at ``t0``: the controller's memory (``init`` unless given), the first
-    measurement ``y0``, success and ``t_fail = inf``."""
+    measurement (``measured``, default ``y0``), success and ``t_fail = inf``."""
     if memory is None and controller is not None:
         memory = controller.init(jnp.asarray(t0, float), y0, reference)
-    return (y0, memory, y0, Status.successful, jnp.asarray(jnp.inf))
+    return (y0, memory, y0 if measured is None else measured, Status.successful,
+            jnp.asarray(jnp.inf))
 
 
 def controls_function(model, u):
@@ -177,7 +178,7 @@ def controls_function(model, u):
         u = veh.controls.nominal
     elif hasattr(model, "vehicle") and not is_traced(u):
         u = model.vehicle.controls.check(u)
-    return Constant(jnp.asarray(u, dtype=float))
+    return Held(jnp.asarray(u, dtype=float))
 
 
 def start_controls(model, u_fun, controller, t0):
@@ -252,7 +253,9 @@ class Flight(StateAccess, eqx.Module):
     """A flown horizon: saved states ``y (n, n_y)`` at times ``t (n,)`` (s), controls ``u (n, n_u)``.
 
     ``info``: the controller's per-sample info, stacked (leading axis: control
-    intervals); ``memory``: its memory at the end; ``status``: the first failed
+    intervals); ``memory``: its memory at the end and ``measured`` its measurement for the
+    next sample (with ``y[-1]``, what a flight continued from ``t[-1]`` starts from:
+    :func:`fly`'s ``y0``, ``memory`` and ``measured``); ``status``: the first failed
     interval's :class:`~flapjax.status.Status` (``successful`` otherwise) and
     ``t_fail`` (s) its start (``inf`` if none); ``num_steps``: accepted solver steps.
     Under ``vmap`` every field gains the batch axis.
@@ -263,6 +266,7 @@ class Flight(StateAccess, eqx.Module):
     u: jnp.ndarray
     info: object
     memory: object
+    measured: jnp.ndarray
     status: Status
     t_fail: jnp.ndarray
     num_steps: jnp.ndarray
@@ -282,21 +286,21 @@ def _failure_messages() -> list[str]:
 
 
 @eqx.filter_jit
-def _fly(model, controller, reference, u_fun, setup, y0, memory, t_a, t_b, t0, throw):
-    carry = start_carry(controller, reference, y0, t0, memory)
-    (_, mem, _, status, t_fail), (ys, us, info, _, steps, _) = run_intervals(
+def _fly(model, controller, reference, u_fun, setup, y0, memory, measured, t_a, t_b, t0, throw):
+    carry = start_carry(controller, reference, y0, t0, memory, measured)
+    (_, mem, meas, status, t_fail), (ys, us, info, _, steps, _) = run_intervals(
         model, setup, controller, reference, u_fun, carry, t_a, t_b)
     flat = lambda a: a.reshape((a.shape[0] * a.shape[1],) + a.shape[2:])
     y = jnp.concatenate([y0[None], flat(ys)])
     u = jnp.concatenate([us[0, :1], flat(us)])
     if throw:
         y = eqx.branched_error_if(y, ~st.ok(status), status._value, _failure_messages())
-    return y, u, info, mem, status, t_fail, jnp.sum(steps)
+    return y, u, info, mem, meas, status, t_fail, jnp.sum(steps)
 
 
 def fly(vehicle, controller: AbstractController | None, y0, t1: float, *, reference=None,
         control_dt: float | None = None, saves: int = 8, t0: float = 0.0, u=None, memory=None,
-        solver: diffrax.AbstractSolver | None = None, rtol: float = 1e-7, atol: float = 1e-9,
+        measured=None, solver: diffrax.AbstractSolver | None = None, rtol: float = 1e-7, atol: float = 1e-9,
         steps: int | None = None, max_steps: int = 4096,
         adjoint: diffrax.AbstractAdjoint | None = None, throw: bool = True,
         wing_inertia: bool = True, aerodynamics: bool = True, gravity: bool = True) -> Flight:
@@ -309,7 +313,9 @@ def fly(vehicle, controller: AbstractController | None, y0, t1: float, *, refere
     passed to the controller at every sample (``None``, an array, or a Module
     ``reference(t)``).  ``t0``, ``t1`` and ``control_dt`` are Python numbers
     (they fix the number of intervals); ``saves`` states are kept per interval;
-    ``steps``: equal solver steps per interval instead of adaptive ones.
+    ``steps``: equal solver steps per interval instead of adaptive ones.  ``memory`` and
+    ``measured``: the controller's memory and first measurement (default its ``init`` and
+    ``y0``), to continue a flight from its :class:`Flight`.
     """
     model = as_model(vehicle, wing_inertia=wing_inertia, aerodynamics=aerodynamics,
                      gravity=gravity)
@@ -323,10 +329,12 @@ def fly(vehicle, controller: AbstractController | None, y0, t1: float, *, refere
     dt = default_control_dt(model, controller, u_fun, t0) if control_dt is None else control_dt
     edges = interval_edges(float(t0), float(t1), float(dt))
     cfg = setup(solver, rtol, atol, max_steps, saves, adjoint, steps)
-    y, u_all, info, mem, status, t_fail, n = _fly(
-        model, controller, reference, u_fun, cfg, y0, memory, jnp.asarray(edges[:-1]),
-        jnp.asarray(edges[1:]), float(t0), bool(throw))
+    if measured is not None:
+        measured = jnp.asarray(measured, float)
+    y, u_all, info, mem, meas, status, t_fail, n = _fly(
+        model, controller, reference, u_fun, cfg, y0, memory, measured, jnp.asarray(edges[:-1]),
+        jnp.asarray(edges[1:]), jnp.asarray(float(t0)), bool(throw))
     names = tuple(getattr(model, "state_names", None) or
                   tuple(f"y{i}" for i in range(y0.shape[0])))
-    return Flight(jnp.asarray(save_times(edges, cfg.n_save)), y, u_all, info, mem, status, t_fail,
-                  n, names)
+    return Flight(jnp.asarray(save_times(edges, cfg.n_save)), y, u_all, info, mem, meas, status,
+                  t_fail, n, names)

@@ -102,6 +102,8 @@ def _failure_message(out, k, t_a, t_b, setup):
     why = (f"the solver reached max_steps={setup.max_steps} (steps also collapse where the "
            "vector field returns NaN/inf)" if st.name(status) == "max_steps_reached"
            else "the state became non-finite (NaN/inf)" if st.name(status) == "nonfinite"
+           else "the measured state left the controller's envelope (the vehicle fell or "
+                "tumbled)" if st.name(status) == "outside_envelope"
            else f"the solver failed ({st.describe(status)})")
     return (
         f"integration failed on the control interval t = {float(t_a[k]):.6g} … "

@@ -44,6 +44,8 @@ class Status(diffrax.RESULTS):  # pyright: ignore
     )
     outside_limits = "The solution lies beyond the physical limits of a free input."
     outside_ranges = "The solution lies outside the published range of a free input."
+    outside_envelope = ("The flight left its controller's envelope: a state its law cannot act "
+                        "on (the vehicle fell or tumbled).")
 
 
 _NAMES = {int(item._value): name for name, item in Status._name_to_item.items()}

@@ -41,6 +41,7 @@ def _errors(v, ns, method, **kw):
                             - ref).max() / scale for n in ns])
 
 
+@pytest.mark.slow
 def test_gauss_rule_converges_spectrally_in_hover(hawkmoth):
     """Splitting at stroke reversal makes each piece analytic: error falls exponentially."""
     errs = _errors(hawkmoth, [16, 32, 64, 128], "gauss")  # observed 2e-4, 5e-7, 1e-12, 2e-15
@@ -49,6 +50,7 @@ def test_gauss_rule_converges_spectrally_in_hover(hawkmoth):
     assert np.all(errs[1:-1] < errs[:-2] ** 1.5)
 
 
+@pytest.mark.slow
 def test_trapezoid_rule_in_hover_is_algebraic(hawkmoth):
     """|U| U is not smooth where the stroke reverses, so the uniform rule is algebraic there."""
     errs = _errors(hawkmoth, [32, 64, 128, 256], "trapezoid")

@@ -125,6 +125,7 @@ def test_loader_rejects_non_periodic_data(tmp_path):
         load_kinematics(path, harmonics=3)
 
 
+@pytest.mark.slow
 def test_segment_loads_sum_to_the_generic_wrench(vehicle, u):
     v_b, w_b = jnp.array([4.6, 0.3, -0.2]), jnp.array([0.4, -0.7, 0.5])
     for t in (0.0, 0.031):
@@ -179,6 +180,7 @@ def test_camber_raises_lift(vehicle):
     assert 0.05 < study["lift_increase_fraction"] < 1.0
 
 
+@pytest.mark.slow
 def test_monte_carlo_spread_vanishes_and_shrinks_with_the_uncertainty(vehicle):
     key = jax.random.PRNGKey(3)
     runs = {s: bat.monte_carlo(vehicle, 6, key, n_samples=N_AVG, scale=s) for s in (0.0, 0.25, 1.0)}
@@ -195,6 +197,7 @@ def test_monte_carlo_spread_vanishes_and_shrinks_with_the_uncertainty(vehicle):
         bat.monte_carlo(vehicle, 1, key)
 
 
+@pytest.mark.slow
 def test_effectiveness_matches_central_differences(vehicle, u):
     v_b = np.asarray(bat.flight_velocity(vehicle))
     eff = flapjax.control_effectiveness(vehicle, u, N_AVG, velocity_b=v_b)
@@ -210,6 +213,7 @@ def test_effectiveness_matches_central_differences(vehicle, u):
                                atol=1e-8 * np.abs(fd).max())
 
 
+@pytest.mark.slow
 def test_wing_mass_properties_follow_the_bones(vehicle, u):
     (masses, x), props, right, (m2, x2), (m, _, vel), dcom = inertia_at(vehicle, jnp.asarray(0.04), u)
     assert float(props.mass) == pytest.approx(0.5 * 0.21 * 0.034, rel=1e-12)

@@ -39,6 +39,7 @@ def test_a_guard_is_nan_by_default_and_an_error_when_raising():
         jax.block_until_ready(eqx.filter_jit(lambda x: g(x) + 0)(x))
 
 
+@pytest.mark.slow
 def test_averages_and_their_derivatives_compile_without_host_callbacks():
     """The split-cycle kinematics' validity check and the solves' adjoints are guards."""
     v = flapjax.vehicle("split_cycle_mav")

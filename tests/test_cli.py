@@ -19,6 +19,7 @@ def test_vehicles(capsys):
     assert any(v["name"] == "hawkmoth" for v in json.loads(out)["vehicles"])
 
 
+@pytest.mark.slow
 def test_effectiveness_table_and_json(capsys):
     rc, out, _ = run(capsys, "effectiveness", "hawkmoth", "--samples", "32")
     assert rc == 0
@@ -189,6 +190,7 @@ def test_help_and_vehicles_do_not_import_jax(argv):
     assert not doc["jax"] and not doc["matplotlib"], doc
 
 
+@pytest.mark.slow
 def test_import_flapjax_is_lazy_and_turns_on_x64():
     import os
     import subprocess

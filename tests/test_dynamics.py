@@ -95,6 +95,7 @@ def test_tethered_inertial_wrench_averages_to_zero(hawkmoth):
     assert np.all(np.abs(np.asarray(mean)) <= 1e-12 * np.max(scale))
 
 
+@pytest.mark.slow
 def test_tethered_inertial_wrench_integrates_to_zero(hawkmoth):
     """The same by the ODE solver: ∫₀ᵀ of the inertial wrench, to solver tolerance."""
     u = _asym_controls(hawkmoth)

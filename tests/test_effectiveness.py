@@ -18,6 +18,7 @@ def _fd_effectiveness(v, u0, n, **kw):
 
 @pytest.mark.parametrize("kw", [{}, {"velocity_b": jnp.array([0.8, 0.1, -0.3]),
                                      "omega_b": jnp.array([0.5, -1.0, 2.0])}])
+@pytest.mark.slow
 def test_jacfwd_matches_float64_central_differences(hawkmoth, kw):
     u0 = np.asarray(hawkmoth.controls.nominal) + np.deg2rad(
         [3, 2, -4, 5, 6, -2, 4, 3, -2, 2, 5, -3])

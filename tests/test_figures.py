@@ -308,6 +308,7 @@ def test_robobee_flight_shows_wingbeat_means_not_a_solid_band():
     assert "wingbeat means" in fig.get_suptitle()
 
 
+@pytest.mark.slow
 def test_manoeuvre_figure_has_no_blank_panel_without_the_study():
     from flapjax.vehicles.split_cycle_mav.flight import manoeuvre_figure
     from flapjax.vehicles.split_cycle_mav.manoeuvre import reference

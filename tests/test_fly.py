@@ -8,6 +8,8 @@ with respect to the gain matrix against float64 central differences.
 
 from __future__ import annotations
 
+from typing import ClassVar
+
 import diffrax
 import equinox as eqx
 import jax
@@ -17,7 +19,7 @@ import pytest
 
 import flapjax
 from flapjax import status as st
-from flapjax.control.base import AbstractController, WingbeatMean, evaluate
+from flapjax.control.base import AbstractController, CosineHold, WingbeatMean, evaluate
 
 
 class Integrator(eqx.Module):
@@ -51,6 +53,7 @@ class Ramp(eqx.Module):
 DT, T1 = 0.1, 1.0
 
 
+@pytest.mark.slow
 def test_sampled_loop_is_the_exact_discrete_map():
     """Zero-order hold over ``dt``: ``y_{k+1} = (1 − k dt) y_k``; saved states in between are linear."""
     f = flapjax.fly(Integrator(), Proportional(jnp.asarray(3.0)), jnp.ones(1), T1, saves=4)
@@ -65,6 +68,7 @@ def test_sampled_loop_is_the_exact_discrete_map():
     np.testing.assert_allclose(np.asarray(f.info["measured"][:, 0]), samples[:-1], rtol=1e-12)
 
 
+@pytest.mark.slow
 def test_gradient_in_the_gain_is_the_analytic_one():
     """``d y_N / d k = −N dt (1 − k dt)^{N−1}``: reverse and forward mode through the whole loop."""
     n = round(T1 / DT)
@@ -80,6 +84,7 @@ def test_gradient_in_the_gain_is_the_analytic_one():
     np.testing.assert_allclose(float(tangent), exact, rtol=1e-10)
 
 
+@pytest.mark.slow
 def test_vmap_over_gain_leaves_and_references():
     gains = jnp.asarray([0.5, 3.0, 7.0])
     batched = eqx.filter_vmap(
@@ -106,6 +111,56 @@ def test_wingbeat_mean_feedback_sees_the_interval_mean():
     np.testing.assert_allclose(seen[1:], 0.5 * (y[:-2] + y[1:-1]), rtol=1e-12)
 
 
+class PathIntegrator(Integrator):
+    """``ẏ = u(t)``, the controls taken as a function of time (``control_path``)."""
+
+    control_path: ClassVar[bool] = True
+
+    def __call__(self, t, y, u_path):
+        return u_path(t)
+
+
+def test_cosine_hold_is_the_exact_blend_and_a_flight_continues_from_its_end():
+    """``ẏ = u`` under the raised-cosine hold: ``∫₀¹ (1 − cos πτ)/2 dτ = ½``, so
+    ``y_{k+1} = y_k + dt (u_{k−1} + u_k)/2`` with ``u_k = −3 y_k`` and ``u_{−1}`` the start.
+    A flight continued from its end (``y[-1]``, ``memory``, ``measured``) is the same flight."""
+    ctrl = CosineHold(Proportional(jnp.asarray(3.0)), start=jnp.asarray([0.5]))
+    kw = dict(control_dt=DT, saves=4, steps=16, solver=diffrax.Tsit5())
+    f = flapjax.fly(PathIntegrator(), ctrl, jnp.ones(1), 0.6, **kw)
+    y, u_prev = [1.0], 0.5
+    for _ in range(6):
+        u = -3.0 * y[-1]
+        y.append(y[-1] + DT * 0.5 * (u_prev + u))
+        u_prev = u
+    np.testing.assert_allclose(np.asarray(f.y[::4, 0]), y, rtol=1e-9)
+    # the controls reach each command at the end of its interval, from the last one
+    np.testing.assert_allclose(np.asarray(f.u[4::4, 0]), -3.0 * np.asarray(f.y[:-1:4, 0]), rtol=1e-12)
+    first = flapjax.fly(PathIntegrator(), ctrl, jnp.ones(1), 0.3, **kw)
+    rest = flapjax.fly(PathIntegrator(), ctrl, first.y[-1], 0.6, t0=0.3, memory=first.memory,
+                       measured=first.measured, **kw)
+    np.testing.assert_allclose(np.asarray(rest.y), np.asarray(f.y[12:]), rtol=1e-13)
+
+
+class Push(AbstractController):
+    """``u = 1`` while ``y < 0.45``: a law that cannot act beyond that (its envelope)."""
+
+    def __call__(self, t, y, reference, memory):
+        return jnp.ones(1), memory, {}
+
+    def envelope(self, t, y):
+        return y[0] < 0.45
+
+
+@pytest.mark.slow
+def test_a_flight_that_leaves_the_envelope_ends_there_with_its_status():
+    f = flapjax.fly(Integrator(), Push(), jnp.zeros(1), 1.0, steps=2, throw=False)
+    assert st.name(f.status) == "outside_envelope"
+    np.testing.assert_allclose(float(f.t_fail), 0.5)  # the first sample with y ≥ 0.45
+    np.testing.assert_allclose(np.asarray(f.y[-1]), [0.5], rtol=1e-12)  # frozen there
+    with pytest.raises(Exception, match="outside_envelope"):
+        flapjax.fly(Integrator(), Push(), jnp.zeros(1), 1.0, steps=2)
+
+
 class Blowup(eqx.Module):
     """``ẏ = y²``: from ``y(0) = 1`` the solution ``1/(1 − t)`` leaves every bound before ``t = 1``."""
 
@@ -116,6 +171,7 @@ class Blowup(eqx.Module):
         return jnp.asarray(0.25)
 
 
+@pytest.mark.slow
 def test_a_flight_that_fails_has_a_status_and_a_time():
     f = flapjax.fly(Blowup(), None, jnp.ones(1), 2.0, u=jnp.zeros(1), max_steps=64, throw=False)
     assert not bool(f.converged)
@@ -153,6 +209,7 @@ def moth_loop(hawkmoth, trim):
     return ctrl, y0
 
 
+@pytest.mark.slow
 def test_fly_is_the_host_simulation(hawkmoth, moth_loop):
     ctrl, y0 = moth_loop
     f = flapjax.fly(hawkmoth, ctrl, y0, 0.2)
@@ -172,6 +229,7 @@ def as_model_hover(vehicle):
     return as_model(vehicle).hover_state()
 
 
+@pytest.mark.slow
 def test_vmap_over_initial_states_equals_a_loop(hawkmoth, moth_loop):
     ctrl, y0 = moth_loop
     Y0 = jnp.stack([y0, y0.at[2].add(1e-3), y0.at[7].add(-0.01)])

@@ -88,6 +88,7 @@ def _beta_span(wing):
 
 
 @pytest.mark.parametrize("n_strips", [None, 2, 12])
+@pytest.mark.slow
 def test_hawkmoth_planform_from_strips_matches_published_values(n_strips):
     """Span, area, r̂₂ (and the mean chord) computed from the preset's strips against the
     published Kim & Han numbers in tests/data, for the preset's five strips and others."""

@@ -111,6 +111,7 @@ def hawk_at_state(hawkmoth):
     return at_state, af
 
 
+@pytest.mark.slow
 def test_mass_matrix_symmetric_positive_definite():
     model = synthetic()
     rng = np.random.default_rng(1)

@@ -126,6 +126,7 @@ def test_statespace_export(model):
                                np.sort_complex(np.linalg.eigvals(model.A)), atol=1e-9)
 
 
+@pytest.mark.slow
 def test_stability_derivatives(hawkmoth, trim, model):
     sd = stability_derivatives(hawkmoth, trim)
     m = float(hawkmoth.mass)

@@ -24,6 +24,7 @@ def power_by_strip_path(v, u, n=128):
     return 2.0 * float(jnp.asarray(weight) @ jax.vmap(one)(jnp.asarray(phase)))
 
 
+@pytest.mark.slow
 def test_power_matches_independent_computation(hawkmoth):
     u = hawkmoth.controls.nominal
     p = aerodynamic_power(hawkmoth, u)

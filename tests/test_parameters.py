@@ -68,6 +68,7 @@ def test_cli_lists_the_parameters(capsys):
     ("robobee", dict(hinge_stiffness=[0.8e-5, 1e-5, 1.2e-5], lift_coefficient=[1.6, 1.8, 2.0],
                      frequency=[110.0, 120.0, 130.0], wing_length=[14e-3, 15e-3, 16e-3])),
 ])
+@pytest.mark.slow
 def test_vmap_of_the_builder_equals_concrete_builds(name, values):
     base = flapjax.vehicle(name)
     build, _ = vp.builder(base)
@@ -95,6 +96,7 @@ def test_checks_stay_outside_the_trace_with_their_messages():
         flapjax.study(moth, flapjax.grid(wingspan=[0.05]), n_samples=N, progress=False)
 
 
+@pytest.mark.slow
 def test_a_parameter_study_goes_through_the_preset_builder(hawkmoth):
     from flapjax.study import params
 

@@ -97,6 +97,7 @@ def _hand_average(vehicle, u, n):
     return total
 
 
+@pytest.mark.slow
 def test_two_segment_average_matches_hand_written_computation():
     v = two_segment_vehicle()
     u = np.asarray(v.controls.nominal)
@@ -110,6 +111,7 @@ def test_two_segment_average_matches_hand_written_computation():
     assert np.abs(got - inner).max() > 0.2 * np.abs(inner).max()
 
 
+@pytest.mark.slow
 def test_two_segment_effectiveness_matches_central_differences():
     v = two_segment_vehicle()
     u = np.asarray(v.controls.nominal)
@@ -201,6 +203,7 @@ def _still_wing_controls(v):
     return jnp.asarray(u)
 
 
+@pytest.mark.slow
 def test_hinge_responds_to_body_roll_rate():
     """Body spun at a constant roll rate p, wing at rest relative to it, hinge at its rest angle:
     without air the hinge accelerates by −e·(ω × J ω + s × (ω × (ω × h)))/(e·J e) (J, s about

@@ -79,6 +79,7 @@ def test_floquet_multipliers_match_finite_differences(hawkmoth, trim):
     assert err.max() < 1e-6
 
 
+@pytest.mark.slow
 def test_shooting_failure_names_residual(hawkmoth):
     with pytest.raises(ShootingError, match=r"did not converge in 1 iterations.*‖x\(T\) − x\(0\)‖ = "):
         flapjax.periodic_orbit(hawkmoth, hawkmoth.controls.nominal, max_iter=1, steps=64,

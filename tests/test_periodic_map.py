@@ -58,6 +58,7 @@ def coupled(x, args):
     return y.at[1].add(0.3 * jnp.sin(x[0] - k[0]))
 
 
+@pytest.mark.slow
 def test_nonlinear_flow_map_against_the_analytic_orbit():
     """Fixed point ``x = K`` of the logistic flow map; multipliers ``exp(−r T)`` (triangular)."""
     args = (jnp.array([1.5, 0.7]), jnp.array([2.0, 0.5]), 1.3)
@@ -77,6 +78,7 @@ def twisted(x, a):
                       0.3 * x[1] + a[1] * jnp.sin(x[0]) + a[0] * a[1]])
 
 
+@pytest.mark.slow
 def test_fixed_point_derivative_matches_central_differences():
     """``jax.jacfwd`` through the implicit adjoint against float64 central differences."""
     a0 = np.array([0.8, -0.4])

@@ -25,6 +25,7 @@ def bee():
     return flapjax.vehicle("robobee")
 
 
+@pytest.mark.slow
 def test_preset_carries_the_published_values(bee):
     s = bee.surface
     wm = wing_mass_properties(s.planform, s.mass)
@@ -62,6 +63,7 @@ def test_saturating_command_is_refused_with_the_stroke_it_would_need(bee):
     assert float(robobee.stroke_peak(bee, u)) > 75 * DEG  # a combination past the travel is reported
 
 
+@pytest.mark.slow
 def test_hinge_natural_frequency_without_air_is_sqrt_k_over_i():
     """No air, no damping, stroke held: the released hinge swings at exactly √(k_h / I_ψ)."""
     v = flapjax.vehicle("robobee", rho=1e-300, hinge_damping=0.0)
@@ -82,6 +84,7 @@ def test_hinge_natural_frequency_without_air_is_sqrt_k_over_i():
     assert 1000 < omega < 3000  # rad/s: about twice the 120 Hz wingbeat
 
 
+@pytest.mark.slow
 def test_hinge_rows_decouple_exactly_with_added_mass(bee):
     """Body held: each pitch hinge's acceleration from one evaluation (slope e·J e plus the
     added-mass inertia) equals the coupled affine solve of every hinge row; added mass matters."""

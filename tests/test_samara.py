@@ -50,6 +50,7 @@ def test_revolving_kinematics_rates():
     np.testing.assert_allclose(m.R_sg @ m.omega_g, [0, 0, -2 * np.pi * 4.0], atol=1e-12)
 
 
+@pytest.mark.slow
 def test_rotor_coefficients_beside_published(samara_v):
     ct_i, cq_i = samara.rotor_coefficients(inflow=True)
     ct_0, cq_0 = samara.rotor_coefficients(inflow=False)
@@ -63,6 +64,7 @@ def test_rotor_coefficients_beside_published(samara_v):
                                (ct_i, cq_i), rtol=1e-10)
 
 
+@pytest.mark.slow
 def test_inflow_solves_momentum_balance(samara8):
     v = samara8
     v_i = np.asarray(samara.induced_velocity(v, 25.0))
@@ -110,6 +112,7 @@ def test_rotor_pairing_cancels_in_plane_force(samara_v):
     np.testing.assert_allclose(ws[:, [0, 1, 3, 4]], 0.0, atol=1e-15)
 
 
+@pytest.mark.slow
 def test_hover_trim_matches_closed_form(samara8):
     v = samara8
     res = flapjax.hover_trim(v, n_samples=4)
@@ -157,6 +160,7 @@ def test_closed_form_criterion_agrees_with_eigenvalues():
     assert np.array_equal(stable, closed)
 
 
+@pytest.mark.slow
 def test_component_inertia_is_a_two_blade_rotor(prm):
     j = np.asarray(prm.J)
     # blades along y_c: small inertia about the blade axis, large about the in-plane normal
@@ -220,6 +224,7 @@ def test_propeller_moment_matches_vehicle_thrusters(samara_v, prm):
     assert float(published.h_p) == 0.0 and float(prm.h_p) == pytest.approx(float(prm.l_cp))
 
 
+@pytest.mark.slow
 def test_position_law_has_unstable_internal_dynamics(prm):
     """Inverting f → p (the published law, h = 0) leaves right-half-plane zeros."""
     z0 = samara.transmission_zeros(prm)
@@ -243,6 +248,7 @@ def test_indi_settles_after_lateral_step_on_averaged_model(prm):
     assert m["saturated_fraction"] == 0.0
 
 
+@pytest.mark.slow
 def test_full_model_hovers_then_settles_after_lateral_step(prm, step_run):
     run = step_run
     before = run["t"] < run["t_step"]
@@ -258,6 +264,7 @@ def test_full_model_hovers_then_settles_after_lateral_step(prm, step_run):
     assert m["peak_altitude_error_m"] < 0.03
 
 
+@pytest.mark.slow
 def test_cli_simulate_samara(capsys):
     import json
 
@@ -311,6 +318,7 @@ def test_ndi_step_metrics_unchanged(step_run):
     regression.assert_matches(regression.ndi_values(step_run), rtol=regression.RTOL_ADAPTIVE)
 
 
+@pytest.mark.slow
 def test_inflow_failure_is_reported(samara8):
     """One bracketed-Newton iteration leaves the annulus balance open: status and error."""
     import equinox as eqx
@@ -360,6 +368,7 @@ def test_hover_of_the_spinning_body_is_the_revolving_trim(spun, samara8):
     assert abs(hover.thrust / tp - 1) < 1e-9
 
 
+@pytest.mark.slow
 def test_torque_free_spin_conserves_momentum_while_the_axis_wobbles(spun):
     """No air, no gravity: world momentum constant; z is the intermediate axis, so the spin wobbles."""
     y0 = spinning.hover_state(-25.0).at[10].set(0.01)

@@ -26,6 +26,7 @@ class Oscillator(eqx.Module):
         return jnp.stack([y[1], -self.omega**2 * y[0] + u[0]])
 
 
+@pytest.mark.slow
 def test_custom_model_exact_solution_and_progress():
     calls = []
     tr = simulate(Oscillator(), jnp.array([1.0, 0.0]), 3.0, u=jnp.zeros(1), control_dt=0.5,
@@ -37,6 +38,7 @@ def test_custom_model_exact_solution_and_progress():
     assert calls and calls[-1][0] == pytest.approx(3.0)
 
 
+@pytest.mark.slow
 def test_horizon_not_a_multiple_of_the_interval():
     tr = simulate(Oscillator(), jnp.array([1.0, 0.0]), 1.3, u=jnp.zeros(1), control_dt=0.5,
                   saves_per_interval=2, rtol=1e-10, atol=1e-12)
@@ -44,6 +46,7 @@ def test_horizon_not_a_multiple_of_the_interval():
     np.testing.assert_allclose(tr["x"], np.cos(2 * tr.t), atol=1e-8)
 
 
+@pytest.mark.slow
 def test_max_steps_raises_with_interval(hawkmoth):
     with pytest.raises(IntegrationError, match=r"t = 0 .*max_steps=3"):
         simulate(hawkmoth, None, 0.05, max_steps=3)
@@ -103,6 +106,7 @@ def test_named_states_and_switches(hawkmoth):
     assert on.euler_zyx.shape == (on.t.shape[0], 3)
 
 
+@pytest.mark.slow
 def test_open_loop_hover_from_trim_departs(hawkmoth, trim):
     """Hover at the averaged trim is unstable: the full periodic model leaves it."""
     y0 = trim_state_vector(as_model(hawkmoth), trim.attitude_wb)
@@ -138,6 +142,7 @@ def test_too_few_steps_status_without_throw(hawkmoth):
     assert ok.converged and ok.to_dict()["status"] == "successful"
 
 
+@pytest.mark.slow
 def test_progress_advances_once_per_wingbeat_at_the_cli_chunking():
     """``flapjax simulate hawkmoth --duration 1`` reports after each of its 26 wingbeats."""
     from flapjax.cli.flight import progress_chunk

@@ -67,6 +67,7 @@ def _random_cases(n=12, seed=3):
 
 
 @pytest.mark.parametrize("omega, delta, eta", _random_cases())
+@pytest.mark.slow
 def test_stroke_is_the_spec_formula_with_exact_rates(omega, delta, eta):
     p = _params(omega, delta, eta)
     t = np.linspace(0.0, 2 * np.pi / omega, 41)[:-1] + 1e-4 / omega
@@ -101,6 +102,7 @@ def test_continuous_angle_and_rate_at_both_joins(omega, delta, eta):
         assert abs(float(r0[0])) < 1e-6 * omega
 
 
+@pytest.mark.slow
 def test_pitch_flips_with_the_stroke_through_a_smooth_transition():
     p = _params(300.0, 60.0, 0.1)
     s = np.linspace(0.0, 1.0, 401)[:-1] + 1e-3
@@ -191,6 +193,7 @@ def test_unknown_model_is_rejected():
         flapjax.vehicle("split_cycle_mav", model="cfd")
 
 
+@pytest.mark.slow
 def test_geometry_in_our_axes(simple):
     assert np.linalg.det(R_BP) == pytest.approx(1.0)
     np.testing.assert_allclose(simple.hinge_b, [0.0, 0.015, 0.05], atol=1e-15)
@@ -205,6 +208,7 @@ def test_geometry_in_our_axes(simple):
     assert jxx == pytest.approx(0.025 * (0.03**2 + 0.1**2) / 12) and jzz < jyy < jxx
 
 
+@pytest.mark.slow
 def test_hover_frequency_comes_from_the_trim(simple, full):
     """Simple model: ``2 k_L ⟨φ̇²⟩ = k_L A² ω₀² = m g`` exactly; both balance the weight."""
     c_l, _ = simple_coefficients(25.0)
@@ -277,6 +281,7 @@ def test_simple_model_averages_equal_the_analytic_ones(simple):
                                    rtol=0, atol=1e-12 * float(simple.weight))
 
 
+@pytest.mark.slow
 def test_simple_model_effectiveness_equals_the_analytic_derivatives(simple):
     eff = flapjax.control_effectiveness(simple, n_samples=64)
     exact = analytic_effectiveness(simple)
@@ -303,6 +308,7 @@ def _u_off():
     return U_OFF * np.array([w0, w0, 1.0, w0, w0, 1.0])
 
 
+@pytest.mark.slow
 def test_kinked_average_converges_spectrally(full):
     """Gauss on each half-stroke (joins moving with δ) against the composite trapezoid rule.
 
@@ -320,6 +326,7 @@ def test_kinked_average_converges_spectrally(full):
     assert err(64, "trapezoid") > 1e6 * gauss[64]  # ≈ 1e-3: the uniform rule, second order
 
 
+@pytest.mark.slow
 def test_effectiveness_through_moving_joins_matches_central_differences(full):
     u = _u_off()
     eff = flapjax.control_effectiveness(full, u, n_samples=96).matrix
@@ -361,6 +368,7 @@ def test_linkage_swings_the_wing_by_the_stroke_amplitude_without_quick_return(ba
     assert float(jnp.max(dense)) <= 0.9 + 1e-12 and float(jnp.min(dense)) >= -0.9 - 1e-12
 
 
+@pytest.mark.slow
 def test_inverse_kinematics_round_trips_over_the_whole_stroke(bar):
     from flapjax.actuators.four_bar import unwrap
 
@@ -415,6 +423,7 @@ def test_wing_load_acts_back_on_the_motor(full):
     assert free < inertia_only < both
 
 
+@pytest.mark.slow
 def test_supply_voltage_ordering(full):
     """Published ordering: 5 V and 7 V cannot keep the hover wingbeat, 12 V tracks as unlimited.
 

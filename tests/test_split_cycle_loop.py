@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from flapjax.analysis.effectiveness import WRENCH_NAMES, control_effectiveness
+from flapjax.control.base import Blend, Held
 from flapjax.control.pd import AxisGains, allocation
 from flapjax.vehicles.split_cycle_mav import closed_loop as cl
 from flapjax.vehicles.split_cycle_mav import loop
@@ -68,6 +69,7 @@ def test_wingbeat_mean_nulls_the_wingbeat_harmonics():
     assert mean[0] == pytest.approx(0.3, abs=1e-14)
 
 
+@pytest.mark.slow
 def test_controls_are_held_once_per_wingbeat(simple_model):
     m = simple_model
     run = cl.fly(m, 6 * m.period, steps=STEPS, chunk=CHUNK)
@@ -79,15 +81,19 @@ def test_controls_are_held_once_per_wingbeat(simple_model):
     for k in range(6):
         u_k = m.controller(t_s[k], jnp.asarray(states[k]), Manoeuvre(), None)[0]
         np.testing.assert_allclose(np.asarray(u_k), u[k], rtol=1e-12, atol=1e-15)
-    # within the wingbeat the wing's parameters go from the last command to the held one
+    # within the wingbeat the wing's parameters go from the last command to the held one,
+    # their rates zero at both ends
     y = m.initial_state()
-    args = (jnp.asarray(u[3]), jnp.asarray(u[2]), 3 * m.period, jnp.inf)
+    path = Blend(jnp.asarray(u[2]), jnp.asarray(u[3]), jnp.asarray(3 * m.period), jnp.asarray(m.period))
     p_new, p_old = (np.asarray(m.vehicle.controls.wing_params(jnp.asarray(x))[0]) for x in (u[3], u[2]))
-    start = np.asarray(m.params_at(3 * m.period, args, 0)[0])
-    end = np.asarray(m.params_at(4 * m.period, args, 0)[0])
-    np.testing.assert_allclose(start, p_old, atol=1e-12)
-    np.testing.assert_allclose(end, p_new, atol=1e-12)
-    assert np.asarray(m.field(3.5 * m.period, y, args)).shape == y.shape
+    start = [np.asarray(x) for x in m.params_at(3 * m.period, path, 0)]
+    end = [np.asarray(x) for x in m.params_at(4 * m.period, path, 0)]
+    np.testing.assert_allclose(start[0], p_old, atol=1e-12)
+    np.testing.assert_allclose(end[0], p_new, atol=1e-12)
+    np.testing.assert_allclose(start[1], 0.0, atol=1e-9)
+    np.testing.assert_allclose(end[1], 0.0, atol=1e-9)
+    assert np.asarray(m(3.5 * m.period, y, path)).shape == y.shape
+    assert run["status"] == ["successful"] and np.isinf(run["t_fail"][0])
 
 
 def test_simple_model_tracks_and_converges(simple_model):
@@ -177,10 +183,9 @@ def _momentum_drift(steps, u):
     v = vehicle("simple", wing_mass=cl.WING_MASS)
     m = loop.closed_loop_model(v, controller(v), body_airflow=False)
     m = dataclasses.replace(m, dyn=dataclasses.replace(m.dyn, aerodynamics=False, gravity=False))
-    args = (u, u, 0.0, jnp.inf)
+    args = Held(u)
     n = 32
-    ys = held_steps(m.field, m.initial_state(), args, 0.0, 2 * m.period, 2 * steps, n,
-                    diffrax.Tsit5())
+    ys = held_steps(m, m.initial_state(), args, 0.0, 2 * m.period, 2 * steps, n, diffrax.Tsit5())
 
     def momentum(t, y):
         jets = jnp.concatenate([m.wing(t, y, args, s)[0] for s in (0, 1)])
@@ -206,6 +211,7 @@ def test_flapping_wings_with_mass_conserve_momentum_in_free_space():
     assert _momentum_drift(128, split) < _momentum_drift(32, split) / 2.5
 
 
+@pytest.mark.slow
 def test_hover_starts_on_the_periodic_motion(simple_model):
     """The start whose first wingbeat averages to rest: the body moves at the reversal."""
     import diffrax
@@ -216,8 +222,8 @@ def test_hover_starts_on_the_periodic_motion(simple_model):
     rest = simple_model.initial_state()
     assert np.max(np.abs(np.asarray(y0 - rest)[7:13])) > 1e-3
     u = simple_model.controller.u_trim
-    ys = held_steps(simple_model.field, y0, (u, u, 0.0, jnp.inf), 0.0, simple_model.period, STEPS,
-                    cl.SAVES, diffrax.Tsit5())
+    ys = held_steps(simple_model, y0, Held(u), 0.0, simple_model.period, STEPS, cl.SAVES,
+                    diffrax.Tsit5())
     mean = cl.wingbeat_mean(y0, ys)
     np.testing.assert_allclose(np.asarray(mean), np.asarray(rest[:13]), atol=1e-9)
 

@@ -63,6 +63,7 @@ def _committed(path: Path) -> int:
     return len(list(folder.iterdir())) if folder.is_dir() else 0
 
 
+@pytest.mark.slow
 def test_killed_study_resumes_to_the_uninterrupted_result(tmp_path, hawkmoth, reference):
     out = tmp_path / "killed.zarr"
     # the killed run shards its chunks over two CPU devices; the resumed one runs on one
@@ -94,6 +95,7 @@ def test_killed_study_resumes_to_the_uninterrupted_result(tmp_path, hawkmoth, re
     assert again == [] and _digest(out) == before
 
 
+@pytest.mark.slow
 def test_two_processes_equal_one(tmp_path, reference):
     out = tmp_path / "two.zarr"
     port = _free_port()
@@ -123,6 +125,7 @@ def test_two_processes_equal_one(tmp_path, reference):
     assert shown.stdout.split() == ["[('design',", "60)]", "rad", "rad", "N", "N*m"]
 
 
+@pytest.mark.slow
 def test_a_point_that_cannot_trim_is_flagged_not_dropped(hawkmoth):
     ds = flapjax.study(hawkmoth, flapjax.grid(mass=[1.4e-3, 40e-3]), "trim", n_samples=N,
                        progress=False)
@@ -137,6 +140,7 @@ def test_a_point_that_cannot_trim_is_flagged_not_dropped(hawkmoth):
     assert ds["phi_amp"].attrs["units"] == "rad" and ds["residual"].dims == ("mass", "output")
 
 
+@pytest.mark.slow
 def test_effectiveness_over_a_random_design_of_a_control_and_a_parameter(hawkmoth):
     d = flapjax.random_design(hawkmoth, 8, names=("alpha_amp", "mass"), key=3,
                               ranges={"mass": (1.2e-3, 1.8e-3)})

@@ -23,6 +23,7 @@ def test_sweep_equals_pointwise_average(hawkmoth):
                                    rtol=1e-13)
 
 
+@pytest.mark.slow
 def test_chunking_does_not_change_results(hawkmoth):
     rng = np.random.default_rng(0)
     us = np.asarray(hawkmoth.controls.nominal) + np.deg2rad(rng.uniform(-5, 5, (37, 12)))
@@ -35,6 +36,7 @@ def test_chunking_does_not_change_results(hawkmoth):
     assert calls[-1] == (37, 37)
 
 
+@pytest.mark.slow
 def test_effectiveness_sweep_matches_single_matrices(hawkmoth):
     us = one_at_a_time(hawkmoth, "phi_amp", np.deg2rad([40.0, 60.0]))
     batch = flapjax.sweep_batch(hawkmoth, us, 32, quantity="effectiveness")
@@ -65,6 +67,7 @@ def test_bad_grid_rows_are_named(hawkmoth):
         flapjax.sweep_batch(hawkmoth, us[:1], quantity="power")
 
 
+@pytest.mark.slow
 def test_sharded_sweep_over_two_cpu_devices_matches():
     code = textwrap.dedent("""
         import jax
@@ -99,6 +102,7 @@ def test_sweep_batch_rows_equal_single_averages_for_any_chunk(hawkmoth, chunk):
     assert np.all(np.abs(np.diff(single, axis=0)).max(axis=1) > 0)  # the rows differ
 
 
+@pytest.mark.slow
 def test_sweep_batch_memory_does_not_grow_with_the_grid(hawkmoth, monkeypatch):
     """Compile (no run) the very function sweep_batch dispatches for chunks of 256, for 10⁴
     and 10⁶ points: beyond one chunk's intermediates, XLA's temporaries grow only by copies of
@@ -150,6 +154,7 @@ def test_bad_grid_shapes_are_named(hawkmoth, shape):
         flapjax.sweep_batch(hawkmoth, us)
 
 
+@pytest.mark.slow
 def test_sweep_batch_at_a_body_velocity_equals_the_single_averages(hawkmoth):
     us = np.repeat(np.asarray(hawkmoth.controls.nominal)[None], 2, axis=0)
     us[1, 0] += 0.1

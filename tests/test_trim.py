@@ -35,6 +35,7 @@ def test_default_trim_balances_weight(hawkmoth, trim):
     assert 2 <= int(trim.iterations) <= 20
 
 
+@pytest.mark.slow
 def test_trim_with_pitch_free(hawkmoth):
     r = hover_trim(hawkmoth, free=("phi_amp", "alpha0", "pitch"))
     assert bool(r.converged) and r.solver == "Newton"
@@ -53,6 +54,7 @@ def test_non_square_trim_uses_least_squares(hawkmoth):
     assert np.max(np.abs(np.asarray(r.residual))) <= 1e-9
 
 
+@pytest.mark.slow
 def test_impossible_trim_raises_a_readable_error(hawkmoth):
     heavy = 10 * float(hawkmoth.mass)
     with pytest.raises(TrimError) as info:
@@ -79,6 +81,7 @@ def test_trim_within_ranges_option(hawkmoth):
         hover_trim(hawkmoth, mass=2.5e-3, bounds="ranges")
 
 
+@pytest.mark.slow
 def test_batch_flags_failures_and_solves_the_rest(hawkmoth, trim):
     masses = jnp.array([1.0e-3, 1.456330e-3, 2.0e-3, 2.5e-3, 15e-3])
     b = trim_batch(hawkmoth, masses)
@@ -153,6 +156,7 @@ def test_trim_balances_any_mass_in_range(hawkmoth, mass_g):
     np.testing.assert_allclose(f_w, [0.0, 0.0, mass_g * 1e-3 * hawkmoth.gravity], atol=1e-9)
 
 
+@pytest.mark.slow
 def test_trim_failure_status_and_message(hawkmoth):
     """A trim that runs out of Newton steps: a message with throw=True, the status with throw=False."""
     from flapjax import status as st

@@ -33,6 +33,7 @@ def test_exact_wagner_two_inversions_agree():
     assert abs(us.wagner_exact([1e4])[0] - 1.0) < 1e-3  # the lift builds to its steady value
 
 
+@pytest.mark.slow
 def test_indicial_lift_integrates_its_own_equations():
     """The integrated step response equals the model's closed form 1 − Σ A exp(−β s)."""
     m = us.Wagner()
@@ -126,6 +127,7 @@ def test_state_names_and_switch(hawkmoth):
         flapjax.vehicle("hawkmoth", unsteady="yes")
 
 
+@pytest.mark.slow
 def test_aero_states_are_periodic():
     """The tethered periodic steady state carries the aero states (not reset each cycle):
     closure residual ≤ 1e-9 scaled, and the states move over the wingbeat."""

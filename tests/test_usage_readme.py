@@ -39,6 +39,7 @@ def test_readme_python_snippets_run_as_written():
     assert bool(namespace["run"].converged) and namespace["run"].y.shape[1] == 13
 
 
+@pytest.mark.slow
 def test_readme_quotes_the_error_the_command_prints(capsys):
     from flapjax.cli import main
 

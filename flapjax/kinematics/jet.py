@@ -38,6 +38,14 @@ def time_jet(fn, *moving):
     return f, df, ddf
 
 
+def path_jet(fn, t):
+    """``(f, ḟ, f̈)`` of a function of time ``fn(t)`` at ``t``: exact, by nested ``jax.jvp``."""
+    t = jnp.asarray(t, float)
+    one = jnp.ones_like(t)
+    (f, df), (_, ddf) = jax.jvp(lambda s: jax.jvp(fn, (s,), (one,)), (t,), (one,))
+    return f, df, ddf
+
+
 class JetKinematics(AbstractKinematics):
     """``angles(s) = q + q̇ s + ½ q̈ s²`` from ``params[:9] = (q, q̇, q̈)``; 1 Hz."""
 

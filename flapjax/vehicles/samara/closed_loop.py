@@ -11,15 +11,18 @@ the lateral loop on the averaged model.  :func:`simulate_doc` is the run that
 
 from __future__ import annotations
 
+import diffrax
 import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
 import scipy.linalg
 
+from flapjax import flight as fl
 from flapjax.analysis import periodic_map as pm
 from flapjax.dynamics.stepping import ClassicalRK4, held_step
 from flapjax.simulate import check_horizon, simulate
+from flapjax.status import Status
 from flapjax.vehicles.samara.controller import (
     CONTROL_DT,
     ControllerMemory,
@@ -27,7 +30,6 @@ from flapjax.vehicles.samara.controller import (
     NDIGains,
     _averaged_matrices,
     averaged_plant,
-    control,
     lateral_force,
 )
 from flapjax.vehicles.samara.dynamics import (
@@ -36,22 +38,9 @@ from flapjax.vehicles.samara.dynamics import (
     StepReference,
     flight_parameters,
     hover_state,
-    vector_field,
 )
 from flapjax.vehicles.samara.preset import spinning_inertia
 from flapjax.vehicles.samara.preset import vehicle as samara_vehicle
-
-
-def _step(prm, y, thrusts, dt, substeps=2):
-    """One control period (``substeps`` classical RK4 steps), thrusts held; quaternion renormalised."""
-    y1 = held_step(vector_field, y, (prm, thrusts), dt, substeps)
-    return y1.at[6:10].set(y1[6:10] / jnp.linalg.norm(y1[6:10]))
-
-
-def _loop_step(prm, gains, carry, ref):
-    y, mem = carry
-    thrusts, mem, f, sat = control(prm, gains, y, ref, mem)
-    return (_step(prm, y, thrusts, gains.dt), mem), (y, thrusts, f, sat)
 
 
 def _check_run(altitude, t_step, t_final, step):
@@ -99,21 +88,25 @@ def lateral_step(prm: FlightParameters, gains: NDIGains | None = None, *, altitu
 @eqx.filter_jit
 def _monodromy(prm, gains, n):
     """Floquet analysis (:func:`flapjax.analysis.periodic_map.floquet_multipliers`) of one
-    revolution of the sampled loop at the hover at 1 m, state ``(y, f₁, f₂, f₃)``.
+    revolution of the sampled loop at the hover at 1 m: ``n`` control intervals of
+    :func:`flapjax.fly` (:func:`flapjax.flight.run_intervals`, two classical RK4 steps each,
+    forward mode), state ``(y, f₁, f₂, f₃)`` (the controller's memory).
 
     A full turn maps the quaternion to ``±q``; the map returns it with the start's sign
     (``jnp.sign`` has zero derivative, so the monodromy's quaternion rows take that sign).
     """
     y0, _ = hover_state(prm, (0.0, 0.0, 1.0))
     ref = jnp.array([0.0, 0.0, 1.0])
+    model, ctrl = LumpedModel(prm), NDIController(prm, gains)
+    setup = fl.setup(ClassicalRK4(), saves=1, steps=2, adjoint=diffrax.ForwardMode())
+    t_a = gains.dt * jnp.arange(n)
 
     def revolution(z, _):
-        def body(z, _):
-            mem = ControllerMemory(z[13:15], z[15:17], z[17:19])
-            (y, mem), _ = _loop_step(prm, gains, (z[:13], mem), ref)
-            return jnp.concatenate([y, mem.f1, mem.f2, mem.f3]), None
-
-        z1 = jax.lax.scan(body, z, None, length=n)[0]
+        mem = ControllerMemory(z[13:15], z[15:17], z[17:19])
+        carry = (z[:13], mem, z[:13], Status.successful, jnp.asarray(jnp.inf))
+        (y, mem, _, _, _), _ = fl.run_intervals(model, setup, ctrl, ref, None, carry, t_a,
+                                                t_a + gains.dt)
+        z1 = jnp.concatenate([y, mem.f1, mem.f2, mem.f3])
         return z1.at[6:10].multiply(jnp.sign(z1[6] / z[6]))
 
     return pm.floquet_multipliers(revolution, jnp.concatenate([y0, jnp.zeros(6)]))

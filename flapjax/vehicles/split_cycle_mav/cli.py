@@ -43,7 +43,7 @@ def cmd_simulate(args):
     case, limit = _voltage(args.voltage)
     plot = None if args.plot is None else output_file(args.plot, "--plot")
     from flapjax.vehicles.split_cycle_mav.closed_loop import fly, measures, model_for
-    from flapjax.vehicles.split_cycle_mav.flight import manoeuvre_figure, voltage_label
+    from flapjax.vehicles.split_cycle_mav.flight import flight_label, manoeuvre_figure, voltage_label
     from flapjax.vehicles.split_cycle_mav.manoeuvre import DURATION
 
     duration = DURATION if args.duration is None else float(args.duration)
@@ -65,6 +65,7 @@ def cmd_simulate(args):
         return 0
     print(f"split_cycle_mav: {duration:g} s manoeuvre, {label}, {len(run['t'])} wingbeats")
     print(table(["measure", "value", "unit"], [
+        ("flight", flight_label(m), ""),
         ("rms position error", m["rms_error_m"] * 1e3, "mm"),
         ("max position error", m["max_error_m"] * 1e3, "mm"),
         ("max attitude error", math.degrees(m["max_attitude_error_rad"]), "deg"),
@@ -95,7 +96,8 @@ def report_section(vehicle, out_dir, args):
     runs = {"ideal drive": ideal}
     for k, v in enumerate(voltages):
         runs[f"motor {'unsaturated' if v is None else f'{v:g} V'}"] = {
-            key: (val[k:k + 1] if key in ("state", "t_state", "u", "volts", "clipped") else val)
+            key: (val[k:k + 1] if key in ("state", "t_state", "u", "volts", "clipped", "status",
+                                          "t_fail") else val)
             for key, val in study_run.items()}
     files = [outputs.save_figure(manoeuvre_figure(runs, study), out_dir / "manoeuvre.png")]
     doc = {"manoeuvre": {"ideal_drive": measures(ideal),

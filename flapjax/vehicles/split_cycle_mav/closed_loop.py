@@ -30,9 +30,12 @@ the loop loses the hover (a real multiplier 1.08 of the wingbeat map,
 ``flexible`` (pitch frequency 3 ω₀) falls within a second: at the rigid trim the flexing
 wing keeps 60 % of the lift (:mod:`~flapjax.vehicles.split_cycle_mav.flexible`).
 
-Integration: Tsit5 (diffrax; fixed ``STEPS`` per wingbeat, adaptive with wing inertia) in a
-``lax.scan`` over wingbeats, jitted in chunks of ``CHUNK`` wingbeats (a
-progress report after each); the supply limits of a study are one ``vmap``.
+The loop is :func:`flapjax.fly`'s: its intervals (:func:`flapjax.flight.run_intervals`, one
+wingbeat each, Tsit5 with fixed ``STEPS`` per wingbeat, adaptive with wing inertia) under
+:func:`flight_controller`, jitted in chunks of ``CHUNK`` wingbeats (a progress report after
+each); the supply limits of a study are one ``vmap``.  A flight that fails (the vehicle
+leaves what the model can integrate) ends with its :class:`~flapjax.status.Status` and the
+wingbeat it failed in (``status``, ``t_fail``), and its measures cover the wingbeats flown.
 """
 
 from __future__ import annotations
@@ -46,11 +49,15 @@ import jax.numpy as jnp
 import numpy as np
 import optimistix as optx
 
+from flapjax import flight as fl
+from flapjax import status as st
 from flapjax.actuators.motor import check_voltage
 from flapjax.analysis import periodic_map as pm
+from flapjax.control.base import Blend, CosineHold, WingbeatMean, interval_mean
 from flapjax.dynamics import rigid_body as rb
-from flapjax.dynamics.stepping import held_steps
+from flapjax.flight import fly as flapjax_fly
 from flapjax.frames import quat_to_rotmat, rot_z
+from flapjax.status import Status
 from flapjax.vehicles.split_cycle_mav.loop import closed_loop_model
 from flapjax.vehicles.split_cycle_mav.manoeuvre import (
     DURATION,
@@ -107,31 +114,37 @@ def model_for(case: str = "simple", *, n_strips: int = 8, n_samples: int = 64,
 def wingbeat_mean(y0, ys):
     """Trapezoid mean over one wingbeat of the rigid states (start ``y0``, then equally spaced
     ``ys`` to its end); the quaternion renormalised.  It nulls every wingbeat harmonic."""
-    n = ys.shape[0]
-    rig = ys[:, :rb.RIGID_SIZE]
-    mean = (0.5 * y0[:rb.RIGID_SIZE] + jnp.sum(rig[:-1], axis=0) + 0.5 * rig[-1]) / n
-    q = mean[rb.QUAT]
-    return mean.at[rb.QUAT].set(q / jnp.linalg.norm(q))
+    return interval_mean(y0[:rb.RIGID_SIZE], ys[:, :rb.RIGID_SIZE])
 
 
-def _solve_beat(model, y, args, t_k, steps, saves):
-    """States at ``saves`` instants of the wingbeat from ``t_k``: fixed Tsit5 steps, or
-    adaptive ones from ``T₀/steps`` when the model has a tolerance (NaN if they fail)."""
+def solver_options(model, steps: int = STEPS, saves: int = SAVES, forward: bool = False) -> dict:
+    """:func:`flapjax.fly`'s solver options for ``model``: ``steps`` fixed Tsit5 steps per
+    wingbeat, or adaptive ones at the model's tolerance (``forward``: forward-mode adjoint,
+    for ``jax.jacfwd``)."""
+    opts = dict(saves=int(saves), solver=diffrax.Tsit5(), control_dt=model.period,
+                adjoint=diffrax.ForwardMode() if forward else None)
     if model.rtol is None:
-        return held_steps(model.field, y, args, t_k, model.period, steps, saves, diffrax.Tsit5())
-    pid = diffrax.PIDController(rtol=model.rtol, atol=1e-2 * model.rtol)
-    return held_steps(model.field, y, args, t_k, model.period, steps, saves, diffrax.Tsit5(),
-                      controller=pid, max_steps=MAX_STEPS, throw=False)
+        return {**opts, "steps": int(steps)}
+    return {**opts, "rtol": model.rtol, "atol": 1e-2 * model.rtol, "max_steps": MAX_STEPS}
+
+
+def flight_controller(model):
+    """The loop's controller: the model's :class:`~flapjax.vehicles.split_cycle_mav.manoeuvre.WingbeatPD`
+    on the last wingbeat's mean (timed at its middle), its command reached by the raised-cosine
+    hold from the trim (:mod:`flapjax.control.base`)."""
+    pd = model.controller
+    return CosineHold(WingbeatMean(pd, lag=0.5 * model.period), start=pd.u_trim)
 
 
 def _start_residual(model, y_rest, x, steps, saves):
     """Chart (12,) of the first wingbeat's mean rigid state (trim held) from the start
-    ``boxplus(rest, x)``, relative to the rest state."""
+    ``boxplus(rest, x)``, relative to the rest state (NaN if the wingbeat's solve fails)."""
     target = y_rest[:rb.RIGID_SIZE]
     y = y_rest.at[:rb.RIGID_SIZE].set(rb.boxplus(target, x))
-    u = model.controller.u_trim
-    ys = _solve_beat(model, y, (u, u, 0.0, jnp.inf), 0.0, steps, saves)
-    return rb.boxminus(wingbeat_mean(y, ys), target)
+    beat = flapjax_fly(model, None, y, model.period, u=model.controller.u_trim, throw=False,
+                       **solver_options(model, steps, saves))
+    r = rb.boxminus(wingbeat_mean(y, beat.y[1:]), target)
+    return st.poison(r, ~beat.converged)
 
 
 @eqx.filter_jit
@@ -173,41 +186,67 @@ def periodic_start(model, *, steps: int = STEPS, saves: int = SAVES, tol: float 
     return y_rest.at[:rb.RIGID_SIZE].set(rb.boxplus(y_rest[:rb.RIGID_SIZE], fp.value))
 
 
-def _beat(model, steps, saves, rest, carry, k):
-    y, u_prev, volts, meas, t_meas = carry
-    period = model.period
-    t_k = k * period
-    u_k, _, info = model.controller(t_meas, meas, MANOEUVRE, None)
-    clipped = info["clipped"]
-    ts = t_k + period * jnp.arange(1, saves + 1) / saves
-    args = (u_k, u_prev, t_k, volts)
-    # a run that has failed (non-finite) integrates a benign stand-in, reported as NaN
-    alive = jnp.all(jnp.isfinite(y))
-    ys = _solve_beat(model, jnp.where(alive, y, rest), args, t_k, steps, saves)
-    ys = jnp.where(alive, ys, jnp.nan)
-    if model.motor:
-        v = jax.vmap(lambda t, Y: jnp.stack([model.voltage(t, Y, args, s) for s in (0, 1)]))(ts, ys)
-    else:
-        v = jnp.zeros((saves, 2))
-    mean = wingbeat_mean(y, ys)
-    out = dict(state=meas, t_state=t_meas, u=u_k, clipped=clipped, volts=v)
-    return (ys[-1], u_k, volts, mean, t_k + 0.5 * period), out
+def _voltages(model, ys, u_prev, info, t_a, t_b):
+    """``(intervals, saves, 2)`` voltages (V) the inner loops apply at the saved instants."""
+    u_k = info["u"]
+    u_from = jnp.concatenate([u_prev[None], u_k[:-1]])
+    saves = ys.shape[1]
+    frac = jnp.arange(1, saves + 1) / saves
+
+    def beat(y, a, b, ta, tb):
+        path = Blend(a, b, ta, tb - ta)
+        return jax.vmap(lambda t, Y: jnp.stack([model.voltage(t, Y, path, s) for s in (0, 1)]))(
+            ta + (tb - ta) * frac, y)
+
+    return jax.vmap(beat)(ys, u_from, u_k, t_a, t_b)
 
 
 @eqx.filter_jit
-def _chunk(model, carry, ks, steps, saves, rest):
-    def scan(c):
-        return jax.lax.scan(lambda cc, k: _beat(model, steps, saves, rest, cc, k), c, ks)
+def _chunk(model, setup, controller, carry, limits, t_a, t_b):
+    """The intervals ``[t_a[k], t_b[k]]`` of the loop at every supply limit (one ``vmap``):
+    :func:`flapjax.flight.run_intervals`, then the inner loops' voltages."""
+    def one(limit, c0):
+        m = eqx.tree_at(lambda x: x.voltage_limit, model, limit)
+        c, (ys, _, info, status, _, _) = fl.run_intervals(m, setup, controller, MANOEUVRE, None,
+                                                          c0, t_a, t_b)
+        if model.motor:  # CosineHold's memory: (the law's, the last controls)
+            volts = _voltages(m, ys, c0[1][1], info, t_a, t_b)
+        else:
+            volts = jnp.zeros(ys.shape[:2] + (2,))
+        return c, dict(info, volts=volts, status=status)
 
-    return jax.vmap(scan)(carry)
+    return jax.vmap(one)(limits, carry)
+
+
+def _run(model, carry, limits, beats, steps, saves, chunk, progress=None, first=0):
+    """Fly ``beats`` wingbeats from ``carry`` (batched over ``limits``) in jitted chunks of
+    ``chunk``: ``(carry, [chunk outputs])``; ``progress(done_s, total_s)`` after each."""
+    setup = fl.setup(**{k: v for k, v in solver_options(model, steps, saves).items()
+                        if k != "control_dt"})
+    controller = flight_controller(model)
+    parts = []
+    for j in range(math.ceil(beats / chunk)):
+        ks = first + j * chunk + np.arange(chunk)
+        carry, out = _chunk(model, setup, controller, carry, limits,
+                            jnp.asarray(ks * model.period), jnp.asarray((ks + 1) * model.period))
+        parts.append(jax.tree.map(np.asarray, out))
+        if progress is not None:
+            progress(min((j + 1) * chunk, beats) * model.period, beats * model.period)
+    return carry, parts
+
+
+def _start_carry(model, y0, measured, batch):
+    c = fl.start_carry(flight_controller(model), MANOEUVRE, jnp.asarray(y0, float), 0.0,
+                       measured=jnp.asarray(measured, float))
+    return jax.tree.map(lambda x: jnp.broadcast_to(jnp.asarray(x), (batch,) + jnp.shape(x)), c)
 
 
 def hover_multipliers(model, *, settle: int = 30, steps: int = STEPS, saves: int = SAVES):
     """Floquet multipliers of the closed loop at hover: the eigenvalues, largest modulus first,
     of the Jacobian (``jax.jacfwd``, :func:`flapjax.analysis.periodic_map.floquet_multipliers`)
-    of one wingbeat's map of the loop's state (flight and wing states, the held command, the
-    sampled wingbeat mean), taken after ``settle`` wingbeats of hover from
-    :func:`periodic_start`, while the reference still rests (``t < 1 s``).
+    of one wingbeat's map of the loop's state (flight and wing states, the last command, the
+    sampled wingbeat mean: :func:`flapjax.flight.interval`), taken after ``settle`` wingbeats
+    of hover from :func:`periodic_start`, while the reference still rests (``t < 1 s``).
 
     ``|λ| > 1``: the sampled loop does not hold the hover, whatever the averaged model says.
     The lateral position (no input moves it) is neutral: a pair ``λ = 1``.  The hover is not
@@ -219,20 +258,22 @@ def hover_multipliers(model, *, settle: int = 30, steps: int = STEPS, saves: int
         raise ValueError(f"hover_multipliers: settle = {settle} wingbeats must end within the "
                          f"hover before {t_rest:g} s ({t_rest / model.period:.0f} wingbeats)")
     rest = model.initial_state()
-    carry = (periodic_start(model, steps=steps, saves=saves), model.controller.u_trim, jnp.inf,
-             rest[:rb.RIGID_SIZE], 0.0)
-    batched = jax.tree.map(lambda x: jnp.asarray(x)[None], carry)
-    batched, _ = _chunk(model, batched, jnp.arange(settle, dtype=float), int(steps), int(saves), rest)
-    carry = jax.tree.map(lambda x: x[0], batched)
+    carry = _start_carry(model, periodic_start(model, steps=steps, saves=saves), rest, 1)
+    carry, _ = _run(model, carry, jnp.asarray([jnp.inf]), int(settle), steps, saves, int(settle))
+    y, (_, u_prev), meas, _, _ = jax.tree.map(lambda x: x[0], carry)
     n = rest.shape[0]
+    setup = fl.setup(**{k: v for k, v in solver_options(model, steps, saves, forward=True).items()
+                        if k != "control_dt"})
+    controller = flight_controller(model)
+    times = (jnp.asarray(settle * model.period), jnp.asarray((settle + 1) * model.period))
 
-    def beat(x):
-        c = (x[:n], x[n:n + 6], jnp.inf, x[n + 6:], (settle - 0.5) * model.period)
-        (y, u, _, mean, _), _ = _beat(model, steps, saves, rest, c, float(settle))
+    def beat(x, _):
+        c = (x[:n], (None, x[n:n + 6]), x[n + 6:], Status.successful, jnp.asarray(jnp.inf))
+        (y, (_, u), mean, _, _), _ = fl.interval(model, setup, controller, MANOEUVRE, None, c, times)
         return jnp.concatenate([y, u, mean])
 
-    x = jnp.concatenate([carry[0], carry[1], carry[3]])
-    mult = eqx.filter_jit(pm.floquet_multipliers)(lambda x, _: beat(x), x)
+    x = jnp.concatenate([y, u_prev, meas])
+    mult = eqx.filter_jit(pm.floquet_multipliers)(beat, x)
     return np.asarray(mult.multipliers)
 
 
@@ -246,39 +287,43 @@ def _limits(voltages):
 
 def fly(model, duration: float = DURATION, voltages=(None,), *, steps: int = STEPS,
         saves: int = SAVES, chunk: int = CHUNK, progress=None, y0=None) -> dict:
-    """Fly the manoeuvre for ``duration`` s at each supply limit (batched by ``vmap``).
+    """Fly the manoeuvre for ``duration`` s at each supply limit (one ``vmap`` over them).
 
-    Returns NumPy arrays with a leading axis over ``voltages``: ``t`` (wingbeat starts,
-    s; unbatched), ``state`` (rigid states there), ``u`` (held inputs), ``clipped``,
-    ``volts`` (``(beats, saves, 2)``, V).  ``progress(done_s, total_s)`` after each chunk.
-    ``y0``: the starting state; default :func:`periodic_start` (hovering on the wingbeat's
-    periodic motion), whose wingbeat mean, the rest state, is the controller's first sample.
-    A given ``y0`` is its own first sample.
+    The loop is :func:`flapjax.fly`'s (:func:`flapjax.flight.run_intervals`, in jitted
+    chunks of ``chunk`` wingbeats) with :func:`flight_controller`.  Returns NumPy arrays
+    with a leading axis over ``voltages``: ``t`` (wingbeat starts, s; unbatched),
+    ``state`` (the rigid states the controller saw), ``t_state`` (the times it read the
+    reference at), ``u`` (its commands), ``clipped``, ``volts`` (``(beats, saves, 2)``, V),
+    ``status`` (:class:`~flapjax.status.Status` names: ``successful``, or why the flight
+    failed — a vehicle that falls out of the model's range ends as ``nonfinite`` or
+    ``max_steps_reached``) and ``t_fail`` (s, the failed wingbeat's start; ``inf`` if
+    none).  ``progress(done_s, total_s)`` after each chunk.  ``y0``: the starting state;
+    default :func:`periodic_start` (hovering on the wingbeat's periodic motion), whose
+    wingbeat mean, the rest state, is the controller's first sample.  A given ``y0`` is
+    its own first sample.
     """
     if not (np.isfinite(duration) and duration > 0):
         raise ValueError(f"duration must be a positive number of seconds, got {duration!r}")
     lims = _limits(voltages)
     n_beats = math.ceil(duration / model.period - 1e-9)
-    n_chunks = math.ceil(n_beats / chunk)
     rest = model.initial_state()
     if y0 is None:
-        y0, meas0 = periodic_start(model, steps=steps, saves=saves), rest[:rb.RIGID_SIZE]
+        y0, meas0 = periodic_start(model, steps=steps, saves=saves), rest
     else:
         y0 = jnp.asarray(y0, dtype=float)
         if y0.shape != rest.shape:
             raise ValueError(f"y0 must have shape {rest.shape}, got {y0.shape}")
-        meas0 = y0[:rb.RIGID_SIZE]
-    batch = len(lims)
-    carry = (jnp.tile(y0, (batch, 1)), jnp.tile(model.controller.u_trim, (batch, 1)),
-             jnp.asarray(lims), jnp.tile(meas0, (batch, 1)), jnp.zeros(batch))
-    parts = []
-    for j in range(n_chunks):
-        ks = jnp.arange(j * chunk, (j + 1) * chunk, dtype=float)
-        carry, out = _chunk(model, carry, ks, int(steps), int(saves), rest)
-        parts.append(jax.tree.map(np.asarray, out))
-        if progress is not None:
-            progress(min((j + 1) * chunk, n_beats) * model.period, n_beats * model.period)
-    out = {k: np.concatenate([p[k] for p in parts], axis=1)[:, :n_beats] for k in parts[0]}
+        meas0 = y0
+    carry = _start_carry(model, y0, meas0, len(lims))
+    carry, parts = _run(model, carry, jnp.asarray(lims), n_beats, steps, saves, int(chunk),
+                        progress)
+    out = {k: np.concatenate([p[k] for p in parts], axis=1)[:, :n_beats]
+           for k in ("state", "t", "u", "clipped", "volts")}
+    out["t_state"] = out.pop("t")
+    out["state"] = out["state"][..., :rb.RIGID_SIZE]
+    failed = ~np.asarray(st.ok(carry[3]))
+    out["status"] = [str(st.name(st.index(carry[3], k))) for k in range(len(lims))]
+    out["t_fail"] = np.where(failed, np.asarray(carry[4]), np.inf)
     out["t"] = np.arange(n_beats) * model.period
     out["period"] = model.period
     out["voltages"] = list(voltages)
@@ -286,8 +331,12 @@ def fly(model, duration: float = DURATION, voltages=(None,), *, steps: int = STE
 
 
 def measures(run: dict, index: int = 0) -> dict:
-    """Tracking measures (module docstring) of run ``index`` of :func:`fly`'s result."""
-    t, state = run["t_state"][index], run["state"][index]
+    """Tracking measures (module docstring) of run ``index`` of :func:`fly`'s result, over the
+    wingbeats flown; ``status`` and ``t_fail_s`` (``None`` if the whole horizon was flown)
+    say whether and when the flight failed."""
+    t_fail = float(run["t_fail"][index])
+    flown = run["t"] < t_fail
+    t, state = run["t_state"][index][flown], run["state"][index][flown]
     (p_ref, _, _), (yaw_ref, _, _) = reference(t)
     err = np.linalg.norm(state[:, :3] - np.asarray(p_ref), axis=1)
     R = np.asarray(jax.vmap(quat_to_rotmat)(jnp.asarray(state[:, 3:7])))
@@ -295,14 +344,15 @@ def measures(run: dict, index: int = 0) -> dict:
     cos = (np.einsum("nij,nij->n", R_ref, R) - 1.0) / 2.0
     att = np.arccos(np.clip(cos, -1.0, 1.0))
     volt = run["voltages"][index]
-    v = run["volts"][index]
+    v = run["volts"][index][flown]
     sat = 0.0 if volt is None else float(np.mean(np.abs(v) >= float(volt) * (1 - 1e-9)))
-    ok = bool(np.all(np.isfinite(state)))
-    return {"rms_error_m": float(np.sqrt(np.mean(err**2))) if ok else float("inf"),
-            "max_error_m": float(np.max(err)) if ok else float("inf"),
-            "max_attitude_error_rad": float(np.max(att)) if ok else float("inf"),
+    return {"status": run["status"][index],
+            "t_fail_s": None if np.isinf(t_fail) else t_fail,
+            "rms_error_m": float(np.sqrt(np.mean(err**2))),
+            "max_error_m": float(np.max(err)),
+            "max_attitude_error_rad": float(np.max(att)),
             "saturated_fraction": sat,
-            "clipped_fraction": float(np.mean(run["clipped"][index]))}
+            "clipped_fraction": float(np.mean(run["clipped"][index][flown]))}
 
 
 def saturation_study(voltages=(5, 7, 12, None), *, duration: float = DURATION, model=None,

@@ -13,11 +13,20 @@ def voltage_label(v) -> str:
     return "unsaturated" if v is None else f"{v:g} V"
 
 
+def flight_label(m: dict) -> str:
+    """``flown`` or ``fails at 6.1 s (nonfinite)`` from a run's measures."""
+    if m["t_fail_s"] is None:
+        return "flown"
+    return f"fails at {m['t_fail_s']:.3g} s ({m['status']})"
+
+
 def saturation_rows(study: dict) -> list:
-    """Rows ``(supply, rms error mm, max error mm, max attitude error deg, saturated %)``."""
+    """Rows ``(supply, flight, rms error mm, max error mm, max attitude error deg, saturated %)``
+    (the errors over the wingbeats flown)."""
     rows = []
     for v, m in study.items():
-        rows.append((voltage_label(v), f"{m['rms_error_m'] * 1e3:.4g}", f"{m['max_error_m'] * 1e3:.4g}",
+        rows.append((voltage_label(v), flight_label(m), f"{m['rms_error_m'] * 1e3:.4g}",
+                     f"{m['max_error_m'] * 1e3:.4g}",
                      f"{np.degrees(m['max_attitude_error_rad']):.3g}",
                      f"{100 * m['saturated_fraction']:.1f}"))
     return rows
@@ -25,7 +34,7 @@ def saturation_rows(study: dict) -> list:
 
 HELD_M = 1.0  # a run whose position error stays below this (m) holds the manoeuvre
 
-SATURATION_HEADER = ["supply", "rms position error (mm)", "max position error (mm)",
+SATURATION_HEADER = ["supply", "flight", "rms position error (mm)", "max position error (mm)",
                      "max attitude error (deg)", "voltage at limit (%)"]
 
 
@@ -51,7 +60,8 @@ def manoeuvre_figure(runs: dict, study: dict | None = None, title: str = "split-
     axes[0, 1].plot(t, np.degrees(np.asarray(yaw_ref)), "k--", lw=0.8, label="reference")
     shown = False
     for label, run in runs.items():
-        ts, st = run["t_state"][0], run["state"][0]
+        flown = run["t"] < run["t_fail"][0]  # a failed run up to its failure
+        ts, st = run["t_state"][0][flown], run["state"][0][flown]
         (pr, _, _), _ = reference(ts)
         err = np.linalg.norm(st[:, :3] - np.asarray(pr), axis=1)
         axes[1, 0].semilogy(ts, np.maximum(err * 1e3, 1e-3), lw=1.0, label=label)
@@ -84,8 +94,9 @@ def manoeuvre_figure(runs: dict, study: dict | None = None, title: str = "split-
         axes[1, 1].axis("off")
     if study:
         cells = saturation_rows(study)
-        tab = axes[1, 1].table(cellText=cells, colLabels=["supply", "rms err\n(mm)", "max err\n(mm)",
-                                                          "max att.\nerr (deg)", "at limit\n(%)"],
+        tab = axes[1, 1].table(cellText=cells, colLabels=["supply", "flight", "rms err\n(mm)",
+                                                          "max err\n(mm)", "max att.\nerr (deg)",
+                                                          "at limit\n(%)"],
                                loc="center")
         tab.auto_set_font_size(False)
         tab.set_fontsize(8)

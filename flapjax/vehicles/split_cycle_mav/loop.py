@@ -13,10 +13,12 @@ The states behind the wing angles are integrated here, after the flight states:
   ``u`` and of the pitch flip (smooth in time,
   :func:`~flapjax.kinematics.split_cycle.feathering`) come from nested ``jax.jvp``
   (:func:`flapjax.kinematics.jet.time_jet`) with the blended parameters moving;
-* the controller's command is held over the wingbeat; the wing's parameters
-  ``(ω, δ, η)`` move from the last wingbeat's values to the held ones over it,
-  ``p = p₋ + (p − p₋)(1 − cos πτ)/2``, ``τ = (t − t_k)/T₀``, so stroke angle and
-  rate stay continuous (a jump of the rate would be an impulse the body never feels);
+* the controller's command reaches the wing over the wingbeat: the model takes its
+  controls as a function of time (``control_path``; the command path of
+  :class:`flapjax.control.base.CosineHold`, ``p = p₋ + (p − p₋)(1 − cos πτ)/2``,
+  ``τ = (t − t_k)/T₀``), and the jets of the wing's parameters ``(ω, δ, η)`` are those of
+  that path (nested ``jax.jvp``), so stroke angle and rate stay continuous (a jump of the
+  rate would be an impulse the body never feels);
 * *ideal drive*: ``φ = A cos 2πu + η``;
 * *motor drive* (``voltage`` given; ``inf``: unsaturated): per wing the crank
   ``(θ_l, θ̇_l)`` of :class:`flapjax.actuators.motor.MotorLinkage`
@@ -35,17 +37,17 @@ The states behind the wing angles are integrated here, after the flight states:
   ratio of :func:`~flapjax.vehicles.split_cycle_mav.flexible.pitch_spring`; the body
   and hinge accelerations are solved together.
 
-Controls are updated once per hover wingbeat ``T₀`` by
-:class:`~flapjax.vehicles.split_cycle_mav.manoeuvre.WingbeatPD` and held over it.
-Integration: Tsit5 (diffrax), fixed ``steps`` per wingbeat where the wings are
-massless, adaptive (``rtol``) with wing inertia, whose body acceleration jumps at the
-split cycle's reversals; ``lax.scan`` over wingbeats in jitted chunks
-(:mod:`~flapjax.vehicles.split_cycle_mav.closed_loop`).
+The model is ``model(t, Y, u_path) -> Ẏ``, flown by :func:`flapjax.fly` under
+:class:`~flapjax.vehicles.split_cycle_mav.manoeuvre.WingbeatPD`, sampled once per hover
+wingbeat ``T₀`` (:mod:`~flapjax.vehicles.split_cycle_mav.closed_loop`).  The supply limit
+``voltage_limit`` (V, ``inf``: unlimited) is an array leaf, so a study of limits is one
+``vmap`` over it.
 """
 
 from __future__ import annotations
 
 import dataclasses
+from typing import ClassVar
 
 import equinox as eqx
 import jax
@@ -56,7 +58,7 @@ from flapjax.actuators.hinge import PassiveHinge
 from flapjax.actuators.motor import MotorLinkage, WingLoad
 from flapjax.controls import ControlSpace
 from flapjax.dynamics.vehicle import FlightDynamics
-from flapjax.kinematics.jet import JET_SIZE, JetKinematics, time_jet
+from flapjax.kinematics.jet import JET_SIZE, JetKinematics, path_jet, time_jet
 from flapjax.kinematics.split_cycle import feathering
 from flapjax.vehicle import as_array
 from flapjax.vehicles.split_cycle_mav.drive import (
@@ -99,15 +101,9 @@ def jet_vehicle(vehicle, flexible: bool = False):
     return dataclasses.replace(vehicle, surfaces=(surface,), controls=controls, actuators=actuators)
 
 
-def _blend(tau, period):
-    """``(b, ḃ, b̈)`` of ``(1 − cos πτ)/2``, ``τ = t/T₀``."""
-    c, s = jnp.cos(jnp.pi * tau), jnp.sin(jnp.pi * tau)
-    k = jnp.pi / period
-    return 0.5 * (1 - c), 0.5 * k * s, 0.5 * k * k * c
-
-
 class ClosedLoopModel(eqx.Module):
-    """Flight states + wing phases (+ cranks): ``field(t, Y, args)``, ``args = (u, u₋, t_k, V)``."""
+    """Flight states + wing phases (+ cranks): ``model(t, Y, u_path) -> Ẏ``, ``u_path(t)`` the
+    controls as a function of time (:func:`flapjax.fly` passes it: ``control_path``)."""
 
     vehicle: eqx.Module  # the preset (its control map and kinematics)
     dyn: FlightDynamics  # the jet vehicle in free flight
@@ -119,6 +115,15 @@ class ClosedLoopModel(eqx.Module):
     turn: float
     phase_map: tuple = (jnp.zeros((2, 1)), 0.0)  # crank phase map (drive.crank_phase_map)
     rtol: float | None = eqx.field(static=True, default=None)  # adaptive steps' tolerance (None: fixed)
+    voltage_limit: jnp.ndarray = eqx.field(default_factory=lambda: jnp.asarray(jnp.inf))  # V
+    control_path: ClassVar[bool] = True
+
+    @property
+    def state_names(self) -> tuple[str, ...]:
+        names = self.dyn.state_names + ("phase_left", "phase_right")
+        if self.motor:
+            names += ("crank_left", "crank_rate_left", "crank_right", "crank_rate_right")
+        return names
 
     @property
     def n_flight(self) -> int:
@@ -145,26 +150,22 @@ class ClosedLoopModel(eqx.Module):
         h, dh, ddh = time_jet(lambda x: crank_phase(x, a, b), (jnp.asarray(u, float), du, ddu))
         return self.front + k * h, k * dh, k * ddh
 
-    def params_at(self, t, args, side):
-        """Wing ``side``'s parameters at ``t`` and their rates: the held command blended in."""
-        u_k, u_prev, t_k, _ = args
-        p, p_prev = self._wing_params(u_k)[side], self._wing_params(u_prev)[side]
-        b, db, ddb = _blend((t - t_k) / self.period, self.period)
-        d = p - p_prev
-        return p_prev + d * b, d * db, d * ddb
+    def params_at(self, t, u_path, side):
+        """Wing ``side``'s parameters at ``t`` and their first two time derivatives."""
+        return path_jet(lambda tt: self._wing_params(u_path(tt))[side], t)
 
-    def phases(self, t, Y, args, side):
+    def phases(self, t, Y, u_path, side):
         """Jets ``(s, ṡ, s̈)`` of wing ``side``'s wingbeat phase, ``(u, u̇, ü)`` of its reference
         phase (:meth:`~flapjax.kinematics.split_cycle.SplitCycleKinematics.reference_phase`
         with the blended parameters) and ``(p, ṗ, p̈)`` of those parameters."""
-        pt, dpt, ddpt = self.params_at(t, args, side)
+        pt, dpt, ddpt = self.params_at(t, u_path, side)
         s = (Y[self.n_flight + side], pt[1] / TWO_PI, dpt[1] / TWO_PI)
         u = time_jet(self.vehicle.kinematics.reference_phase, s, (pt, dpt, ddpt))
         return s, u, (pt, dpt, ddpt)
 
-    def wing(self, t, Y, args, side):
+    def wing(self, t, Y, u_path, side):
         """``(jet (9,), pitch rest, ṡ, crank ż)`` of wing ``side`` (0 left, 1 right)."""
-        phase, (u, du, ddu), params = self.phases(t, Y, args, side)
+        phase, (u, du, ddu), params = self.phases(t, Y, u_path, side)
         (pt, dpt, ddpt) = params
         eta, deta, ddeta = pt[3], dpt[3], ddpt[3]
         if not self.motor:
@@ -178,7 +179,7 @@ class ClosedLoopModel(eqx.Module):
             return jet, a, phase[1], jnp.zeros(0)
         z = jax.lax.dynamic_slice(Y, (self.n_flight + 2 + 2 * side,), (2,))
         ref = self.crank_reference(u, du, ddu)
-        dz = self.drive.field(t, z, lambda _: ref, self.load, args[3])
+        dz = self.drive.field(t, z, lambda _: ref, self.load, self.voltage_limit)
         crank, rate, acc = z[0], z[1], dz[1]
         phi, dphi, ddphi = self.drive.linkage.stroke_rates(crank, rate, acc)
         # the crank turns at its own (continuous) rate: its phase is the flip's time phase
@@ -189,14 +190,15 @@ class ClosedLoopModel(eqx.Module):
         jet = jnp.stack([phi + eta, 0.0, a, dphi + deta, 0.0, da, ddphi + ddeta, 0.0, dda])
         return jet, a, phase[1], dz
 
-    def voltage(self, t, Y, args, side):
+    def voltage(self, t, Y, u_path, side):
         """Voltage (V) the inner loop applies to wing ``side`` (motor drive only)."""
-        _, (u, du, ddu), _ = self.phases(t, Y, args, side)
+        _, (u, du, ddu), _ = self.phases(t, Y, u_path, side)
         z = jax.lax.dynamic_slice(Y, (self.n_flight + 2 + 2 * side,), (2,))
-        return self.drive.voltage(z[0], z[1], self.crank_reference(u, du, ddu), self.load, args[3])
+        return self.drive.voltage(z[0], z[1], self.crank_reference(u, du, ddu), self.load,
+                                  self.voltage_limit)
 
-    def field(self, t, Y, args):
-        wings = [self.wing(t, Y, args, side) for side in (0, 1)]
+    def __call__(self, t, Y, u_path):
+        wings = [self.wing(t, Y, u_path, side) for side in (0, 1)]
         flexible = bool(self.dyn.vehicle.actuators)
         params = [jnp.concatenate([w[0], w[1][None]]) if flexible else w[0] for w in wings]
         dy = self.dyn(jnp.zeros(()), Y[:self.n_flight], jnp.concatenate(params))
@@ -223,7 +225,8 @@ class ClosedLoopModel(eqx.Module):
 
 def closed_loop_model(vehicle, controller: WingbeatPD, *, motor: bool = False,
                       flexible: bool = False, wing_inertia: bool = True,
-                      body_airflow: bool = True, rtol: float | None = None) -> ClosedLoopModel:
+                      body_airflow: bool = True, rtol: float | None = None,
+                      voltage_limit: float | None = None) -> ClosedLoopModel:
     """The within-wingbeat closed loop of ``vehicle`` (a split-cycle preset) under ``controller``."""
     omega0 = float(vehicle.controls.b_left[1])
     dyn = FlightDynamics(jet_vehicle(vehicle, flexible), bool(wing_inertia),
@@ -239,4 +242,6 @@ def closed_loop_model(vehicle, controller: WingbeatPD, *, motor: bool = False,
         phase_map = (jnp.asarray(coefficients), mean)
     return ClosedLoopModel(vehicle=vehicle, dyn=dyn, controller=controller,
                            period=TWO_PI / omega0, drive=act, load=load, front=front, turn=turn,
-                           phase_map=phase_map, rtol=None if rtol is None else float(rtol))
+                           phase_map=phase_map, rtol=None if rtol is None else float(rtol),
+                           voltage_limit=jnp.asarray(np.inf if voltage_limit is None
+                                                     else float(voltage_limit)))

@@ -96,7 +96,9 @@ class WingbeatPD(AbstractController):
     """The per-axis PD and allocation (module docstring), a controller of the one interface.
 
     ``reference``: a :class:`Manoeuvre` (or any ``reference(t) -> ((p, ṗ, p̈), (ψ, ψ̇, ψ̈))``);
-    ``None`` holds the hover at the origin.  Memoryless; info: ``clipped``.
+    ``None`` holds the hover at the origin.  Memoryless; info: ``clipped`` (an input at its
+    range), and the sample it acted on: ``u`` (its command), ``t`` and ``state`` (the rigid
+    state it saw).
     """
 
     allocation: jnp.ndarray  # (6, 5): Δu = allocation @ (F_x, ΔF_z, M_x, M_y, M_z)
@@ -125,10 +127,18 @@ class WingbeatPD(AbstractController):
         d = pd_demand(self.gains, scale, error, rate, acc)
         return d.at[1].set((d[1] + m * g) / R[2, 2] - m * g)
 
+    def envelope(self, t, y):
+        """The law acts while the body's z axis points above the horizon (``R₃₃ > 0``): its
+        thrust compensation ``1/R₃₃`` is singular on the horizon, and below it more thrust
+        would push the vehicle down."""
+        return rb.rotation(y[rb.QUAT])[2, 2] > 0.0
+
     def __call__(self, t, y, reference, memory):
         u = self.u_trim + self.allocation @ self.demand(t, y, reference)
         held = jnp.clip(u, self.u_low, self.u_high)
-        return held, memory, {"clipped": jnp.any(held != u)}
+        rigid = y[:rb.RIGID_SIZE]
+        return held, memory, {"clipped": jnp.any(held != u), "u": held, "t": jnp.asarray(t, float),
+                              "state": rigid}
 
 
 def controller(vehicle, effectiveness=None, u_trim=None, n_samples: int = 64) -> WingbeatPD:
