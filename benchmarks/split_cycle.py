@@ -8,14 +8,15 @@ of pressure, body at rest) with central differences, in the same run, on the
 same quadrature (Gauss on each half-stroke, mapped to the moving joins).
 
     python benchmarks/split_cycle.py [--samples 96] [--strips 8] [--loop-duration 20]
-        [--loop-case motor|simple] [--no-loop]
+        [--loop-case motor|simple] [--no-loop] [--only-loop] [--batch-duration 1] [--only-batch]
 
 The closed-loop part times the 20 s manoeuvre on the within-wingbeat model
 (fixed-step Tsit5, ``lax.scan`` over wingbeats, jitted; after a warm-up run
 that compiles it) against SciPy's ``solve_ivp`` (RK45, rtol 1e-8, atol 1e-10)
 integrating the same jitted vector field wingbeat by wingbeat, with the same
 controller and wingbeat-mean measurement, in the same run, and prints the
-tracking measures of both.
+tracking measures of both.  The saturation study's four supply limits then fly as one
+``vmap``-ped run and as a Python loop of single runs (``--batch-duration`` s each).
 """
 
 from __future__ import annotations
@@ -166,6 +167,37 @@ def closed_loop(args):
               f"max attitude error {np.degrees(m['max_attitude_error_rad']):6.3f} deg")
 
 
+def saturation_batch(args):
+    """The saturation study's limits as one vmapped run against a Python loop of single runs."""
+    from flapjax.vehicles.split_cycle_mav import closed_loop as cl
+
+    model = cl.model_for("motor")
+    d, limits = args.batch_duration, (5.0, 7.0, 12.0, None)
+    y0 = cl.periodic_start(model)
+    t0 = time.perf_counter()
+    cl.fly(model, d, limits, y0=y0)  # compiles the batched chunk
+    first_batch = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    batched = cl.fly(model, d, limits, y0=y0)
+    t_batch = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    cl.fly(model, d, limits[:1], y0=y0)  # compiles the single-limit chunk
+    first_single = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    singles = [cl.fly(model, d, (v,), y0=y0) for v in limits]
+    t_loop = time.perf_counter() - t0
+    diff = max(float(np.max(np.abs(batched["state"][k] - r["state"][0])))
+               for k, r in enumerate(singles))
+    print()
+    print(f"saturation study, motor case, {len(limits)} supply limits, {d:g} s each "
+          f"({len(batched['t'])} wingbeats)")
+    print(f"  compile: batched {first_batch:.2f} s, single {first_single:.2f} s")
+    print(f"  one vmapped run                {t_batch:9.2f} s")
+    print(f"  Python loop of single runs     {t_loop:9.2f} s")
+    print(f"  ratio loop / vmapped           {t_loop / t_batch:9.2f} x")
+    print(f"  max |state difference|         {diff:9.1e}")
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--samples", type=int, default=96)
@@ -174,10 +206,12 @@ def main():
     ap.add_argument("--loop-case", choices=("simple", "motor"), default="motor")
     ap.add_argument("--no-loop", action="store_true")
     ap.add_argument("--only-loop", action="store_true")
+    ap.add_argument("--batch-duration", type=float, default=1.0)
+    ap.add_argument("--only-batch", action="store_true")
     args = ap.parse_args()
-    if args.only_loop:
+    if args.only_loop or args.only_batch:
         print(f"jax {jax.__version__}, devices {jax.devices()}, float64")
-        return closed_loop(args)
+        return saturation_batch(args) if args.only_batch else closed_loop(args)
     v = flapjax.vehicle("split_cycle_mav", model="blade_element", n_strips=args.strips)
     w0 = float(v.controls.b_left[1])
     u = np.array([0.1, -0.15, 0.05, -0.05, 0.2, -0.1]) * np.array([w0, w0, 1, w0, w0, 1])
@@ -211,6 +245,7 @@ def main():
     print(f"  ratio NumPy / flapjax          {t_np_w / t_fj_w:9.1f} x")
     if not args.no_loop:
         closed_loop(args)
+        saturation_batch(args)
 
 
 if __name__ == "__main__":

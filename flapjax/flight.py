@@ -62,7 +62,8 @@ class Setup(eqx.Module):
     """Solver settings shared by every interval (static where they pick a code path).
 
     ``steps``: ``None`` for adaptive steps (PID controller at ``rtol``, ``atol``),
-    or that many equal steps per interval.
+    or that many equal steps per interval; ``first_step``: the first adaptive step as a
+    fraction of the interval (``None``: diffrax's choice from the field).
     """
 
     solver: diffrax.AbstractSolver
@@ -72,19 +73,23 @@ class Setup(eqx.Module):
     n_save: int = eqx.field(static=True)
     adjoint: diffrax.AbstractAdjoint
     steps: int | None = eqx.field(static=True, default=None)
+    first_step: float | None = eqx.field(static=True, default=None)
 
 
 def setup(solver=None, rtol=1e-7, atol=1e-9, max_steps=4096, saves=8, adjoint=None,
-          steps=None) -> Setup:
+          steps=None, first_step=None) -> Setup:
     """Checked :class:`Setup` (defaults: ``Tsit5``, adaptive, ``RecursiveCheckpointAdjoint``)."""
     if int(saves) < 1 or int(max_steps) < 1 or (steps is not None and int(steps) < 1):
         raise ValueError(f"saves, max_steps and steps must be ≥ 1, got saves={saves}, "
                          f"max_steps={max_steps}, steps={steps}")
     if not (rtol > 0 and atol > 0):
         raise ValueError(f"rtol and atol must be positive, got rtol={rtol!r}, atol={atol!r}")
+    if first_step is not None and not 0 < first_step <= 1:
+        raise ValueError(f"first_step must be a fraction of the interval in (0, 1], got {first_step!r}")
     return Setup(solver or diffrax.Tsit5(), float(rtol), float(atol), int(max_steps), int(saves),
                  adjoint or diffrax.RecursiveCheckpointAdjoint(),
-                 None if steps is None else int(steps))
+                 None if steps is None else int(steps),
+                 None if first_step is None else float(first_step))
 
 
 def solve_interval(model, setup: Setup, y0, t_a, t_b, u_fun):
@@ -98,7 +103,7 @@ def solve_interval(model, setup: Setup, y0, t_a, t_b, u_fun):
         field = lambda t, y, a: model(t, y, a(t))  # noqa: E731
     term = diffrax.ODETerm(unit_interval(field, t_a, t_b - t_a))
     if setup.steps is None:
-        ctrl, dt0 = diffrax.PIDController(rtol=setup.rtol, atol=setup.atol), None
+        ctrl, dt0 = diffrax.PIDController(rtol=setup.rtol, atol=setup.atol), setup.first_step
     else:
         ctrl, dt0 = diffrax.ConstantStepSize(), 1.0 / setup.steps
     sol = diffrax.diffeqsolve(
@@ -301,7 +306,7 @@ def _fly(model, controller, reference, u_fun, setup, y0, memory, measured, t_a, 
 def fly(vehicle, controller: AbstractController | None, y0, t1: float, *, reference=None,
         control_dt: float | None = None, saves: int = 8, t0: float = 0.0, u=None, memory=None,
         measured=None, solver: diffrax.AbstractSolver | None = None, rtol: float = 1e-7, atol: float = 1e-9,
-        steps: int | None = None, max_steps: int = 4096,
+        steps: int | None = None, max_steps: int = 4096, first_step: float | None = None,
         adjoint: diffrax.AbstractAdjoint | None = None, throw: bool = True,
         wing_inertia: bool = True, aerodynamics: bool = True, gravity: bool = True) -> Flight:
     """Fly ``vehicle`` under ``controller`` from ``y0`` at ``t0`` to ``t1`` (s): a :class:`Flight`.
@@ -313,7 +318,8 @@ def fly(vehicle, controller: AbstractController | None, y0, t1: float, *, refere
     passed to the controller at every sample (``None``, an array, or a Module
     ``reference(t)``).  ``t0``, ``t1`` and ``control_dt`` are Python numbers
     (they fix the number of intervals); ``saves`` states are kept per interval;
-    ``steps``: equal solver steps per interval instead of adaptive ones.  ``memory`` and
+    ``steps``: equal solver steps per interval instead of adaptive ones (``first_step``:
+    the first adaptive step, a fraction of the interval).  ``memory`` and
     ``measured``: the controller's memory and first measurement (default its ``init`` and
     ``y0``), to continue a flight from its :class:`Flight`.
     """
@@ -328,7 +334,7 @@ def fly(vehicle, controller: AbstractController | None, y0, t1: float, *, refere
     y0 = jnp.asarray(check_state(model, y0, "y0"))
     dt = default_control_dt(model, controller, u_fun, t0) if control_dt is None else control_dt
     edges = interval_edges(float(t0), float(t1), float(dt))
-    cfg = setup(solver, rtol, atol, max_steps, saves, adjoint, steps)
+    cfg = setup(solver, rtol, atol, max_steps, saves, adjoint, steps, first_step)
     if measured is not None:
         measured = jnp.asarray(measured, float)
     y, u_all, info, mem, meas, status, t_fail, n = _fly(

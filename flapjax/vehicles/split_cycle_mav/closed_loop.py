@@ -21,21 +21,23 @@ rotation angle from the reference attitude (level, reference yaw), and
 wingbeat and wing) at which the inner loop's voltage sits at the supply limit.
 
 Measured (full 20 s; :func:`evaluation_cases`): ``simple`` rms 26.9 mm, max 35.6 mm,
-attitude 0.12°; ``motor`` at 5 V and 7 V loses the hover (the vehicle falls; voltage at the
-limit 100 % and 84 % of the time), at 12 V rms 27.5 mm, max 37.5 mm, never at the limit,
-equal to the unlimited motor.  With 0.05 g wings on the body (``wing_inertia``,
-``wing_mass=5e-5``) rms 32.3 mm, max 44.6 mm, attitude 1.1°; with the preset's 0.1 g wings
-the loop loses the hover (a real multiplier 1.08 of the wingbeat map,
-:func:`hover_multipliers`; critical near 0.062 g) and the vehicle falls after about 6 s;
-``flexible`` (pitch frequency 3 ω₀) falls within a second: at the rigid trim the flexing
-wing keeps 60 % of the lift (:mod:`~flapjax.vehicles.split_cycle_mav.flexible`).
+attitude 0.12°; ``motor`` at 5 V and 7 V loses the hover: the vehicle tips over and the
+flight ends as ``outside_envelope`` (the PD's envelope, body z axis above the horizon) at
+0.38 s and 0.36 s, the voltage at the limit 100 % and 88 % of the samples flown; at 12 V
+rms 27.5 mm, max 37.5 mm, never at the limit, equal to the unlimited motor.  With 0.05 g
+wings on the body (``wing_inertia``, ``wing_mass=5e-5``) rms 32.3 mm, max 44.6 mm,
+attitude 1.1°; with the preset's 0.1 g wings the loop loses the hover (a real multiplier
+1.08 of the wingbeat map, :func:`hover_multipliers`; critical near 0.062 g) and the flight
+ends at 7.8 s; ``flexible`` (pitch frequency 3 ω₀) ends at 0.36 s: at the rigid trim the
+flexing wing keeps 60 % of the lift (:mod:`~flapjax.vehicles.split_cycle_mav.flexible`).
 
 The loop is :func:`flapjax.fly`'s: its intervals (:func:`flapjax.flight.run_intervals`, one
 wingbeat each, Tsit5 with fixed ``STEPS`` per wingbeat, adaptive with wing inertia) under
 :func:`flight_controller`, jitted in chunks of ``CHUNK`` wingbeats (a progress report after
 each); the supply limits of a study are one ``vmap``.  A flight that fails (the vehicle
-leaves what the model can integrate) ends with its :class:`~flapjax.status.Status` and the
-wingbeat it failed in (``status``, ``t_fail``), and its measures cover the wingbeats flown.
+tips over, out of the controller's envelope, or leaves what the solver can integrate) ends
+with its :class:`~flapjax.status.Status` and the wingbeat it failed in (``status``,
+``t_fail``), and its measures cover the wingbeats flown.
 """
 
 from __future__ import annotations
@@ -125,7 +127,12 @@ def solver_options(model, steps: int = STEPS, saves: int = SAVES, forward: bool 
                 adjoint=diffrax.ForwardMode() if forward else None)
     if model.rtol is None:
         return {**opts, "steps": int(steps)}
-    return {**opts, "rtol": model.rtol, "atol": 1e-2 * model.rtol, "max_steps": MAX_STEPS}
+    # the first adaptive step T₀/steps: with diffrax's own first step (chosen from the field)
+    # the step sequence, and so the wingbeat map, varies with the start by ~3e-6 on the
+    # flexible wing, above periodic_start's tolerance 1e-7 (measured; with this first step the
+    # iteration settles between 1e-9 and 1e-7)
+    return {**opts, "rtol": model.rtol, "atol": 1e-2 * model.rtol, "max_steps": MAX_STEPS,
+            "first_step": 1.0 / int(steps)}
 
 
 def flight_controller(model):

@@ -60,8 +60,9 @@ def manoeuvre_figure(runs: dict, study: dict | None = None, title: str = "split-
     axes[0, 1].plot(t, np.degrees(np.asarray(yaw_ref)), "k--", lw=0.8, label="reference")
     shown = False
     for label, run in runs.items():
-        flown = run["t"] < run["t_fail"][0]  # a failed run up to its failure
-        ts, st = run["t_state"][0][flown], run["state"][0][flown]
+        ts, st = run["t_state"][0], run["state"][0]
+        flown = ts < run.get("t_fail", [np.inf])[0]  # a failed run up to its last sample
+        ts, st = ts[flown], st[flown]
         (pr, _, _), _ = reference(ts)
         err = np.linalg.norm(st[:, :3] - np.asarray(pr), axis=1)
         axes[1, 0].semilogy(ts, np.maximum(err * 1e3, 1e-3), lw=1.0, label=label)
