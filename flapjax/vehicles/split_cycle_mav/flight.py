@@ -13,19 +13,22 @@ def voltage_label(v) -> str:
     return "unsaturated" if v is None else f"{v:g} V"
 
 
-def flight_label(m: dict) -> str:
-    """``flown`` or ``fails at 6.1 s (nonfinite)`` from a run's measures."""
+def flight_label(m: dict, short: bool = False) -> str:
+    """``flown`` or ``fails at 6.1 s (outside_envelope)`` (``short``: ``fails 6.1 s``) from a
+    run's measures."""
     if m["t_fail_s"] is None:
         return "flown"
+    if short:
+        return f"fails {m['t_fail_s']:.2g} s"
     return f"fails at {m['t_fail_s']:.3g} s ({m['status']})"
 
 
-def saturation_rows(study: dict) -> list:
+def saturation_rows(study: dict, short: bool = False) -> list:
     """Rows ``(supply, flight, rms error mm, max error mm, max attitude error deg, saturated %)``
     (the errors over the wingbeats flown)."""
     rows = []
     for v, m in study.items():
-        rows.append((voltage_label(v), flight_label(m), f"{m['rms_error_m'] * 1e3:.4g}",
+        rows.append((voltage_label(v), flight_label(m, short), f"{m['rms_error_m'] * 1e3:.4g}",
                      f"{m['max_error_m'] * 1e3:.4g}",
                      f"{np.degrees(m['max_attitude_error_rad']):.3g}",
                      f"{100 * m['saturated_fraction']:.1f}"))
@@ -94,7 +97,7 @@ def manoeuvre_figure(runs: dict, study: dict | None = None, title: str = "split-
     else:
         axes[1, 1].axis("off")
     if study:
-        cells = saturation_rows(study)
+        cells = saturation_rows(study, short=True)
         tab = axes[1, 1].table(cellText=cells, colLabels=["supply", "flight", "rms err\n(mm)",
                                                           "max err\n(mm)", "max att.\nerr (deg)",
                                                           "at limit\n(%)"],
