@@ -144,6 +144,7 @@ def test_factorised_path_equals_strip_path_at_rest(added_mass, damping, seed):
     np.testing.assert_allclose(m1, m2, rtol=1e-12, atol=1e-20)
 
 
+@pytest.mark.slow
 def test_added_mass_uses_rate_of_normal_velocity():
     """f_am = -(π/4) ρ c² Δr d/dt(U_n at the half chord), checked by differencing U_n(t)."""
     v = flapjax.vehicle("hawkmoth", n_strips=3)

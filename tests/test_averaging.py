@@ -76,6 +76,7 @@ def test_trapezoid_rule_is_spectral_for_a_smooth_integrand_in_forward_flight(haw
     assert errs[2] < errs[1] ** 1.5 and errs[1] < errs[0] ** 1.5
 
 
+@pytest.mark.slow
 def test_jit_cache_follows_each_vehicle_object():
     """Vehicles of one structure share a compiled function but never each other's arrays;
     a collected vehicle leaves the per-object cache, and traced vehicles never enter it."""

@@ -135,6 +135,7 @@ def test_segment_loads_sum_to_the_generic_wrench(vehicle, u):
                                    rtol=1e-12, atol=1e-15)
 
 
+@pytest.mark.slow
 def test_mirror_symmetry_in_straight_flight(vehicle, u):
     v_b = bat.flight_velocity(vehicle)
     (points, forces, moments), w = instant(vehicle, jnp.asarray(0.02), u, v_b, jnp.zeros(3))

@@ -30,6 +30,7 @@ def test_effectiveness_table_and_json(capsys):
     assert m.shape == (6, 12) and doc["output_units"][0] == "N" and doc["input_units"][0] == "rad"
 
 
+@pytest.mark.slow
 def test_sweep_json_is_si_and_table_is_degrees(capsys, tmp_path):
     rc, out, _ = run(capsys, "sweep", "hawkmoth", "--input", "alpha0", "--values", "-10", "0", "10",
                      "--samples", "32", "--json")
@@ -371,6 +372,7 @@ def test_help_states_the_unit_of_each_option(capsys):
     assert "SI, radians for angles" in " ".join(study.split())
 
 
+@pytest.mark.slow
 def test_bat_effectiveness_is_at_its_flight_speed(capsys):
     rc, out, _ = run(capsys, "effectiveness", "bat", "--samples", "16", "--json")
     doc = json.loads(out, parse_constant=_refuse)

@@ -43,6 +43,7 @@ def test_parameter_space_jacobian_equals_plain_jacfwd(hawkmoth20):
                                                                     method="trapezoid"), rtol=1e-13)
 
 
+@pytest.mark.slow
 def test_mirror_symmetry_is_exact(hawkmoth):
     rng = np.random.default_rng(1)
     u = np.asarray(hawkmoth.controls.nominal).copy()
@@ -79,6 +80,7 @@ def test_left_right_swap_flips_lateral_outputs(hawkmoth):
     np.testing.assert_allclose(w2, w1 * np.array([1, -1, 1, -1, 1, -1]), rtol=1e-13, atol=1e-20)
 
 
+@pytest.mark.slow
 def test_effectiveness_carries_names_and_units(hawkmoth):
     eff = flapjax.control_effectiveness(hawkmoth, n_samples=32)
     assert eff.matrix.shape == (6, 12)

@@ -24,6 +24,7 @@ def _arrays(v):
 
 # --- the tables ----------------------------------------------------------------------------
 
+@pytest.mark.slow
 def test_robobee_lists_its_aero_hinge_actuator_and_mass_parameters():
     params = flapjax.parameters(flapjax.vehicle("robobee"))
     for name in ("lift_coefficient", "drag_coefficient_0", "rotational_damping",

@@ -123,6 +123,7 @@ def test_two_segment_effectiveness_matches_central_differences():
     assert abs(eff.entry("Mx", "d_phi_amp")) > 1e-3 * np.abs(eff.matrix[3]).max() > 0
 
 
+@pytest.mark.slow
 def test_multi_surface_vehicle_refuses_the_single_surface_view():
     v = two_segment_vehicle()
     with pytest.raises(ValueError, match="has 2 surfaces"):

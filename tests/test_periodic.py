@@ -169,6 +169,7 @@ def test_floquet_multipliers_unchanged(comparison):
     regression.assert_matches(regression.floquet_values(comparison))
 
 
+@pytest.mark.slow
 def test_orbit_failure_status(hawkmoth):
     from flapjax import status as st
 

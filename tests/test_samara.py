@@ -239,6 +239,7 @@ def test_position_law_has_unstable_internal_dynamics(prm):
     assert samara.averaged_closed_loop_eigenvalues(prm)[0].real < -0.3
 
 
+@pytest.mark.slow
 def test_indi_settles_after_lateral_step_on_averaged_model(prm):
     run = samara.reduced_lateral_step(prm, step=(0.2, 0.0), t_final=15.0)
     m = samara.step_metrics(run)

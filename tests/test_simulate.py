@@ -132,6 +132,7 @@ def test_lqr_holds_position_on_periodic_model(hawkmoth, trim):
     assert np.linalg.norm(tr.final[:3]) < 1e-3
 
 
+@pytest.mark.slow
 def test_too_few_steps_status_without_throw(hawkmoth):
     from flapjax import status as st
 

@@ -442,6 +442,7 @@ def test_supply_voltage_ordering(full):
         voltage_study(full, (0.0,))
 
 
+@pytest.mark.slow
 def test_generic_commands_serve_the_preset(capsys, full):
     from flapjax.cli import main
 

@@ -32,6 +32,7 @@ def simple_model(simple):
     return loop.closed_loop_model(v, ctrl, body_airflow=False)
 
 
+@pytest.mark.slow
 def test_allocation_inverts_the_controlled_rows(simple):
     _, eff, ctrl = simple
     rows = [WRENCH_NAMES.index(a) for a in AXES]
@@ -96,6 +97,7 @@ def test_controls_are_held_once_per_wingbeat(simple_model):
     assert run["status"] == ["successful"] and np.isinf(run["t_fail"][0])
 
 
+@pytest.mark.slow
 def test_simple_model_tracks_and_converges(simple_model):
     m = simple_model
     y0 = m.initial_state().at[0].set(-0.004)  # 4 mm behind the reference
@@ -132,10 +134,10 @@ def test_supply_limits_order_the_tracking(simple):
     assert abs(high["max_error_m"] - free["max_error_m"]) < 0.2 * free["max_error_m"] + 1e-3
 
 
-def test_bad_voltages_are_rejected(simple_model):
-    for bad in (0.0, -5.0, float("nan")):
+def test_bad_voltages_are_rejected():
+    for bad in (0.0, -5.0, float("nan")):  # refused before any model is built
         with pytest.raises(ValueError, match="voltage"):
-            cl.saturation_study((bad,), model=simple_model)
+            cl.saturation_study((bad,))
     with pytest.raises(ValueError, match="unknown case"):
         cl.model_for("rigid")
 
