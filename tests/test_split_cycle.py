@@ -215,6 +215,9 @@ def test_hover_frequency_comes_from_the_trim(simple, full):
     k_l = 0.5 * 1.225 * c_l * DEFAULTS["area_moment"]
     omega0 = np.sqrt(0.025 * 9.81 / (k_l * 0.9**2))
     assert hover_omega("simple") == pytest.approx(omega0, rel=1e-10)
+    # the closed form the preset uses is the simple model's trim
+    trim = flapjax.hover_trim(simple, n_samples=64)
+    assert np.max(np.abs(np.asarray(trim.x))) < 1e-9 * omega0
     assert 40.0 < hover_omega("blade_element") / (2 * np.pi) < 55.0
     for v, n in ((simple, 64), (full, 96)):  # the sample counts the other tests use
         w = np.asarray(averaged_wrench(v, None, n))

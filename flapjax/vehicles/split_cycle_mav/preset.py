@@ -247,13 +247,17 @@ def omega_estimate(p) -> float:
 def _hover_omega(model, n_strips, items) -> float:
     p = dict(items)
     omega = omega_estimate(p)
+    if model == "simple":  # closed form: its trim agrees to 2e-15 (tests/test_split_cycle.py)
+        return omega
     trim = hover_trim(_assemble(model, p, n_strips, omega), n_samples=TRIM_SAMPLES)
     d_omega = np.asarray(trim.x)
     return omega + float(d_omega.mean())
 
 
 def hover_omega(model: str = "blade_element", n_strips: int = 8, **overrides) -> float:
-    """Hover wingbeat frequency ``ω₀`` (rad/s) found by :func:`flapjax.hover_trim`."""
+    """Hover wingbeat frequency ``ω₀`` (rad/s): found by :func:`flapjax.hover_trim`; for the
+    simple model its closed form :func:`omega_estimate` (``L = k_L φ̇²`` and the symmetric
+    stroke ``A cos ωt`` give the mean lift ``k_L A² ω²`` exactly), which builds without a solve."""
     p = _check(model, overrides)
     return _hover_omega(model, int(n_strips), tuple(sorted((k, _key(v)) for k, v in p.items())))
 
