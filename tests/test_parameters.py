@@ -193,34 +193,32 @@ def test_hawkmoth_truth_recovery_and_an_unidentifiable_set_is_refused(tmp_path, 
     assert doc["converged"] and png.stat().st_size > 10_000
 
 
+def _check_derivative(value, vehicle, name, step, rtol, derivative=jax.grad):
+    """``derivative`` of ``value(vehicle, {name: x}, N)`` at the preset's value of ``name``
+    against float64 central differences with relative ``step``."""
+    x0 = vehicle.origin.values[name]
+    g = derivative(lambda x: value(vehicle, {name: x}, N))(x0)
+    h = step * float(x0)
+    fd = (value(vehicle, {name: x0 + h}, N) - value(vehicle, {name: x0 - h}, N)) / (2 * h)
+    assert np.isfinite(g) and abs(g) > 0
+    np.testing.assert_allclose(g, fd, rtol=rtol)
+
+
 @pytest.mark.slow
 def test_trim_power_derivative_in_wing_length_matches_central_differences():
     from flapjax.study.gradients import trim_power
 
-    moth = flapjax.vehicle("hawkmoth")
-    length = moth.origin.values["wing_length"]
-    g = jax.grad(lambda x: trim_power(moth, {"wing_length": x}, N))(length)
-    h = 1e-6 * float(length)
-    fd = (trim_power(moth, {"wing_length": length + h}, N)
-          - trim_power(moth, {"wing_length": length - h}, N)) / (2 * h)
-    assert np.isfinite(g) and abs(g) > 0
-    np.testing.assert_allclose(g, fd, rtol=1e-6)
+    _check_derivative(trim_power, flapjax.vehicle("hawkmoth"), "wing_length", 1e-6, 1e-6)
 
 
 @pytest.mark.slow
 def test_hover_eigenvalue_derivative_in_hinge_stiffness_matches_central_differences():
     from flapjax.study.gradients import hover_eigenvalue
 
-    bee = flapjax.vehicle("robobee")
-    k = bee.origin.values["hinge_stiffness"]
     # forward mode: the actuators' steady-state shooting has a while loop reverse mode
     # cannot transpose
-    g = jax.jacfwd(lambda x: hover_eigenvalue(bee, {"hinge_stiffness": x}, N))(k)
-    h = 1e-5 * float(k)
-    fd = (hover_eigenvalue(bee, {"hinge_stiffness": k + h}, N)
-          - hover_eigenvalue(bee, {"hinge_stiffness": k - h}, N)) / (2 * h)
-    assert np.isfinite(g) and abs(g) > 0
-    np.testing.assert_allclose(g, fd, rtol=1e-5)
+    _check_derivative(hover_eigenvalue, flapjax.vehicle("robobee"), "hinge_stiffness", 1e-5,
+                      1e-5, derivative=jax.jacfwd)
 
 
 @pytest.mark.slow

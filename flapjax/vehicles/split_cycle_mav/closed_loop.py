@@ -120,10 +120,10 @@ def wingbeat_mean(y0, ys):
 
 
 def solver_options(model, steps: int = STEPS, saves: int = SAVES, forward: bool = False) -> dict:
-    """:func:`flapjax.fly`'s solver options for ``model``: ``steps`` fixed Tsit5 steps per
-    wingbeat, or adaptive ones at the model's tolerance (``forward``: forward-mode adjoint,
-    for ``jax.jacfwd``)."""
-    opts = dict(saves=int(saves), solver=diffrax.Tsit5(), control_dt=model.period,
+    """The solver options of :func:`flapjax.fly` and :func:`flapjax.flight.setup` for ``model``:
+    ``steps`` fixed Tsit5 steps per wingbeat, or adaptive ones at the model's tolerance
+    (``forward``: forward-mode adjoint, for ``jax.jacfwd``)."""
+    opts = dict(saves=int(saves), solver=diffrax.Tsit5(),
                 adjoint=diffrax.ForwardMode() if forward else None)
     if model.rtol is None:
         return {**opts, "steps": int(steps)}
@@ -149,7 +149,7 @@ def _start_residual(model, y_rest, x, steps, saves):
     target = y_rest[:rb.RIGID_SIZE]
     y = y_rest.at[:rb.RIGID_SIZE].set(rb.boxplus(target, x))
     beat = flapjax_fly(model, None, y, model.period, u=model.controller.u_trim, throw=False,
-                       **solver_options(model, steps, saves))
+                       control_dt=model.period, **solver_options(model, steps, saves))
     r = rb.boxminus(wingbeat_mean(y, beat.y[1:]), target)
     return st.poison(r, ~beat.converged)
 
@@ -228,8 +228,7 @@ def _chunk(model, setup, controller, carry, limits, t_a, t_b):
 def _run(model, carry, limits, beats, steps, saves, chunk, progress=None, first=0):
     """Fly ``beats`` wingbeats from ``carry`` (batched over ``limits``) in jitted chunks of
     ``chunk``: ``(carry, [chunk outputs])``; ``progress(done_s, total_s)`` after each."""
-    setup = fl.setup(**{k: v for k, v in solver_options(model, steps, saves).items()
-                        if k != "control_dt"})
+    setup = fl.setup(**solver_options(model, steps, saves))
     controller = flight_controller(model)
     parts = []
     for j in range(math.ceil(beats / chunk)):
@@ -269,8 +268,7 @@ def hover_multipliers(model, *, settle: int = 30, steps: int = STEPS, saves: int
     carry, _ = _run(model, carry, jnp.asarray([jnp.inf]), int(settle), steps, saves, int(settle))
     y, (_, u_prev), meas, _, _ = jax.tree.map(lambda x: x[0], carry)
     n = rest.shape[0]
-    setup = fl.setup(**{k: v for k, v in solver_options(model, steps, saves, forward=True).items()
-                        if k != "control_dt"})
+    setup = fl.setup(**solver_options(model, steps, saves, forward=True))
     controller = flight_controller(model)
     times = (jnp.asarray(settle * model.period), jnp.asarray((settle + 1) * model.period))
 
