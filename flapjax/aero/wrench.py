@@ -14,7 +14,9 @@ velocity and rate mapped by the surface's pairing, second-side parameters,
 lagged by ``PAIR_PHASE``), then mapped back (:mod:`flapjax.frames`, "Wing
 pairs"), so left/right symmetry is exact to round-off for any body state.
 :func:`both_members` is that assembly, written once: averages, their
-derivatives and the free-flight field all go through it.  A vehicle's optional
+derivatives and the free-flight field all go through it (:func:`member_sum` where
+a side sees its member only through data: the two members then are one ``vmap``ped
+evaluation, and a compiled program holds the formula once).  A vehicle's optional
 ``thrusters`` (propellers and other non-wing force generators) add their own
 wrench.  ``v_b``/``w_b`` ``None`` means the body is at rest; then the
 exact factorised span integral is used (unless the aero model has an inflow
@@ -116,6 +118,23 @@ def both_members(surface, side, v_b=None, w_b=None):
         return first
     second = side(1, PAIR_PHASE[surface.pairing], *paired_state(surface.pairing, v_b, w_b))
     return first + pair_wrench(surface.pairing, second)
+
+
+def stack_members(*trees):
+    """Pytrees of one structure (one per member) stacked along a new leading axis."""
+    return jax.tree_util.tree_map(lambda *x: jnp.stack(x), *trees)
+
+
+def member_sum(surface, fn, data, v_b=None, w_b=None):
+    """:func:`both_members` for a side ``fn(data[member], v_b, w_b)`` that sees its member
+    only through ``data[member]`` (a motion, unsteady states …): the two members are one
+    ``vmap``ped evaluation, so the program holds the formula once, not twice."""
+    if not surface.paired:
+        return fn(data[0], v_b, w_b)
+    v2, w2 = paired_state(surface.pairing, v_b, w_b)
+    out = jax.vmap(fn)(stack_members(data[0], data[1]), stack_members(v_b, v2),
+                       stack_members(w_b, w2))
+    return out[0] + pair_wrench(surface.pairing, out[1])
 
 
 def surface_wrench(surface, t, params, frequency, v_b=None, w_b=None):

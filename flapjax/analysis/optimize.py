@@ -139,7 +139,7 @@ def _lagrangian_fn(objective, problem, vehicle, u_base, j0, lo, hi):
         x = z * scale
         u = u_base.at[idx].set(x)
         violation = (jnp.maximum(lo - x, 0.0) + jnp.maximum(x - hi, 0.0)) / scale
-        return objective(vehicle, u) / j0, constraint(z, (vehicle, u_base)), violation
+        return objective(vehicle, u) / j0, constraint(z, (vehicle, u_base))[0], violation
 
     def lagrangian(z, lam, mu):
         j, c, viol = parts(z)

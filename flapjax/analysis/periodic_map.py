@@ -125,6 +125,9 @@ class _NewtonState(eqx.Module):
     f: jnp.ndarray
     diff: jnp.ndarray
     result: optx.RESULTS
+    y_eval: jnp.ndarray  # where ``f`` (and the aux) were evaluated
+    met: jnp.ndarray  # the test passed at ``y_eval``
+    polished: jnp.ndarray  # … and had passed at the iterate before
 
 
 class JacobianNewton(optx.AbstractRootFinder):
@@ -136,16 +139,24 @@ class JacobianNewton(optx.AbstractRootFinder):
     through a second one.  Termination as ``optx.Newton``'s Cauchy test: the last step
     below ``atol + rtol |y|`` and the residual before it below ``atol``.  One-dimensional
     ``y`` and residual.
+
+    ``evaluated=True`` takes the step beyond the iterate that passed the test, evaluates
+    the residual there and returns that iterate (the root ``optx.Newton`` returns)
+    with its residual and ``aux``: a caller need not evaluate the residual again (for
+    a shooting map or an average, one solve fewer to compile), at the price of one
+    Jacobian more at run time.
     """
 
     rtol: float
     atol: float
     norm: Callable = optx.max_norm
     linear_solver: lx.AbstractLinearSolver = lx.AutoLinearSolver(well_posed=None)
+    evaluated: bool = eqx.field(static=True, default=False)
 
     def init(self, fn, y, args, options, f_struct, aux_struct, tags):
+        no = jnp.array(False)
         return _NewtonState(jnp.full(f_struct.shape, jnp.inf, f_struct.dtype),
-                            jnp.full_like(y, jnp.inf), optx.RESULTS.successful)
+                            jnp.full_like(y, jnp.inf), optx.RESULTS.successful, y, no, no)
 
     def step(self, fn, y, args, options, state, tags):
         def f(z):
@@ -155,16 +166,23 @@ class JacobianNewton(optx.AbstractRootFinder):
         jac, (fx, aux) = jax.jacfwd(f, has_aux=True)(y)
         sol = lx.linear_solve(lx.MatrixLinearOperator(jac, tags), fx, self.linear_solver,
                               throw=False)
-        return y - sol.value, _NewtonState(fx, sol.value, optx.RESULTS.promote(sol.result)), aux
+        y_next = y - sol.value
+        met = self._met(fx, sol.value, y_next)
+        state = _NewtonState(fx, sol.value, optx.RESULTS.promote(sol.result), y, met, state.met)
+        return y_next, state, aux
+
+    def _met(self, f, diff, y):
+        small_y = self.norm(jnp.abs(diff) / (self.atol + self.rtol * jnp.abs(y))) < 1
+        small_f = self.norm(jnp.abs(f) / self.atol) < 1
+        return small_y & small_f
 
     def terminate(self, fn, y, args, options, state, tags):
-        small_y = self.norm(jnp.abs(state.diff) / (self.atol + self.rtol * jnp.abs(y))) < 1
-        small_f = self.norm(jnp.abs(state.f) / self.atol) < 1
         failed = state.result != optx.RESULTS.successful
-        return failed | (small_y & small_f), state.result
+        done = state.polished if self.evaluated else self._met(state.f, state.diff, y)
+        return failed | done, state.result
 
     def postprocess(self, fn, y, aux, args, options, state, tags, result):
-        return y, aux, {}
+        return (state.y_eval if self.evaluated else y), aux, {}
 
 
 def solve_status(solver_result, residual, tol=None, norm=None) -> Status:
@@ -237,6 +255,8 @@ def fixed_point(P, x0, args=None, *, residual=None, tol: float | None = None,
         return r
 
     solver = JacobianNewton(rtol=rtol, atol=atol) if solver is None else solver
+    # (with no step allowed nothing is evaluated: the residual is computed after)
+    evaluated = getattr(solver, "evaluated", False) and int(max_steps) > 0
     if isinstance(solver, optx.AbstractFixedPointSolver):
         if residual is not None:
             raise ValueError("fixed_point: a fixed-point solver iterates the map itself; "
@@ -247,10 +267,16 @@ def fixed_point(P, x0, args=None, *, residual=None, tol: float | None = None,
 
         sol = optx.fixed_point(step, solver, x0, args, max_steps=int(max_steps), throw=False,
                                adjoint=ImplicitAdjoint())
+    elif evaluated:  # the residual at the root comes with it
+        sol = optx.root_find(lambda z, a: (lambda r: (r, r))(fn(z, a)), solver, x0, args,
+                             has_aux=True, max_steps=int(max_steps), throw=False,
+                             adjoint=ImplicitAdjoint())
+        r = jax.lax.stop_gradient(sol.aux)  # a diagnostic: zero at a root, not differentiated
     else:
         sol = optx.root_find(fn, solver, x0, args, max_steps=int(max_steps), throw=False,
                              adjoint=ImplicitAdjoint())
-    r = res_fn(P, sol.value, args)
+    if not evaluated:
+        r = res_fn(P, sol.value, args)
     fp = FixedPoint(sol.value, r, sol.stats["num_steps"], solve_status(sol.result, r, tol))
     return check(fp, tol, throw=throw, what=what, names=names, advice=advice)
 

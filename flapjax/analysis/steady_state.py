@@ -4,8 +4,11 @@ With the body held in steady motion (default: at rest), the actuator states
 ``z`` (every actuator, every member; :mod:`flapjax.dynamics.coupled`) obey
 ``ż = tethered_rates(t, z)``, periodic with the wingbeat.  Their periodic
 steady state ``z₀ = Φ_T(z₀)`` is found by Newton shooting on one period
-(:func:`flapjax.analysis.periodic_map.fixed_point` with ``optx.Newton``; the flow
-by diffrax with ``STEPS`` equal Tsit5 steps and the forward-mode adjoint).
+(:func:`flapjax.analysis.periodic_map.fixed_point` with
+:class:`~flapjax.analysis.periodic_map.JacobianNewton`: the closure and its Jacobian
+from one forward pass, and the root returned is the iterate whose closure was
+evaluated, so no further integration is compiled for the residual; the flow by
+diffrax with ``STEPS`` equal Tsit5 steps and the forward-mode adjoint).
 ``optimistix.root_find``'s implicit adjoint differentiates it by the implicit function theorem,
 ``dz₀/du = (1 − ∂Φ_T/∂z)⁻¹ ∂Φ_T/∂u``, so ``jax.jacfwd`` of any average built on
 it (effectiveness, trim) is exact.
@@ -123,7 +126,7 @@ def solve_steady_state(vehicle, u, v_b=None, w_b=None, *, tol=STEADY_TOL,
 
     fp = pm.fixed_point(period_map, initial_guess(vehicle, u) / scale, residual=residual,
                         tol=tol, max_steps=int(newton_steps), throw=False,
-                        solver=optx.Newton(rtol=1e-12, atol=1e-12))
+                        solver=pm.JacobianNewton(rtol=1e-12, atol=1e-12, evaluated=True))
     res, z0, err, status = fp.residual, fp.value * scale, fp.residual_max, fp.status
     return SteadyState(z0, res * scale, vehicle.period(u), status, err)
 

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import dataclasses
 
+import jax
 import jax.numpy as jnp
 import numpy as np
 import optimistix as optx
@@ -20,6 +21,7 @@ from flapjax import status as st
 from flapjax.analysis.averaging import averaged_wrench
 from flapjax.analysis.effectiveness import WRENCH_NAMES
 from flapjax.analysis.implicit import ImplicitAdjoint
+from flapjax.analysis.periodic_map import JacobianNewton
 from flapjax.analysis.scales import wrench_scale
 from flapjax.analysis.trim_result import TrimResult
 from flapjax.frames import euler_zyx_to_rotmat, rotmat_to_euler_zyx
@@ -83,10 +85,10 @@ def _scaled_fn(problem: TrimProblem):
     scale = np.asarray(problem.scale)
     rows = np.asarray(problem.equations)
 
-    def fn(z, args):
+    def fn(z, args):  # (the solved rows, scaled; the full residual as aux)
         vehicle, u_base = args
         r = trim_residual(problem, vehicle, u_base, z * scale)
-        return (r / wrench_scale(vehicle))[rows]
+        return (r / wrench_scale(vehicle))[rows], r
 
     return fn
 
@@ -129,19 +131,21 @@ def solve(problem: TrimProblem, vehicle, u_base, x0) -> TrimResult:
     fn = _scaled_fn(problem)
     args = (vehicle, u_base)
     z0 = x0 / scale
-    if problem.square:
-        sol = optx.root_find(
-            fn, optx.Newton(rtol=problem.tol, atol=problem.tol), z0, args,
-            max_steps=problem.max_steps, adjoint=ImplicitAdjoint(), throw=False,
-        )
-    else:
-        sol = optx.least_squares(
-            fn, optx.LevenbergMarquardt(rtol=1e-13, atol=1e-30), z0, args,
-            max_steps=problem.max_steps, adjoint=ImplicitAdjoint(), throw=False,
-        )
+    # A square problem is Newton's, which returns the iterate it evaluated last with the
+    # full residual there (its aux): no further average to compile.  That residual is a
+    # diagnostic (zero along the solved rows), not differentiated.  (With no step
+    # allowed nothing is evaluated, and the residual is computed after.)
+    evaluated = problem.square and problem.max_steps > 0
+    solver = (JacobianNewton(rtol=problem.tol, atol=problem.tol, evaluated=evaluated)
+              if problem.square else optx.LevenbergMarquardt(rtol=1e-13, atol=1e-30))
+    sol = (optx.root_find if problem.square else optx.least_squares)(
+        fn, solver, z0, args, has_aux=True, max_steps=problem.max_steps,
+        adjoint=ImplicitAdjoint(), throw=False,
+    )
     x = sol.value * scale
     u, att = unpack(problem, vehicle, u_base, x)
-    residual = trim_residual(problem, vehicle, u_base, x)
+    residual = (jax.lax.stop_gradient(sol.aux) if evaluated else
+                trim_residual(problem, vehicle, u_base, x))
     scaled = residual / wrench_scale(vehicle)
     out_range, out_lim = _bounds_flags(problem, vehicle, x)
     solver_status = st.from_solver(sol.result)

@@ -46,7 +46,8 @@ from flapjax.aero.unsteady import pitch_inertia_correction
 from flapjax.aero.wrench import (
     aero_state_equilibrium,
     aero_state_rate,
-    both_members,
+    member_sum,
+    stack_members,
     paired_state,
     stroke_wrench,
     to_body,
@@ -157,17 +158,17 @@ def member_motions(vehicle, t, u, slots, qdd):
     f = 1.0 / vehicle.period(u)
     out = []
     for k, s in enumerate(vehicle.surfaces):
-        pair = []
-        for member in range(2 if s.paired else 1):
-            lag = PAIR_PHASE[s.pairing] if member else 0.0
-            params = s.take(p[member])
-            a, da, dda = s.kinematics.angle_rates((t * f + lag) * jnp.ones(()), params)
-            for (act, m, z, _), acc in zip(slots, qdd, strict=True):
-                if act.surface == k and m == member:
-                    i = act.index
-                    a, da, dda = a.at[i].set(z[0]), da.at[i].set(z[1]), dda.at[i].set(acc)
-            pair.append((motion_from_angles(a, da, dda), a))
-        out.append(tuple(pair))
+        members = range(2 if s.paired else 1)
+        phase = jnp.stack([t * f + (PAIR_PHASE[s.pairing] if m else 0.0) for m in members])
+        params = jnp.stack([s.take(p[m]) for m in members])
+        a, da, dda = jax.vmap(s.kinematics.angle_rates)(phase, params)  # (members, 3) each
+        for (act, m, z, _), acc in zip(slots, qdd, strict=True):
+            if act.surface == k:
+                i = act.index
+                a, da, dda = a.at[m, i].set(z[0]), da.at[m, i].set(z[1]), dda.at[m, i].set(acc)
+        motion = jax.vmap(motion_from_angles)(a, da, dda)  # the members as one evaluation
+        out.append(tuple((jax.tree_util.tree_map(lambda x, m=m: x[m], motion), a[m])
+                         for m in members))
     return tuple(out)
 
 
@@ -215,9 +216,10 @@ def hinge_equation(surface, motion, angles, index, v, w, dv, dw, g_b, aero_state
 
 def slot_rows(vehicle, t, u, slots, qdd, motions, v, w, dv, dw, g_b, aero=None):
     """Residual ``q̈ − field(…)[1]`` of every inertial slot (kinematic slots: none);
-    ``aero``: :func:`aero_states` (unsteady surfaces)."""
+    ``aero``: :func:`aero_states` (unsteady surfaces).  The two members of one actuator
+    are one ``vmap``ped evaluation."""
     aero = {} if aero is None else aero
-    rows = []
+    inputs, groups = {}, {}
     for j, (act, member, z, cmd) in enumerate(slots):
         if not act.inertial:
             continue
@@ -225,12 +227,25 @@ def slot_rows(vehicle, t, u, slots, qdd, motions, v, w, dv, dw, g_b, aero=None):
         vm, dvm, gm = _member_world(s.pairing, member, v, dv, g_b)
         wm, dwm = _member_rates(s.pairing, member, w, dw)
         motion, angles = motions[act.surface][member]
-        g, inertia = hinge_equation(s, motion, angles, act.index, vm, wm, dvm, dwm, gm,
-                                    aero.get((act.surface, member)))
-        # G is affine in this coordinate's own acceleration: the load excludes it
-        load = Load(force=-(g - inertia * qdd[j]), inertia=inertia)
-        rows.append(qdd[j] - act.field(t, z, cmd, load)[1])
-    return jnp.stack(rows) if rows else jnp.zeros(0)
+        inputs[j] = (z, cmd, motion, angles, vm, wm, dvm, dwm, gm,
+                     aero.get((act.surface, member)), qdd[j])
+        groups.setdefault(id(act), (act, []))[1].append(j)
+    rows = {}
+    for act, js in groups.values():
+        s = vehicle.surfaces[act.surface]
+
+        def row(z, cmd, motion, angles, vm, wm, dvm, dwm, gm, a, q, act=act, s=s):
+            g, inertia = hinge_equation(s, motion, angles, act.index, vm, wm, dvm, dwm, gm, a)
+            # G is affine in this coordinate's own acceleration: the load excludes it
+            load = Load(force=-(g - inertia * q), inertia=inertia)
+            return q - act.field(t, z, cmd, load)[1]
+
+        if len(js) == 1:
+            rows[js[0]] = row(*inputs[js[0]])
+        else:
+            out = jax.vmap(row)(*stack_members(*(inputs[j] for j in js)))
+            rows.update({j: out[k] for k, j in enumerate(js)})
+    return jnp.stack([rows[j] for j in sorted(rows)]) if rows else jnp.zeros(0)
 
 
 def kinematic_accelerations(t, slots):
@@ -322,8 +337,9 @@ def tethered_wrench(vehicle, t, z, u, v_b=None, w_b=None):
     aero = aero_states(vehicle, z)
     total = jnp.zeros(6)
     for j, (surface, pair) in enumerate(zip(vehicle.surfaces, motions, strict=True)):
-        def side(k, lag, vb, wb, s=surface, pair=pair, j=j):
-            return to_body(s, stroke_wrench(s, pair[k][0], vb, wb, aero.get((j, k))))
+        def side(data, vb, wb, s=surface):
+            return to_body(s, stroke_wrench(s, data[0], vb, wb, data[1]))
 
-        total = total + both_members(surface, side, v_b, w_b)
+        data = [(pair[k][0], aero.get((j, k))) for k in range(len(pair))]
+        total = total + member_sum(surface, side, data, v_b, w_b)
     return total

@@ -28,7 +28,7 @@ import equinox as eqx
 import jax.numpy as jnp
 import numpy as np
 
-from flapjax.aero.wrench import both_members, stroke_wrench, to_body
+from flapjax.aero.wrench import member_sum, stroke_wrench, to_body
 from flapjax.dynamics import coupled, wings
 from flapjax.dynamics import rigid_body as rb
 from flapjax.frames import rotmat_to_quat
@@ -74,10 +74,11 @@ class FlightDynamics(eqx.Module):
         aero = coupled.aero_states(veh, y[rb.RIGID_SIZE:])
         total = jnp.zeros(6)
         for j, (surface, m) in enumerate(zip(veh.surfaces, motions, strict=True)):
-            def side(k, lag, vb, wb, s=surface, m=m, j=j):
-                return to_body(s, stroke_wrench(s, m[k], vb, wb, aero.get((j, k))))
+            def side(data, vb, wb, s=surface):
+                return to_body(s, stroke_wrench(s, data[0], vb, wb, data[1]))
 
-            total = total + both_members(surface, side, v, w)
+            data = [(m[k], aero.get((j, k))) for k in range(len(m))]
+            total = total + member_sum(surface, side, data, v, w)
         if veh.thrusters is not None:
             total = total + veh.thrusters.wrench(veh, t, u, v, w)
         return total

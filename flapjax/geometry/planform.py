@@ -28,6 +28,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 from jax.scipy import special as jspecial
+from scipy import special as scipy_special
 
 
 class Wing(eqx.Module):
@@ -124,6 +125,30 @@ def elliptic(length, area, *, root_offset=0.0, n_strips=20, rule="gauss", pitch_
     )
 
 
+def _ellington_r1(r2_hat):
+    return (r2_hat / 0.929) ** (1.0 / 0.732)
+
+
+def check_beta(r2_hat, r1_hat=None) -> None:
+    """``ValueError`` naming the first ``(r̂₁, r̂₂)`` (scalars or design columns) that no β
+    planform has (NumPy; see :func:`beta_parameters`)."""
+    r2 = np.asarray(r2_hat, dtype=float)
+    bad = ~((r2 > 0) & (r2 < 1))
+    if np.any(bad):
+        raise ValueError(f"r̂2 (second-moment radius / length) must lie in (0, 1), got "
+                         f"{float(r2.reshape(-1)[np.flatnonzero(bad.reshape(-1))[0]])!r}")
+    r1 = _ellington_r1(r2) if r1_hat is None else np.asarray(r1_hat, dtype=float)
+    r1, r2 = np.broadcast_arrays(r1, r2)
+    var = r2**2 - r1**2
+    ok = (r1 > 0) & (r1 < 1) & (var > 0) & (r1 * (1 - r1) > var)
+    if not np.all(ok):
+        k = np.flatnonzero(~ok.reshape(-1))[0]
+        raise ValueError(
+            f"no β planform has r̂1={float(r1.reshape(-1)[k]):.4g}, "
+            f"r̂2={float(r2.reshape(-1)[k]):.4g} (need r̂1 < r̂2 and r̂2² < r̂1)"
+        )
+
+
 def beta_parameters(r2_hat, r1_hat=None):
     """β-distribution exponents ``(p, q)`` from the non-dimensional radii (traceable).
 
@@ -131,34 +156,37 @@ def beta_parameters(r2_hat, r1_hat=None):
     ``r̂₂ = 0.929 r̂₁^0.732``.  Moments: ``r̂₁ = p/(p+q)``,
     ``r̂₂² = p(p+1)/((p+q)(p+q+1))``.
     """
+    if concrete(r1_hat, r2_hat):
+        check_beta(r2_hat, r1_hat)
     if r1_hat is None:
-        r1_hat = (r2_hat / 0.929) ** (1.0 / 0.732)
+        r1_hat = _ellington_r1(r2_hat)
     var = r2_hat**2 - r1_hat**2
-    if concrete(r1_hat, r2_hat) and not (0 < r1_hat < 1 and var > 0
-                                         and r1_hat * (1 - r1_hat) > var):
-        raise ValueError(
-            f"no β planform has r̂1={float(r1_hat):.4g}, r̂2={float(r2_hat):.4g} (need r̂1 < r̂2 "
-            f"and r̂2² < r̂1)"
-        )
     s = r1_hat * (1.0 - r1_hat) / var - 1.0
     return r1_hat * s, (1.0 - r1_hat) * s
+
+
+def _numerics(*xs):
+    """``(numpy, special)`` for concrete arguments (a preset builds in milliseconds, with
+    no small compilations), ``(jax.numpy, jax.scipy.special)`` under a trace."""
+    return (np, scipy_special) if concrete(*xs) else (jnp, jspecial)
 
 
 def gauss_jacobi(n: int, a, b):
     """Nodes (ascending) and weights of ``n``-point Gauss–Jacobi quadrature for the weight
     ``(1 − x)^a (1 + x)^b`` on ``[-1, 1]``, by the Golub–Welsch eigenproblem (traceable in
     ``a`` and ``b``; the weights are normalised to sum to 1)."""
-    k = jnp.arange(n, dtype=float)
+    xp, _ = _numerics(a, b)
+    k = xp.arange(n, dtype=float)
     s = 2.0 * k + a + b
     first = (b - a) / (a + b + 2.0)
-    diag = jnp.where(k == 0, first, (b * b - a * a) / jnp.where(k == 0, 1.0, s * (s + 2.0)))
-    m = jnp.arange(1, n, dtype=float)
+    diag = xp.where(k == 0, first, (b * b - a * a) / xp.where(k == 0, 1.0, s * (s + 2.0)))
+    m = xp.arange(1, n, dtype=float)
     t = 2.0 * m + a + b
-    off = jnp.sqrt(4.0 * m * (m + a) * (m + b) * (m + a + b) / (t * t * (t + 1.0) * (t - 1.0)))
-    J = jnp.diag(diag) + jnp.diag(off, 1) + jnp.diag(off, -1)
-    x, v = jnp.linalg.eigh(J)
+    off = xp.sqrt(4.0 * m * (m + a) * (m + b) * (m + a + b) / (t * t * (t + 1.0) * (t - 1.0)))
+    J = xp.diag(diag) + xp.diag(off, 1) + xp.diag(off, -1)
+    x, v = xp.linalg.eigh(J)
     w = v[0] ** 2
-    return x, w / jnp.sum(w)
+    return x, w / xp.sum(w)
 
 
 def beta_planform(
@@ -174,10 +202,11 @@ def beta_planform(
     if n_strips < 1:
         raise ValueError(f"n_strips must be ≥ 1, got {n_strips}")
     p, q = beta_parameters(r2_hat, r1_hat)
+    xp, special = _numerics(p, q, length, area, root_offset)
     x, w = gauss_jacobi(n_strips, q - 1.0, p - 1.0)  # weight (1-x)^(q-1) (1+x)^(p-1)
     rhat = 0.5 * (x + 1.0)
-    log_beta = jspecial.gammaln(p) + jspecial.gammaln(q) - jspecial.gammaln(p + q)
-    chord_hat = jnp.exp((p - 1.0) * jnp.log(rhat) + (q - 1.0) * jnp.log1p(-rhat) - log_beta)
+    log_beta = special.gammaln(p) + special.gammaln(q) - special.gammaln(p + q)
+    chord_hat = xp.exp((p - 1.0) * xp.log(rhat) + (q - 1.0) * xp.log1p(-rhat) - log_beta)
     chord = chord_hat * area / length  # mean chord = area / length
     width = w * area / chord
     return Wing(

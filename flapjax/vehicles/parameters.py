@@ -33,6 +33,7 @@ import dataclasses
 import importlib
 import numbers
 
+import equinox as eqx
 import jax.numpy as jnp
 import numpy as np
 
@@ -169,3 +170,25 @@ def first_bad(value, ok):
     if a.ndim == 0:
         return value
     return float(a.reshape(-1)[np.flatnonzero(~np.broadcast_to(good, a.shape).reshape(-1))[0]])
+
+
+
+def build_compiled(build, p: dict, n_strips: int):
+    """``build(p, n_strips)`` of a traceable preset, run as one compiled program.
+
+    Run op by op, a builder dispatches a hundred small JAX operations, each compiled
+    the first time it is met (seconds in all).  Compiled as one program, whose float
+    parameters are traced (any values share it) and which the persistent
+    compilation cache keeps, it builds in milliseconds.  ``p`` must have been
+    checked (NumPy) before: inside ``build`` the checks see tracers and are skipped.
+    """
+    keys = tuple(p)
+    nums = {k: np.asarray(v, dtype=float) for k, v in p.items() if is_number(v)}
+    rest = tuple((k, v) for k, v in p.items() if not is_number(v))
+    return _build_program(build, keys, nums, rest, int(n_strips))
+
+
+@eqx.filter_jit
+def _build_program(build, keys, nums, rest, n_strips):
+    values = {**nums, **dict(rest)}
+    return build({k: values[k] for k in keys}, n_strips)

@@ -55,12 +55,18 @@ from flapjax.aero.scaled import Scaled
 from flapjax.controls import symmetric_antisymmetric
 from flapjax.dynamics.wings import wing_mass_properties
 from flapjax.frames import euler_zyx_to_rotmat, rot_y
-from flapjax.geometry.planform import beta_planform, concrete
+from flapjax.geometry.planform import beta_planform, check_beta, concrete
 from flapjax.kinematics.harmonic import HarmonicKinematics
 from flapjax.metadata import VehicleInfo
 from flapjax.vehicle import Surface, Vehicle, as_array
 from flapjax.vehicles.hawkmoth import SECTIONS, TITLE
-from flapjax.vehicles.parameters import first_bad, is_number, origin, unsteady_variant
+from flapjax.vehicles.parameters import (
+    build_compiled,
+    first_bad,
+    is_number,
+    origin,
+    unsteady_variant,
+)
 
 DEG = np.pi / 180.0
 
@@ -170,6 +176,7 @@ def check(p):
         raise ValueError(
             f"hawkmoth: mass {mass!r} kg must exceed the two wings' {float(w.reshape(-1)[k]):.6g} kg"
         )
+    check_beta(p["r2_hat"])
     return p
 
 
@@ -269,7 +276,7 @@ def vehicle(n_strips: int = 5, *, unsteady=False, **overrides) -> Vehicle:
     """
     if unsteady is not False:
         return unsteady_variant(vehicle(n_strips, **overrides), unsteady)
-    return build(check(overrides), n_strips).check()  # build records the origin
+    return build_compiled(build, check(overrides), n_strips).check()  # build records the origin
 
 
 def passive_pitch_vehicle(n_strips: int = 5, *, stiffness=2.0e-4, damping_ratio=0.1,

@@ -51,11 +51,17 @@ from flapjax.actuators import PassiveHinge, SecondOrderActuator
 from flapjax.aero.blade_element import AeroModel, LinearCentreOfPressure
 from flapjax.aero.coefficients import ThinPlate
 from flapjax.controls import ControlSpace
-from flapjax.geometry.planform import beta_planform
+from flapjax.geometry.planform import beta_planform, check_beta
 from flapjax.kinematics.held import HeldAngles
 from flapjax.metadata import VehicleInfo
 from flapjax.vehicle import Surface, Vehicle, as_array
-from flapjax.vehicles.parameters import first_bad, is_number, origin, unsteady_variant
+from flapjax.vehicles.parameters import (
+    build_compiled,
+    first_bad,
+    is_number,
+    origin,
+    unsteady_variant,
+)
 
 DEG = np.pi / 180.0
 
@@ -150,6 +156,7 @@ def check(p):
         mass = p["mass"] if m.ndim == 0 else float(m.reshape(-1)[k])
         raise ValueError(f"robobee: mass {mass!r} kg must exceed the wings' "
                          f"{float(w.reshape(-1)[k]):.3g} kg")
+    check_beta(p["r2_hat"])
     return p
 
 
@@ -222,7 +229,7 @@ def vehicle(n_strips: int = 6, *, unsteady=False, **overrides) -> Vehicle:
     """
     if unsteady is not False:
         return unsteady_variant(vehicle(n_strips, **overrides), unsteady)
-    return build(check(overrides), n_strips).check()  # build records the origin
+    return build_compiled(build, check(overrides), n_strips).check()  # build records the origin
 
 
 def stroke_peak(vehicle, u):
