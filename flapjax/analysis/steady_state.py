@@ -31,7 +31,6 @@ import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
-import optimistix as optx
 
 from flapjax import status as st
 from flapjax.analysis import periodic_map as pm

@@ -47,8 +47,8 @@ from flapjax.aero.wrench import (
     aero_state_equilibrium,
     aero_state_rate,
     member_sum,
-    stack_members,
     paired_state,
+    stack_members,
     stroke_wrench,
     to_body,
 )
