@@ -173,7 +173,7 @@ def first_bad(value, ok):
 
 
 
-def build_compiled(build, p: dict, n_strips: int):
+def build_compiled(build, p: dict, n_strips: int, structural=()):
     """``build(p, n_strips)`` of a traceable preset, run as one compiled program.
 
     Run op by op, a builder dispatches a hundred small JAX operations, each compiled
@@ -181,10 +181,15 @@ def build_compiled(build, p: dict, n_strips: int):
     parameters are traced (any values share it) and which the persistent
     compilation cache keeps, it builds in milliseconds.  ``p`` must have been
     checked (NumPy) before: inside ``build`` the checks see tracers and are skipped.
+    ``structural``: scalar parameters whose concrete value the builder reads to choose
+    the vehicle's structure (the hawkmoth's coefficient scales, unwrapped at exactly 1);
+    they stay concrete, so the vehicle is the one the builder gives op by op.
     """
     keys = tuple(p)
-    nums = {k: np.asarray(v, dtype=float) for k, v in p.items() if is_number(v)}
-    rest = tuple((k, v) for k, v in p.items() if not is_number(v))
+    fixed = {k: float(np.asarray(p[k])) for k in structural if np.size(p[k]) == 1}
+    nums = {k: np.asarray(v, dtype=float) for k, v in p.items()
+            if is_number(v) and k not in fixed}
+    rest = tuple((k, fixed.get(k, v)) for k, v in p.items() if not is_number(v) or k in fixed)
     return _build_program(build, keys, nums, rest, int(n_strips))
 
 

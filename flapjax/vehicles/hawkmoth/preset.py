@@ -224,6 +224,7 @@ def _controls(frequency):
 
 def build(p, n_strips: int = 5) -> Vehicle:
     """The hawkmoth from the full parameter dict ``p`` (pure ``jax.numpy``; no checks)."""
+    unscaled = _unit(p["lift_scale"]) and _unit(p["drag_scale"])  # before any conversion
     p = {k: (as_array(v) if is_number(v) else v) for k, v in p.items()}
     # a total-mass override scales the three segments alike (the wings keep their mass)
     segments = p["head_mass"] + p["thorax_mass"] + p["abdomen_mass"]
@@ -238,7 +239,7 @@ def build(p, n_strips: int = 5) -> Vehicle:
     R_b_long = rot_y(-p["body_axis_angle_deg"] * DEG)
     inertia = R_b_long @ inertia_long @ R_b_long.T
     coefficients = UsherwoodHawkmoth()
-    if not (_unit(p["lift_scale"]) and _unit(p["drag_scale"])):
+    if not unscaled:
         coefficients = Scaled(coefficients, p["lift_scale"], p["drag_scale"])
     wing = Surface(
         planform=beta_planform(p["wing_length"], p["wing_area"], p["r2_hat"], n_strips=n_strips,
@@ -276,7 +277,8 @@ def vehicle(n_strips: int = 5, *, unsteady=False, **overrides) -> Vehicle:
     """
     if unsteady is not False:
         return unsteady_variant(vehicle(n_strips, **overrides), unsteady)
-    return build_compiled(build, check(overrides), n_strips).check()  # build records the origin
+    return build_compiled(build, check(overrides), n_strips,  # build records the origin
+                          structural=("lift_scale", "drag_scale")).check()
 
 
 def passive_pitch_vehicle(n_strips: int = 5, *, stiffness=2.0e-4, damping_ratio=0.1,
