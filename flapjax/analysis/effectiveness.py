@@ -123,7 +123,7 @@ def _effectiveness(vehicle, u, v_b, w_b, n_samples, method):
     if vehicle.has_states:  # through the actuators' (and aero states') periodic steady state
         avg = lambda x: averaged_wrench(vehicle, x, n_samples, velocity_b=v_b, omega_b=w_b,
                                         method=method)
-        matrix, wrench = jax.jacfwd(lambda x: (lambda w: (w, w))(avg(x)), has_aux=True)(u)
+        matrix, wrench = jax.jacfwd(lambda x: (avg(x),) * 2, has_aux=True)(u)
         return wrench, matrix  # one forward pass gives both (two would compile two solves)
     phase, weight = rule_for(vehicle, n_samples, method)
     c = vehicle.controls

@@ -166,19 +166,15 @@ class JacobianNewton(optx.AbstractRootFinder):
         jac, (fx, aux) = jax.jacfwd(f, has_aux=True)(y)
         sol = lx.linear_solve(lx.MatrixLinearOperator(jac, tags), fx, self.linear_solver,
                               throw=False)
-        y_next = y - sol.value
-        met = self._met(fx, sol.value, y_next)
-        state = _NewtonState(fx, sol.value, optx.RESULTS.promote(sol.result), y, met, state.met)
+        y_next, diff = y - sol.value, sol.value
+        met = ((self.norm(jnp.abs(diff) / (self.atol + self.rtol * jnp.abs(y_next))) < 1)
+               & (self.norm(jnp.abs(fx) / self.atol) < 1))  # the Cauchy test (class docstring)
+        state = _NewtonState(fx, diff, optx.RESULTS.promote(sol.result), y, met, state.met)
         return y_next, state, aux
-
-    def _met(self, f, diff, y):
-        small_y = self.norm(jnp.abs(diff) / (self.atol + self.rtol * jnp.abs(y))) < 1
-        small_f = self.norm(jnp.abs(f) / self.atol) < 1
-        return small_y & small_f
 
     def terminate(self, fn, y, args, options, state, tags):
         failed = state.result != optx.RESULTS.successful
-        done = state.polished if self.evaluated else self._met(state.f, state.diff, y)
+        done = state.polished if self.evaluated else state.met
         return failed | done, state.result
 
     def postprocess(self, fn, y, aux, args, options, state, tags, result):
@@ -268,7 +264,7 @@ def fixed_point(P, x0, args=None, *, residual=None, tol: float | None = None,
         sol = optx.fixed_point(step, solver, x0, args, max_steps=int(max_steps), throw=False,
                                adjoint=ImplicitAdjoint())
     elif evaluated:  # the residual at the root comes with it
-        sol = optx.root_find(lambda z, a: (lambda r: (r, r))(fn(z, a)), solver, x0, args,
+        sol = optx.root_find(lambda z, a: (fn(z, a),) * 2, solver, x0, args,
                              has_aux=True, max_steps=int(max_steps), throw=False,
                              adjoint=ImplicitAdjoint())
         r = jax.lax.stop_gradient(sol.aux)  # a diagnostic: zero at a root, not differentiated

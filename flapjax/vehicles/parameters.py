@@ -172,7 +172,6 @@ def first_bad(value, ok):
     return float(a.reshape(-1)[np.flatnonzero(~np.broadcast_to(good, a.shape).reshape(-1))[0]])
 
 
-
 def build_compiled(build, p: dict, n_strips: int, structural=()):
     """``build(p, n_strips)`` of a traceable preset, run as one compiled program.
 
