@@ -102,6 +102,29 @@ def test_fixed_point_derivative_matches_central_differences():
     np.testing.assert_allclose(np.asarray(batch[0]), np.asarray(x), atol=1e-14)
 
 
+def test_the_solvers_own_jacobian_gives_exact_first_and_second_derivatives():
+    """The evaluated Newton hands its Jacobian at the root to the implicit derivative; a
+    derivative of that derivative (a linearisation about a trim, differentiated) still
+    pushes tangents through ∂P/∂x.  Both orders against central differences of the one below,
+    and the first order equal to the operator optimistix builds from the map."""
+    a0 = jnp.asarray([0.8, -0.4])
+
+    def solve(a, evaluated):
+        solver = pm.JacobianNewton(rtol=1e-13, atol=1e-13, evaluated=evaluated)
+        return pm.fixed_point(twisted, jnp.zeros(2), a, solver=solver, tol=1e-12).value
+
+    first = jax.jit(jax.jacfwd(lambda a: solve(a, True)))
+    np.testing.assert_allclose(np.asarray(first(a0)),
+                               np.asarray(jax.jacfwd(lambda a: solve(a, False))(a0)),
+                               rtol=0, atol=1e-14)
+    second = np.asarray(jax.jacfwd(jax.jacfwd(lambda a: solve(a, True)))(a0))
+    h = 1e-5
+    fd = np.stack([(np.asarray(first(a0 + h * e)) - np.asarray(first(a0 - h * e))) / (2 * h)
+                   for e in np.eye(2)], axis=-1)
+    assert np.abs(second).max() > 1e-3
+    np.testing.assert_allclose(second, fd, rtol=0, atol=1e-8)
+
+
 def test_free_input_as_an_extra_unknown():
     """The hover orbit's shape: a state and a free input, solved for closure and one more equation."""
 

@@ -128,6 +128,7 @@ class _NewtonState(eqx.Module):
     y_eval: jnp.ndarray  # where ``f`` (and the aux) were evaluated
     met: jnp.ndarray  # the test passed at ``y_eval``
     polished: jnp.ndarray  # … and had passed at the iterate before
+    jac: jnp.ndarray  # ∂f/∂y at ``y_eval``
 
 
 class JacobianNewton(optx.AbstractRootFinder):
@@ -144,7 +145,10 @@ class JacobianNewton(optx.AbstractRootFinder):
     the residual there and returns that iterate (the root ``optx.Newton`` returns)
     with its residual and ``aux``: a caller need not evaluate the residual again (for
     a shooting map or an average, one solve fewer to compile), at the price of one
-    Jacobian more at run time.
+    Jacobian more at run time.  The Jacobian at that root then serves the implicit
+    derivative too (:meth:`jacobian_at_root`, read by
+    :class:`~flapjax.analysis.implicit.ImplicitAdjoint`), which so need not push the
+    state's tangents through the map once more.
     """
 
     rtol: float
@@ -156,7 +160,8 @@ class JacobianNewton(optx.AbstractRootFinder):
     def init(self, fn, y, args, options, f_struct, aux_struct, tags):
         no = jnp.array(False)
         return _NewtonState(jnp.full(f_struct.shape, jnp.inf, f_struct.dtype),
-                            jnp.full_like(y, jnp.inf), optx.RESULTS.successful, y, no, no)
+                            jnp.full_like(y, jnp.inf), optx.RESULTS.successful, y, no, no,
+                            jnp.zeros((f_struct.size, y.size), f_struct.dtype))
 
     def step(self, fn, y, args, options, state, tags):
         def f(z):
@@ -169,7 +174,7 @@ class JacobianNewton(optx.AbstractRootFinder):
         y_next, diff = y - sol.value, sol.value
         met = ((self.norm(jnp.abs(diff) / (self.atol + self.rtol * jnp.abs(y_next))) < 1)
                & (self.norm(jnp.abs(fx) / self.atol) < 1))  # the Cauchy test (class docstring)
-        state = _NewtonState(fx, diff, optx.RESULTS.promote(sol.result), y, met, state.met)
+        state = _NewtonState(fx, diff, optx.RESULTS.promote(sol.result), y, met, state.met, jac)
         return y_next, state, aux
 
     def terminate(self, fn, y, args, options, state, tags):
@@ -179,6 +184,11 @@ class JacobianNewton(optx.AbstractRootFinder):
 
     def postprocess(self, fn, y, aux, args, options, state, tags, result):
         return (state.y_eval if self.evaluated else y), aux, {}
+
+    def jacobian_at_root(self, state):
+        """``∂f/∂y`` at the returned root (evaluated mode), else ``None``: the root is then
+        the iterate beyond the last Jacobian."""
+        return state.jac if self.evaluated else None
 
 
 def solve_status(solver_result, residual, tol=None, norm=None) -> Status:
