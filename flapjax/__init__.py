@@ -35,7 +35,7 @@ _PUBLIC = {
     "vehicles": ("flapjax.vehicles", None),
     "wrench": ("flapjax.aero.wrench", "wrench"),
     **{n: ("flapjax.analysis.averaging", n)
-       for n in ("averaged_wrench", "cycle_average", "quadrature")},
+       for n in ("averaged_wrench", "cycle_average", "quadrature", "tethered_wrench_series")},
     **{n: ("flapjax.analysis.effectiveness", n) for n in ("Effectiveness", "control_effectiveness")},
     **{n: ("flapjax.analysis.linearize", n) for n in ("LinearModel", "linearize", "lqr", "modes")},
     "optimize_kinematics": ("flapjax.analysis.optimize", "optimize_kinematics"),
@@ -46,7 +46,8 @@ _PUBLIC = {
     **{n: ("flapjax.analysis.trim", n) for n in ("TrimError", "TrimResult", "hover_trim")},
     **{n: ("flapjax.simulate", n) for n in ("Trajectory", "lqr_controller", "simulate")},
     **{n: ("flapjax.flight", n) for n in ("Flight", "fly", "initial_state")},
-    **{n: ("flapjax.control.base", n) for n in ("AbstractController", "WingbeatMean", "CosineHold")},
+    **{n: ("flapjax.control.base", n)
+       for n in ("AbstractController", "WingbeatMean", "CosineHold", "Schedule")},
     **{n: ("flapjax.study.design", n) for n in ("grid", "random_design")},
     **{n: ("flapjax.study.run", n) for n in ("open_study", "study")},
     **{n: ("flapjax.status", n)
@@ -55,6 +56,7 @@ _PUBLIC = {
     "vehicle": ("flapjax.vehicles", "get"),
     **{n: ("flapjax.vehicles.parameters", n) for n in ("Parameter", "parameters")},
     **{n: ("flapjax.study.identify", n) for n in ("Identification", "identify")},
+    "fit_coefficients": ("flapjax.study.coefficients", "fit_coefficients"),
 }
 
 __all__ = sorted(_PUBLIC)

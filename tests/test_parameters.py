@@ -193,6 +193,153 @@ def test_hawkmoth_truth_recovery_and_an_unidentifiable_set_is_refused(tmp_path, 
     assert doc["converged"] and png.stat().st_size > 10_000
 
 
+@pytest.mark.slow
+def test_robobee_truth_recovery_of_lift_coefficient_and_rotational_damping():
+    """The issue's case: a force table of a RoboBee built with other coefficients (0.1 % noise
+    per unit group, weighted by it) gives them back from the published vehicle, as dicts keyed
+    by name, within 3σ.  (The two are 98 % correlated in averaged forces: at 1 % noise the
+    rotational damping's standard error is about 40 % of its value.)"""
+    truth = {"lift_coefficient": 1.1 * 1.8, "rotational_damping": 0.9 * 5.0}
+    ds, _, sigma = _force_table(flapjax.vehicle("robobee", **truth), 6,
+                                ("phi0", "phi_p", "phi_r"), 2, 1e-3, 3)
+    weights = dict(zip(("Fx", "Fy", "Fz", "Mx", "My", "Mz"), 1.0 / sigma, strict=True))
+    fit = flapjax.identify(flapjax.vehicle("robobee"), ds, tuple(truth), weights=weights)
+    assert fit.converged and set(fit.values) == set(fit.std) == set(truth)
+    for name, want in truth.items():
+        assert abs(fit.values[name] - want) < 3 * fit.std[name], (name, fit.values, fit.std)
+        assert fit.std[name] < 0.1 * want, (name, fit.values, fit.std)
+
+
+@pytest.mark.slow
+def test_a_tethered_force_series_recovers_the_scales_with_monte_carlo_errors(tmp_path):
+    """Series over whole wingbeats (4 designs × 32 phases, 1 % noise per unit group): truth
+    within 3σ, the standard errors within 30 % of a vmapped Monte Carlo of 200 draws, and
+    the long CSV layout reads back to the same fit."""
+    from flapjax.study import identify as ident
+
+    truth = flapjax.vehicle("hawkmoth", lift_scale=1.1, drag_scale=0.93)
+    d = flapjax.random_design(truth, 4, names=("phi_amp", "alpha_amp", "alpha0", "d_phi_amp"),
+                              key=3)
+    phase = np.arange(32) / 32
+    ds = ident.series_dataset(truth, d, phase)
+    names = ("Fx", "Fy", "Fz", "Mx", "My", "Mz")
+    clean = np.stack([ds[c].values for c in names], axis=-1)
+    sigma = _group_sigma(clean.reshape(-1, 6), 0.01)
+    rng = np.random.default_rng(4)
+    for k, c in enumerate(names):
+        ds[c].values = clean[..., k] + sigma[k] * rng.standard_normal(clean.shape[:2])
+    moth = flapjax.vehicle("hawkmoth")
+    free = ("lift_scale", "drag_scale")
+    weights = dict(zip(names, 1.0 / sigma, strict=True))
+    fit = flapjax.identify(moth, ds, free, weights=weights)
+    assert fit.converged and fit.predicted.shape == (4, 32, 6)
+    for name, want in (("lift_scale", 1.1), ("drag_scale", 0.93)):
+        assert abs(fit.values[name] - want) < 3 * fit.std[name], (name, fit.values, fit.std)
+    draws = 200
+    noise = np.random.default_rng(5).standard_normal((draws, *clean.shape)) * sigma
+    values = ident.monte_carlo(moth, ds, free, clean + noise, weights=weights,
+                                start=fit.values)
+    mc_std = values.std(axis=0, ddof=1)
+    for k, name in enumerate(free):
+        assert abs(fit.std[name] / mc_std[k] - 1.0) < 0.3, (name, fit.std, mc_std)
+    # one CSV row per sample; rows with equal controls are one design
+    csv = tmp_path / "series.csv"
+    cols = ["phi_amp", "alpha_amp", "alpha0", "d_phi_amp"]
+    rows = [[ds[c].values[i] for c in cols] + [p] + [ds[n].values[i, j] for n in names]
+            for i in range(4) for j, p in enumerate(phase)]
+    head = [f"{c}[rad]" for c in cols] + ["phase[1]"] + [f"{n}[{u}]" for n, u in
+                                                         zip(names, ["N"] * 3 + ["N*m"] * 3,
+                                                             strict=True)]
+    np.savetxt(csv, np.array(rows), delimiter=",", header=",".join(head), comments="")
+    again = flapjax.identify(moth, ident.load_forces(csv), free, weights=weights)
+    for name in free:
+        assert again.values[name] == pytest.approx(fit.values[name], rel=1e-9)
+    with pytest.raises(ValueError, match=r"every set of control values needs one row at each"):
+        np.savetxt(csv, np.array(rows[:-1]), delimiter=",", header=",".join(head), comments="")
+        ident.load_forces(csv)
+
+
+@pytest.mark.slow
+def test_a_free_flight_trajectory_recovers_the_scales_with_monte_carlo_errors(tmp_path):
+    """Poses of an open-loop flight (a pitch-bias step at the third of 7 half-wingbeat
+    samples; 0.1 mm and 0.1° noise after the first sample, which sets the start; 8 equal
+    solver steps per sample, in the data and the model): truth within 3σ, standard errors
+    within 30 % of a vmapped Monte Carlo of 200 draws, and the CSV layout (a time[s]
+    column) reads back to the same fit."""
+    from flapjax.study import identify as ident
+
+    truth = flapjax.vehicle("hawkmoth", lift_scale=1.1, drag_scale=0.93)
+    moth = flapjax.vehicle("hawkmoth")
+    trim = flapjax.hover_trim(moth)
+    n, dt = 7, 0.5 * float(moth.period(trim.u))
+    u = np.repeat(np.asarray(trim.u)[None], n, axis=0)
+    u[2:, moth.controls.index("alpha0")] += 0.05
+    f = flapjax.fly(truth, flapjax.Schedule(jnp.asarray(u)), None, (n - 1) * dt, control_dt=dt,
+                    saves=1, steps=8)
+    ds = ident.trajectory_dataset(truth, f)
+    np.testing.assert_allclose(np.stack([ds[c].values for c in moth.controls.names], axis=1), u,
+                               atol=1e-15)
+    names = ("x", "y", "z", "yaw", "pitch", "roll")
+    clean = np.stack([ds[c].values for c in names], axis=-1)[1:]
+    sigma = np.array([1e-4] * 3 + [np.deg2rad(0.1)] * 3)
+    rng = np.random.default_rng(8)
+    for k, c in enumerate(names):
+        ds[c].values[1:] = clean[:, k] + sigma[k] * rng.standard_normal(n - 1)
+    free = ("lift_scale", "drag_scale")
+    weights = dict(zip(names, 1.0 / sigma, strict=True))
+    fit = flapjax.identify(moth, ds, free, weights=weights, flight_steps=8)
+    assert fit.converged and fit.predicted.shape == (n - 1, 6)
+    assert set(fit.residual_rms) == set(names)
+    for name, want in (("lift_scale", 1.1), ("drag_scale", 0.93)):
+        assert abs(fit.values[name] - want) < 3 * fit.std[name], (name, fit.values, fit.std)
+    draws = 200
+    noise = np.random.default_rng(9).standard_normal((draws, *clean.shape)) * sigma
+    values = ident.monte_carlo(moth, ds, free, clean + noise, weights=weights,
+                                start=fit.values, flight_steps=8)
+    mc_std = values.std(axis=0, ddof=1)
+    for k, name in enumerate(free):
+        assert abs(fit.std[name] / mc_std[k] - 1.0) < 0.3, (name, fit.std, mc_std)
+    csv = tmp_path / "flight.csv"
+    cols = ["time", *names, *moth.controls.names]
+    units = ["s", "m", "m", "m", "rad", "rad", "rad", *moth.controls.units]
+    table_ = np.stack([ds[c].values for c in cols], axis=1)
+    np.savetxt(csv, table_, delimiter=",", comments="",
+               header=",".join(f"{c}[{u}]" for c, u in zip(cols, units, strict=True)))
+    again = flapjax.identify(moth, ident.load_forces(csv), free, weights=weights,
+                             flight_steps=8)
+    for name in free:
+        assert again.values[name] == pytest.approx(fit.values[name], rel=1e-8)
+    with pytest.raises(ValueError, match=r"^a trajectory needs its controls"):
+        flapjax.identify(moth, ds.drop_vars(list(moth.controls.names)), free)
+
+
+@pytest.mark.slow
+def test_the_published_dickinson_fits_are_refitted_from_samples_of_their_curves():
+    """Samples of the published C_L(α), C_D(α) every 5° from 0 to 90°: from a start 5–30 %
+    off, the eight published numbers come back exactly from clean samples, and within 3σ
+    from samples with 0.02 noise."""
+    from flapjax.aero.coefficients import Dickinson1999
+    from flapjax.study.coefficients import fit_coefficients
+
+    published = Dickinson1999()
+    alpha = np.deg2rad(np.arange(0.0, 91.0, 5.0))
+    c_l, c_d = (np.asarray(c) for c in published.fit(jnp.asarray(alpha)))
+    start = Dickinson1999(lift_mean=0.2, lift_amplitude=1.4, lift_rate=2.0, lift_offset_deg=5.0,
+                          drag_mean=1.7, drag_amplitude=1.4, drag_rate=1.9, drag_offset_deg=7.0)
+    exact = fit_coefficients(start, alpha, c_l, c_d)
+    assert exact.converged and len(exact.names) == 8
+    for name in exact.names:
+        assert exact.values[name] == pytest.approx(getattr(published, name), rel=1e-9), name
+    rng = np.random.default_rng(0)
+    noisy = fit_coefficients(start, alpha, c_l + 0.02 * rng.standard_normal(alpha.size),
+                             c_d + 0.02 * rng.standard_normal(alpha.size))
+    for name in noisy.names:
+        assert abs(noisy.values[name] - getattr(published, name)) < 3 * noisy.std[name], name
+    assert noisy.residual_rms["C_L"] == pytest.approx(0.02, rel=0.5)
+    with pytest.raises(ValueError, match=r"^free: closure_power is not a float field"):
+        fit_coefficients(start, alpha, c_l, c_d, free=("closure_power",))
+
+
 def _check_derivative(value, vehicle, name, step, rtol, derivative=jax.grad):
     """``derivative`` of ``value(vehicle, {name: x}, N)`` at the preset's value of ``name``
     against float64 central differences with relative ``step``."""

@@ -88,12 +88,26 @@ class AbstractSymmetricFit(AbstractCoefficients):
 
 
 class Dickinson1999(AbstractSymmetricFit):
-    """Robofly fit (Dickinson et al. 1999); α in degrees inside the sines."""
+    """Robofly fit (Dickinson et al. 1999); α in degrees inside the sines:
+    ``C_L = 0.225 + 1.58 sin(2.13 α − 7.20°)``, ``C_D = 1.92 − 1.55 cos(2.04 α − 9.82°)``.
+    The eight numbers are fields (the published values by default), so a refit to
+    measured coefficients (:func:`flapjax.study.coefficients.fit_coefficients`) moves them."""
+
+    lift_mean: float = 0.225
+    lift_amplitude: float = 1.58
+    lift_rate: float = 2.13
+    lift_offset_deg: float = 7.20
+    drag_mean: float = 1.92
+    drag_amplitude: float = 1.55
+    drag_rate: float = 2.04
+    drag_offset_deg: float = 9.82
 
     def fit(self, a):
         d = a / _DEG
-        c_l = 0.225 + 1.58 * jnp.sin((2.13 * d - 7.20) * _DEG)
-        c_d = 1.92 - 1.55 * jnp.cos((2.04 * d - 9.82) * _DEG)
+        c_l = self.lift_mean + self.lift_amplitude * jnp.sin(
+            (self.lift_rate * d - self.lift_offset_deg) * _DEG)
+        c_d = self.drag_mean - self.drag_amplitude * jnp.cos(
+            (self.drag_rate * d - self.drag_offset_deg) * _DEG)
         return c_l, c_d
 
 

@@ -29,9 +29,9 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from flapjax.aero.wrench import both_members, stroke_wrench, to_body
+from flapjax.aero.wrench import both_members, stroke_wrench, to_body, wrench_history
 from flapjax.analysis import dispatch
-from flapjax.analysis.steady_state import actuated_average
+from flapjax.analysis.steady_state import actuated_average, actuated_history
 
 DEFAULT_SAMPLES = 128
 
@@ -201,3 +201,34 @@ def averaged_wrench(
 
 def _opt(x):
     return None if x is None else jnp.asarray(x, dtype=float)
+
+
+def _history(vehicle, u, v_b, w_b, phase):
+    phase = np.asarray(phase, dtype=float)
+    if not vehicle.has_states:
+        return wrench_history(vehicle, jnp.asarray(phase) * vehicle.period(u), u, v_b, w_b)
+    total = actuated_history(vehicle, u, phase, v_b, w_b)
+    if vehicle.thrusters is not None:
+        ts = jnp.asarray(phase) * vehicle.period(u)
+        total = total + jax.vmap(lambda t: vehicle.thrusters.wrench(vehicle, t, u, v_b, w_b))(ts)
+    return total
+
+
+def tethered_wrench_series(vehicle, u=None, phase=None, *, velocity_b=None, omega_b=None):
+    """Instantaneous wrench ``(len(phase), 6)`` (N, N·m; body axes about the CoM) over the
+    wingbeat, at the wingbeat ``phase`` grid (cycles from the start of the stroke; default
+    :data:`DEFAULT_SAMPLES` uniform phases), the body held still (or in steady motion).
+
+    What a force sensor under a tethered vehicle records once its transients have died:
+    for a vehicle with states (actuators, hinges, unsteady strips) on their periodic
+    steady state.  Its mean over a uniform grid is :func:`averaged_wrench` with the
+    trapezoid rule.  ``phase`` is a concrete grid (it keys the compiled program); the
+    rest is traceable like :func:`averaged_wrench`.
+    """
+    u = concrete_controls(vehicle, u)
+    phase = (np.arange(DEFAULT_SAMPLES) / DEFAULT_SAMPLES if phase is None
+             else np.asarray(phase, dtype=float).ravel())
+    if phase.size == 0 or not np.all(np.isfinite(phase)):
+        raise ValueError(f"phase must be a non-empty grid of finite wingbeat phases, got {phase}")
+    return dispatch.call(_history, vehicle, u, _opt(velocity_b), _opt(omega_b),
+                         static=(tuple(phase.tolist()),), recheck=True)

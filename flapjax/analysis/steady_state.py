@@ -141,15 +141,22 @@ def states_at(vehicle, z0, u, phase, v_b=None, w_b=None):
     return flow(vehicle, z0, u, v_b, w_b, phase=phase[order])[np.argsort(order)]
 
 
-def actuated_average(vehicle, u, phase, weight, v_b=None, w_b=None):
-    """Cycle-averaged wrench of the surfaces of a vehicle with actuators (module docstring)."""
+def actuated_history(vehicle, u, phase, v_b=None, w_b=None):
+    """Wrench ``(len(phase), 6)`` of the surfaces of a vehicle with states at the concrete
+    wingbeat ``phase`` grid (cycles) on its tethered periodic steady state (guarded as the
+    average is: module docstring)."""
     ss = solve_steady_state(vehicle, u, v_b, w_b)
     z0 = st.guard_residual(ss.z0, ss.scaled_residual, STEADY_TOL,
                            "actuator periodic steady state", ADVICE)
     zs = states_at(vehicle, z0, u, phase, v_b, w_b)
     ts = jnp.asarray(np.asarray(phase)) * vehicle.period(u)
     per_sample = jax.vmap(lambda t, z: coupled.tethered_wrench(vehicle, t, z, u, v_b, w_b))
-    return jnp.asarray(weight) @ per_sample(ts, zs)
+    return per_sample(ts, zs)
+
+
+def actuated_average(vehicle, u, phase, weight, v_b=None, w_b=None):
+    """Cycle-averaged wrench of the surfaces of a vehicle with actuators (module docstring)."""
+    return jnp.asarray(weight) @ actuated_history(vehicle, u, phase, v_b, w_b)
 
 
 def steady_state_failure(vehicle, ss: SteadyState, tol) -> str:

@@ -18,17 +18,21 @@ def register(sub):
     p.add_argument("--json", action="store_true", help="print a JSON document (SI)")
     p.set_defaults(func=cmd_parameters)
 
-    p = sub.add_parser("identify", help="fit physical parameters to a cycle-averaged force "
-                                        "table (Levenberg-Marquardt, exact Jacobians)")
+    p = sub.add_parser("identify", help="fit physical parameters to measured forces or a "
+                                        "flight (Levenberg-Marquardt, exact Jacobians)")
     p.add_argument("vehicle", help="preset name")
     p.add_argument("--data", type=Path, required=True, metavar="FILE",
-                   help="force table: a zarr store or netCDF file as flapjax study writes "
-                        "(analysis wrench), or a CSV (one column per control, Fx..Mz; units in "
-                        "the header as name[unit])")
+                   help="data: a zarr store or netCDF file (a force table as flapjax study "
+                        "writes with analysis wrench, a force series over (design, phase), or "
+                        "a trajectory over time), or a CSV with units in the header as "
+                        "name[unit]: one column per control and Fx..Mz (a table; with a "
+                        "phase[1] column a series), or time[s], x y z (m), yaw pitch roll "
+                        "(rad) and the controls (a trajectory)")
     p.add_argument("--free", required=True, metavar="A,B",
                    help="comma-separated parameter names to fit (see flapjax parameters)")
     p.add_argument("--samples", type=int, default=None,
-                   help="quadrature samples per wingbeat (default: the data's n_samples)")
+                   help="quadrature samples per wingbeat of a force table (default: the "
+                        "data's n_samples)")
     p.add_argument("--json", action="store_true", help="print a JSON document (SI)")
     add_plot_arg(p, "the fit beside the data and the residuals")
     p.set_defaults(func=cmd_identify)

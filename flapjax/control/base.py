@@ -94,6 +94,21 @@ class AbstractController(eqx.Module):
         return jnp.asarray(True)
 
 
+class Schedule(AbstractController):
+    """Open-loop controls from a table: the ``k``-th sample applies row ``u[k]`` (held over its
+    interval), whatever the state; past the table's end its last row stays.  Replays recorded
+    commands through :func:`flapjax.fly` (``control_dt`` the table's spacing)."""
+
+    u: jnp.ndarray  # (n_samples, n_u)
+
+    def init(self, t0, y0, reference):
+        return jnp.asarray(0)
+
+    def __call__(self, t, y, reference, memory):
+        row = jnp.minimum(memory, self.u.shape[0] - 1)
+        return self.u[row], memory + 1, {}
+
+
 class Wrapper(AbstractController):
     """A controller that wraps ``law``: every method passes to the law unless overridden."""
 

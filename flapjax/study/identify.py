@@ -1,16 +1,11 @@
-"""``identify``: fit a preset's physical parameters to measured cycle-averaged forces.
+"""``identify``: fit a preset's physical parameters to measured forces or flights.
 
-Data (an :class:`xarray.Dataset`, the layout :func:`flapjax.study` writes for
-``analysis="wrench"`` on a random design): a dimension ``design``; one
-coordinate along it per control input that varies (named as
-``vehicle.controls`` names them, ``units`` in its attrs, the vehicle's SI unit;
-inputs not given are held nominal); the six channels ``Fx Fy Fz`` (``units``
-``N``) and ``Mx My Mz`` (``N*m``), body axes about the CoM.  A grid study's
-dataset is accepted too (its grid dimensions are stacked into ``design``).
-:func:`load_forces` reads a zarr store, a netCDF file or a CSV with columns
-``name[unit]``.
+The data's layouts (force tables, force series, trajectories) and their
+readers are in :mod:`flapjax.study.identify_data`.
 
 The model of each sample is :func:`~flapjax.analysis.averaging.averaged_wrench`
+(a series: :func:`~flapjax.analysis.averaging.tethered_wrench_series`, on the
+actuators' periodic steady state where the vehicle has one)
 of the vehicle rebuilt by its preset's traceable builder
 (:mod:`flapjax.vehicles.parameters`) with the free parameters set.  The fit
 (:func:`identify`) is weighted least squares by ``optimistix.LevenbergMarquardt``
@@ -23,8 +18,7 @@ state where the vehicle has one).
 
 Weights and standard errors.  With ``weights=None`` each channel's noise level
 is estimated: a first fit weights every channel by ``1/RMS`` of its data; the
-residual RMS of each channel ``σ_c`` (with ``n − p`` degrees of freedom shared
-out by sample count) then weights the second fit, ``w_c = 1/σ_c``, ``σ_c``
+residual RMS of each channel ``σ_c`` then weights the second fit, ``w_c = 1/σ_c``, ``σ_c``
 floored at 1e-9 of the largest RMS of its unit group (a channel that is zero by
 symmetry has a round-off residual, not an exact one).  Given
 ``weights`` (channel → weight, relative; missing channels weight 0) they are
@@ -42,7 +36,6 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from pathlib import Path
 
 import equinox as eqx
 import jax
@@ -51,15 +44,25 @@ import numpy as np
 import optimistix as optx
 
 from flapjax import status as st
-from flapjax.analysis.averaging import averaged_wrench
+from flapjax.analysis.averaging import averaged_wrench, tethered_wrench_series
 from flapjax.analysis.effectiveness import WRENCH_NAMES, WRENCH_UNITS
+from flapjax.study.identify_data import (  # noqa: F401  (the data's readers, re-exported)
+    FLIGHT_NAMES,
+    FLIGHT_UNITS,
+    flight_record,
+    load_forces,
+    phases_of,
+    read_data,
+    read_flight,
+    series_dataset,
+    trajectory_dataset,
+)
 from flapjax.text import table
 from flapjax.vehicles import parameters as preset_parameters
 
 MAX_CONDITION = 1e8  # of the weighted, scaled Jacobian
 RTOL = ATOL = 1e-10
 MAX_STEPS = 100
-_UNIT_ALIASES = {"N*m": {"N*m", "N m", "Nm", "N·m"}, "N": {"N"}}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -79,8 +82,10 @@ class Identification:
     initial: dict
     n_data: int
     steps: int
-    predicted: np.ndarray  # (n_design, 6) at the solution
-    residuals: np.ndarray  # (n_design, 6) data − model
+    predicted: np.ndarray  # (n_design, 6), a series (n_design, n_phase, 6), at the solution
+    residuals: np.ndarray  # the same shape: data − model
+    channels: tuple[str, ...] = WRENCH_NAMES  # the data's channels (a flight: FLIGHT_NAMES)
+    channel_units: tuple[str, ...] = WRENCH_UNITS
 
     @property
     def converged(self) -> bool:
@@ -91,7 +96,7 @@ class Identification:
                 "units": self.units, "initial": self.initial,
                 "correlation": np.asarray(self.correlation).tolist(),
                 "residual_rms": self.residual_rms,
-                "residual_units": dict(zip(WRENCH_NAMES, WRENCH_UNITS, strict=True)),
+                "residual_units": dict(zip(self.channels, self.channel_units, strict=True)),
                 "status": st.name(self.status), "converged": self.converged,
                 "condition_number": self.condition, "n_data": self.n_data, "steps": self.steps}
 
@@ -100,7 +105,7 @@ class Identification:
                  self.units[n] or "-") for n in self.names]
         text = table(["parameter", "start", "fitted", "std", "unit"], rows)
         rms = ", ".join(f"{c} {v:.3g} {u}" for (c, v), u in
-                        zip(self.residual_rms.items(), WRENCH_UNITS, strict=True))
+                        zip(self.residual_rms.items(), self.channel_units, strict=True))
         corr = ""
         if len(self.names) > 1:
             corr = "\ncorrelation:\n" + table(["", *self.names], [
@@ -109,90 +114,6 @@ class Identification:
         return (f"{text}{corr}\nresidual RMS: {rms}\nstatus: {st.describe(self.status)}; "
                 f"{self.steps} steps; condition number {self.condition:.3g}; "
                 f"{self.n_data} data values")
-
-
-# --- data ---------------------------------------------------------------------------------
-
-def _as_design(data):
-    dims = [d for d in data.dims if d not in ("output", "input")]
-    if "design" in data.dims:
-        return data
-    if not dims:
-        raise ValueError("data has no design dimension (a dataset with a 'design' dimension, "
-                         "or the grid dimensions of a study)")
-    return data.stack(design=dims).reset_index("design")
-
-
-def read_data(vehicle, data):
-    """``(controls (m, n), forces (m, 6), channels present)`` from ``data``, checked (NumPy)."""
-    data = _as_design(data)
-    missing = [c for c in WRENCH_NAMES if c not in data.data_vars]
-    if missing:
-        raise ValueError(f"data has no channel(s) {', '.join(missing)} (needs "
-                         f"{', '.join(WRENCH_NAMES)}, units N and N*m)")
-    for name, unit in zip(WRENCH_NAMES, WRENCH_UNITS, strict=True):
-        got = str(data[name].attrs.get("units", ""))
-        if got not in _UNIT_ALIASES[unit]:
-            raise ValueError(f"data variable {name}: units {got!r}, expected {unit!r}")
-        if data[name].dims != ("design",):
-            raise ValueError(f"data variable {name}: dimensions {data[name].dims}, expected "
-                             "('design',)")
-    c = vehicle.controls
-    u = np.repeat(np.asarray(c.nominal, dtype=float)[None], data.sizes["design"], axis=0)
-    for name in data.coords:
-        if name not in c.names:
-            continue
-        got, want = str(data[name].attrs.get("units", "")), c.units[c.index(name)]
-        if got != want:
-            raise ValueError(f"data coordinate {name}: units {got!r}, expected {want!r} "
-                             f"(the vehicle's SI unit)")
-        u[:, c.index(name)] = np.asarray(data[name].values, dtype=float)
-    y = np.stack([np.asarray(data[n].values, dtype=float) for n in WRENCH_NAMES], axis=1)
-    for name, col in zip(WRENCH_NAMES, y.T, strict=True):
-        bad = np.flatnonzero(~np.isfinite(col))
-        if bad.size:
-            raise ValueError(f"data variable {name}: {bad.size} NaN or infinite sample(s), the "
-                             f"first at design index {bad[0]}; drop them (ds.dropna('design'))")
-    for name in c.names:
-        col = u[:, c.index(name)]
-        bad = np.flatnonzero(~np.isfinite(col))
-        if bad.size:
-            raise ValueError(f"data coordinate {name}: NaN at design index {bad[0]}")
-    vehicle.check_controls(u, "of the data")
-    return u, y
-
-
-def load_forces(path):
-    """A force table: a zarr store (as ``flapjax.study(out=…)`` writes), a netCDF file, or a CSV
-    with one column per control and ``Fx … Mz``, each headed ``name[unit]``."""
-    import xarray as xr
-
-    path = Path(path)
-    if path.suffix.lower() == ".csv":
-        return _load_csv(path)
-    if path.suffix.lower() in (".nc", ".netcdf"):
-        return xr.load_dataset(path)
-    return xr.open_zarr(path).load()
-
-
-def _load_csv(path: Path):
-    import xarray as xr
-
-    with path.open() as f:
-        header = f.readline().strip().split(",")
-    values = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
-    if values.shape[1] != len(header):
-        raise ValueError(f"{path}: {values.shape[1]} columns but {len(header)} header fields")
-    cols = {}
-    for k, field in enumerate(header):
-        name, _, unit = field.strip().partition("[")
-        if not unit.endswith("]"):
-            raise ValueError(f"{path}: column {field!r} has no unit (write it as name[unit])")
-        cols[name.strip()] = (values[:, k], unit[:-1].strip())
-    data = {n: ("design", v, {"units": u}) for n, (v, u) in cols.items() if n in WRENCH_NAMES}
-    coords = {n: ("design", v, {"units": u}) for n, (v, u) in cols.items()
-              if n not in WRENCH_NAMES}
-    return xr.Dataset(data, coords=coords)
 
 
 # --- the model ----------------------------------------------------------------------------
@@ -228,10 +149,12 @@ class _Model(eqx.Module):
     names: tuple[str, ...] = eqx.field(static=True)
     n_samples: int = eqx.field(static=True)
     positive: tuple[bool, ...] = eqx.field(static=True)
+    phase: tuple | None = eqx.field(static=True)  # a series' phase grid, None for averages
     scale: jnp.ndarray
     us: jnp.ndarray
     data: jnp.ndarray
     weights: jnp.ndarray  # (6,)
+    flight: object = None  # a trajectory's _Flight, None for forces
 
     def theta(self, x):
         return jnp.stack([self.scale[k] * (jnp.exp(x[k]) if pos else x[k])
@@ -240,10 +163,15 @@ class _Model(eqx.Module):
     def predict(self, x):
         theta = self.theta(x)
         v = self.build({n: theta[k] for k, n in enumerate(self.names)})
-        return jax.lax.map(lambda u: averaged_wrench(v, u, self.n_samples), self.us)
+        if self.flight is not None:
+            return self.flight.poses(v)
+        if self.phase is None:
+            return jax.lax.map(lambda u: averaged_wrench(v, u, self.n_samples), self.us)
+        return jax.lax.map(lambda u: tethered_wrench_series(v, u, self.phase), self.us)
 
     def residual(self, x, args=None):
-        r = ((self.predict(x) - self.data) * self.weights[None, :]).reshape(-1)
+        w = self.weights.reshape((1,) * (self.data.ndim - 1) + (6,))
+        r = ((self.predict(x) - self.data) * w).reshape(-1)
         return jnp.where(jnp.isfinite(r), r, 1e10)
 
 
@@ -265,19 +193,23 @@ def _batch(model, x0, forces):
     return jax.vmap(lambda y: _value(eqx.tree_at(lambda m: m.data, model, y), x0))(forces)
 
 
-def monte_carlo(vehicle, data, free, forces, *, weights, n_samples=None) -> np.ndarray:
-    """The fit repeated on each table of ``forces`` ``(draws, n_design, 6)`` (N, N·m; the
-    controls of ``data``) with fixed ``weights``, by ``jax.vmap`` of the solve:
-    ``(draws, len(free))`` fitted values, to set a Monte Carlo spread beside the
-    Gauss–Newton standard errors."""
+def monte_carlo(vehicle, data, free, forces, *, weights, n_samples=None, controller=None,
+                start=None, flight_steps=None) -> np.ndarray:
+    """The fit repeated on each table of ``forces`` ``(draws, *data shape)`` (the data's
+    channels and units; a trajectory: its samples after the first) with fixed ``weights``,
+    by ``jax.vmap`` of the solve: ``(draws, len(free))`` fitted values, to set a Monte
+    Carlo spread beside the Gauss–Newton standard errors.  ``start``: name → value to
+    start every fit from (default the vehicle's values; the reference fit's values save
+    most of the iterations)."""
     build, base = preset_parameters.builder(vehicle)
     names = _free_names(vehicle, free)
-    n_samples = int(data.attrs["n_samples"] if n_samples is None else n_samples)
-    u, y = read_data(vehicle, data)
-    _, scale, positive, x0 = _unknowns(base, names)
-    w = np.array([float(weights.get(c, 0.0)) for c in WRENCH_NAMES])
-    model = _Model(build, names, n_samples, positive, jnp.asarray(scale), jnp.asarray(u),
-                   jnp.asarray(y), jnp.asarray(w))
+    model, y, channels, _ = _model(vehicle, data, names, base, build, n_samples, controller,
+                                   flight_steps)
+    x0 = _unknowns(base, names)[3]
+    if start is not None:
+        theta = jnp.asarray([float(start[n]) for n in names])
+        x0 = jnp.where(jnp.asarray(model.positive), jnp.log(theta / model.scale), theta / model.scale)
+    model = eqx.tree_at(lambda m: m.weights, model, jnp.asarray(_given_weights(weights, channels)))
     xs = _batch(model, x0, jnp.asarray(forces, dtype=float))
     return np.asarray(jax.vmap(model.theta)(xs))
 
@@ -312,59 +244,103 @@ def _unknowns(base, names):
 def _noise_floor(y) -> np.ndarray:
     """Per channel, 1e-9 × the largest data RMS of its unit group (forces, moments): a channel
     that is zero by symmetry, whose residual is round-off, is not weighted as exact."""
-    rms = np.sqrt(np.mean(y**2, axis=0))
+    rms = _channel_rms(y)
     group = np.array([rms[:3].max()] * 3 + [rms[3:].max()] * 3)
     return 1e-9 * np.where(group > 0, group, 1.0)
 
 
-def identify(vehicle, data, free, *, n_samples=None, weights=None, throw=True) -> Identification:
+def _channel_rms(y):
+    """RMS of each channel (the last axis) over every sample."""
+    return np.sqrt(np.mean(np.asarray(y).reshape(-1, 6) ** 2, axis=0))
+
+
+def _rule(data, n_samples):
+    """``(n_samples, phase grid)``: the averaging rule of a force table (0 and the grid for a
+    series, whose phases are the data's own)."""
+    phase = phases_of(data)
+    if phase is not None:
+        return 0, tuple(phase.tolist())
+    if n_samples is None:
+        n_samples = data.attrs.get("n_samples")
+        if n_samples is None:
+            raise ValueError("data has no n_samples attribute; pass n_samples= (the averaging "
+                             "rule the forces were measured or computed with)")
+    return int(n_samples), None
+
+
+def _model(vehicle, data, names, base, build, n_samples, controller, flight_steps=None):
+    """``(model with unit weights, data array, channels, units)`` for the kind of ``data``."""
+    _, scale, positive, _ = _unknowns(base, names)
+    if "time" in data.dims:
+        u, y = read_flight(vehicle, data)
+        flight = flight_record(vehicle, data, u, y, controller, flight_steps)
+        y, channels, units = y[1:], FLIGHT_NAMES, FLIGHT_UNITS
+        n_samples, phase, us = 0, None, np.zeros((1, vehicle.controls.size))
+    else:
+        if controller is not None:
+            raise ValueError("controller= belongs to a trajectory (data with a time dimension)")
+        n_samples, phase = _rule(data, n_samples)
+        us, y = read_data(vehicle, data)
+        flight, channels, units = None, WRENCH_NAMES, WRENCH_UNITS
+    model = _Model(build, names, n_samples, positive, phase, jnp.asarray(scale), jnp.asarray(us),
+                   jnp.asarray(y), jnp.ones(6), flight)
+    return model, y, channels, units
+
+
+def _given_weights(weights, channels):
+    unknown = set(weights) - set(channels)
+    if unknown:
+        raise ValueError(f"weights: unknown channel(s) {sorted(unknown)}; channels "
+                         f"{', '.join(channels)}")
+    w = np.array([float(weights.get(c, 0.0)) for c in channels])
+    if np.any(~np.isfinite(w)) or np.any(w < 0) or not np.any(w > 0):
+        raise ValueError(f"weights must be finite, ≥ 0 and not all 0, got {weights}")
+    return w
+
+
+def identify(vehicle, data, free, *, n_samples=None, weights=None, throw=True,
+             controller=None, flight_steps=None) -> Identification:
     """Fit the parameters ``free`` (override names of ``vehicle``'s preset) to ``data``.
 
-    ``data``: cycle-averaged forces (module docstring); ``n_samples``: the averaging rule,
-    by default the data's ``n_samples`` attribute; ``weights``: channel → weight, or
+    ``data``: cycle-averaged forces, tethered force series or a free-flight trajectory
+    (module docstring); ``n_samples``: the averaging rule of a force table, by default the
+    data's ``n_samples`` attribute (a series and a trajectory need none); ``controller``:
+    the law that flew a trajectory recorded without its controls; ``flight_steps``: equal
+    solver steps per sample interval of a trajectory's model flight (default adaptive,
+    :func:`flapjax.fly`'s tolerances); ``weights``: channel → weight, or
     ``None`` to estimate each channel's noise.  ``throw``: raise
     :class:`~flapjax.status.ConvergenceError` if the fit does not converge (else see
     ``status``).  Unidentifiable sets are always refused (``ValueError``).
     """
     build, base = preset_parameters.builder(vehicle)
     names = _free_names(vehicle, free)
-    if n_samples is None:
-        n_samples = data.attrs.get("n_samples")
-        if n_samples is None:
-            raise ValueError("data has no n_samples attribute; pass n_samples= (the averaging "
-                             "rule the forces were measured or computed with)")
-    n_samples = int(n_samples)
-    u, y = read_data(vehicle, data)
-    theta0, scale, positive, x0 = _unknowns(base, names)
+    model, y, channels, channel_units = _model(vehicle, data, names, base, build, n_samples,
+                                               controller, flight_steps)
+    theta0, _, _, x0 = _unknowns(base, names)
     if weights is None:
-        rms = np.sqrt(np.mean(y**2, axis=0))
+        rms = _channel_rms(y)
         w = 1.0 / np.maximum(rms, 1e3 * _noise_floor(y))
     else:
-        unknown = set(weights) - set(WRENCH_NAMES)
-        if unknown:
-            raise ValueError(f"weights: unknown channel(s) {sorted(unknown)}; channels "
-                             f"{', '.join(WRENCH_NAMES)}")
-        w = np.array([float(weights.get(c, 0.0)) for c in WRENCH_NAMES])
-        if np.any(~np.isfinite(w)) or np.any(w < 0) or not np.any(w > 0):
-            raise ValueError(f"weights must be finite, ≥ 0 and not all 0, got {weights}")
-    model = _Model(build, names, n_samples, positive, jnp.asarray(scale), jnp.asarray(u),
-                   jnp.asarray(y), jnp.asarray(w))
+        w = _given_weights(weights, channels)
+    model = eqx.tree_at(lambda m: m.weights, model, jnp.asarray(w))
     _refuse_if_unidentifiable(_jacobian(model, x0), names, "at the starting values")
     x, result, steps, jac, pred = _solve(model, x0)
     if weights is None:  # each channel weighted by its own residual noise, then refitted
-        m, p = y.shape[0], len(names)
-        dof = max(1.0, 1.0 - p / (m * 6))
-        sigma = np.sqrt(np.mean((np.asarray(pred) - y) ** 2, axis=0) / dof)
+        # (a factor common to every channel, such as n/(n − p), changes neither the fit nor
+        # its covariance, which is scaled by the residual variance)
+        sigma = _channel_rms(np.asarray(pred) - y)
         w = 1.0 / np.maximum(sigma, _noise_floor(y))
         model = eqx.tree_at(lambda mm: mm.weights, model, jnp.asarray(w))
         x, result, steps2, jac, pred = _solve(model, x)
         steps = steps + steps2
     table_ = preset_parameters.parameters(vehicle)
     units = {k: table_[k].unit for k in names}
-    return _result(model, names, units, theta0, x, result, steps, jac, pred, y, throw)
+    return _result(model, names, units, theta0, x, result, steps, jac, pred, y, throw,
+                   channels, channel_units)
 
 
-def _result(model, names, units, theta0, x, result, steps, jac, pred, y, throw):
+def _result(model, names, units, theta0, x, result, steps, jac, pred, y, throw,
+            channels=WRENCH_NAMES, channel_units=WRENCH_UNITS):
     jac = np.asarray(jac)
     cond = _refuse_if_unidentifiable(jac, names, "at the solution")
     r = np.asarray(model.residual(x))
@@ -382,12 +358,13 @@ def _result(model, names, units, theta0, x, result, steps, jac, pred, y, throw):
         names=names, values={k: float(v) for k, v in zip(names, values, strict=True)},
         std={k: float(v) for k, v in zip(names, std, strict=True)}, correlation=corr,
         covariance=cov,
-        residual_rms={c: float(np.sqrt(np.mean((y[:, k] - pred[:, k]) ** 2)))
-                      for k, c in enumerate(WRENCH_NAMES)},
+        residual_rms={c: float(np.sqrt(np.mean((y[..., k] - pred[..., k]) ** 2)))
+                      for k, c in enumerate(channels)},
         status=status, condition=cond,
         units=units,
         initial={k: float(v) for k, v in zip(names, theta0, strict=True)},
-        n_data=int(y.size), steps=int(steps), predicted=pred, residuals=y - pred)
+        n_data=int(y.size), steps=int(steps), predicted=pred, residuals=y - pred,
+        channels=tuple(channels), channel_units=tuple(channel_units))
     if throw and not out.converged:
         raise st.ConvergenceError(f"identify did not converge: {st.describe(status)} after "
                                   f"{out.steps} steps", out)
