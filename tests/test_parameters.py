@@ -194,6 +194,30 @@ def test_hawkmoth_truth_recovery_and_an_unidentifiable_set_is_refused(tmp_path, 
 
 
 @pytest.mark.slow
+def test_a_selector_of_array_leaves_is_fitted_like_a_parameter():
+    """``free`` as a selector: the air density leaf of a force table built with 10 % more
+    air comes back exactly, named ``leaf0``; a non-array selection is refused."""
+    import equinox as eqx
+
+    moth = flapjax.vehicle("hawkmoth")
+    rho = lambda v: v.surfaces[0].aero.rho  # noqa: E731
+    truth = eqx.tree_at(rho, moth, 1.1 * 1.225)
+    us = np.asarray(moth.controls.nominal)[None] * np.array([[1.0], [0.9], [1.1]])
+    w = np.stack([np.asarray(flapjax.averaged_wrench(truth, u, N)) for u in us])
+    import xarray as xr
+
+    c = moth.controls
+    ds = xr.Dataset({n: ("design", w[:, k], {"units": unit}) for k, (n, unit) in enumerate(
+        zip(("Fx", "Fy", "Fz", "Mx", "My", "Mz"), ("N",) * 3 + ("N*m",) * 3, strict=True))},
+        coords={n: ("design", us[:, k], {"units": c.units[k]}) for k, n in enumerate(c.names)},
+        attrs={"n_samples": N})
+    fit = flapjax.identify(moth, ds, rho)
+    assert fit.names == ("leaf0",) and fit.values["leaf0"] == pytest.approx(1.1 * 1.225, rel=1e-9)
+    with pytest.raises(ValueError, match=r"^free: the selector's leaf 0 is str"):
+        flapjax.identify(moth, ds, lambda v: v.name)
+
+
+@pytest.mark.slow
 def test_robobee_truth_recovery_of_lift_coefficient_and_rotational_damping():
     """The issue's case: a force table of a RoboBee built with other coefficients (0.1 % noise
     per unit group, weighted by it) gives them back from the published vehicle, as dicts keyed

@@ -118,6 +118,17 @@ class Identification:
 
 # --- the model ----------------------------------------------------------------------------
 
+def _parameters(vehicle, free):
+    """``(build, base, names, units)``: the preset rebuild for override names, or the leaf
+    replacement for a selector."""
+    if callable(free):
+        return preset_parameters.leaf_builder(vehicle, free)
+    build, base = preset_parameters.builder(vehicle)
+    names = _free_names(vehicle, free)
+    table_ = preset_parameters.parameters(vehicle)
+    return build, base, names, {k: table_[k].unit for k in names}
+
+
 def _free_names(vehicle, free) -> tuple[str, ...]:
     if isinstance(free, str):
         free = (free,)
@@ -201,8 +212,7 @@ def monte_carlo(vehicle, data, free, forces, *, weights, n_samples=None, control
     Carlo spread beside the Gauss–Newton standard errors.  ``start``: name → value to
     start every fit from (default the vehicle's values; the reference fit's values save
     most of the iterations)."""
-    build, base = preset_parameters.builder(vehicle)
-    names = _free_names(vehicle, free)
+    build, base, names, _ = _parameters(vehicle, free)
     model, y, channels, _ = _model(vehicle, data, names, base, build, n_samples, controller,
                                    flight_steps)
     x0 = _unknowns(base, names)[3]
@@ -300,7 +310,10 @@ def _given_weights(weights, channels):
 
 def identify(vehicle, data, free, *, n_samples=None, weights=None, throw=True,
              controller=None, flight_steps=None) -> Identification:
-    """Fit the parameters ``free`` (override names of ``vehicle``'s preset) to ``data``.
+    """Fit the parameters ``free`` to ``data``: override names of ``vehicle``'s preset (each
+    sample's vehicle rebuilt by its traceable builder), or a selector ``vehicle -> leaf``
+    (or a tuple of leaves) of array leaves, every element one unknown named ``leaf{k}`` or
+    ``leaf{k}[j]`` (the vehicle's other leaves kept; any preset).
 
     ``data``: cycle-averaged forces, tethered force series or a free-flight trajectory
     (module docstring); ``n_samples``: the averaging rule of a force table, by default the
@@ -312,8 +325,7 @@ def identify(vehicle, data, free, *, n_samples=None, weights=None, throw=True,
     :class:`~flapjax.status.ConvergenceError` if the fit does not converge (else see
     ``status``).  Unidentifiable sets are always refused (``ValueError``).
     """
-    build, base = preset_parameters.builder(vehicle)
-    names = _free_names(vehicle, free)
+    build, base, names, units = _parameters(vehicle, free)
     model, y, channels, channel_units = _model(vehicle, data, names, base, build, n_samples,
                                                controller, flight_steps)
     theta0, _, _, x0 = _unknowns(base, names)
@@ -333,8 +345,6 @@ def identify(vehicle, data, free, *, n_samples=None, weights=None, throw=True,
         model = eqx.tree_at(lambda mm: mm.weights, model, jnp.asarray(w))
         x, result, steps2, jac, pred = _solve(model, x)
         steps = steps + steps2
-    table_ = preset_parameters.parameters(vehicle)
-    units = {k: table_[k].unit for k in names}
     return _result(model, names, units, theta0, x, result, steps, jac, pred, y, throw,
                    channels, channel_units)
 
@@ -351,7 +361,10 @@ def _result(model, names, units, theta0, x, result, steps, jac, pred, y, throw,
     d = np.where(model.positive, values, np.asarray(model.scale))  # dθ/dx
     cov = cov_x * np.outer(d, d)
     std = np.sqrt(np.diag(cov))
-    corr = cov / np.outer(std, std)
+    with np.errstate(invalid="ignore", divide="ignore"):  # exact data: zero errors
+        corr = cov / np.outer(std, std)
+    corr = np.where(np.isfinite(corr), corr, 0.0)
+    np.fill_diagonal(corr, 1.0)
     status = st.from_solver(result)
     pred = np.asarray(pred)
     out = Identification(

@@ -34,6 +34,7 @@ import importlib
 import numbers
 
 import equinox as eqx
+import jax
 import jax.numpy as jnp
 import numpy as np
 
@@ -158,6 +159,40 @@ def builder(vehicle):
         return mod.build({**base, **new}, **options)
 
     return build, base
+
+
+def leaf_builder(vehicle, select):
+    """``(build, base, names, units)`` for a selector ``vehicle -> leaf`` or ``-> (leaf, …)`` of
+    array leaves (``free`` of :func:`flapjax.identify`): every element of each selected leaf is one unknown,
+    named ``leaf{k}`` (a scalar) or ``leaf{k}[j]`` (the ``j``-th element, flat order), and
+    the vehicle's other leaves stay as they are (no preset rebuild)."""
+    picked = select(vehicle)
+    single = not isinstance(picked, tuple | list)
+    leaves = (picked,) if single else tuple(picked)
+    if not leaves:
+        raise ValueError("free: the selector returned no leaves")
+    shapes, names, base = [], [], {}
+    for k, leaf in enumerate(leaves):
+        if not isinstance(leaf, jax.Array | np.ndarray | float) or isinstance(leaf, bool):
+            raise ValueError(f"free: the selector's leaf {k} is {type(leaf).__name__}, not an "
+                             "array of numbers")
+        a = np.asarray(leaf, dtype=float)
+        shapes.append(a.shape)
+        for j, v in enumerate(a.reshape(-1)):
+            name = f"leaf{k}" if a.ndim == 0 else f"leaf{k}[{j}]"
+            names.append(name)
+            base[name] = float(v)
+
+    def build(values: dict):
+        new, i = [], 0
+        for shape in shapes:
+            size = int(np.prod(shape))
+            flat = jnp.stack([jnp.asarray(values[names[i + j]], float) for j in range(size)])
+            new.append(flat.reshape(shape))
+            i += size
+        return eqx.tree_at(select, vehicle, new[0] if single else type(picked)(new))
+
+    return build, base, tuple(names), {n: "" for n in names}
 
 
 def first_bad(value, ok):
