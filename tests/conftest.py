@@ -21,8 +21,8 @@ import flapjax  # noqa: E402
 # Test files in the order xdist hands them out (``--dist loadfile``): the longest first, so
 # that no worker is left alone with a long file at the end.  Measured cold, longest first;
 # a file not named here follows them in its collection order.
-LONGEST_FIRST = ("test_robobee.py", "test_parameters.py", "test_usage_readme.py", "test_periodic.py",
-                 "test_notebooks.py",
+LONGEST_FIRST = ("test_robobee.py", "test_parameters.py", "test_identify.py", "test_usage_readme.py",
+                 "test_periodic.py", "test_notebooks.py",
                  "test_parts.py", "test_samara.py", "test_lagrangian.py", "test_split_cycle.py",
                  "test_split_cycle_loop.py", "test_bat.py", "test_fly.py", "test_simulate.py",
                  "test_trim.py",

@@ -36,6 +36,7 @@ reference operating point is level forward flight at ``vehicle.flight_speed``.
 
 from __future__ import annotations
 
+import functools
 import pathlib
 
 import jax.numpy as jnp
@@ -45,7 +46,7 @@ from flapjax.aero.blade_element import AeroModel
 from flapjax.aero.coefficients import CamberedThinPlate
 from flapjax.aero.inflow import ForwardFlightInflow
 from flapjax.controls import ControlSpace
-from flapjax.geometry.mass import Part, assemble, ellipsoid_of_revolution, point_mass
+from flapjax.geometry.mass import Part, assemble, ellipsoid_of_revolution, point_mass, xp
 from flapjax.geometry.planform import Wing
 from flapjax.kinematics.segments import PARAM_NAMES, SegmentKinematics
 from flapjax.metadata import VehicleInfo
@@ -53,7 +54,7 @@ from flapjax.vehicle import GRAVITY, Surface, Vehicle, as_array
 from flapjax.vehicles.bat.data import WingKinematics, load_kinematics
 from flapjax.vehicles.bat.inertia import BoneMasses
 from flapjax.vehicles.bat.synthetic import bone_masses, synthetic_kinematics, with_defaults
-from flapjax.vehicles.parameters import origin
+from flapjax.vehicles.parameters import build_compiled, first_bad, is_number, origin
 
 TITLE = "Bat (Cynopterus brachyotis): articulated segment wings, forward flight"
 BODY_AXES = "body axes (x forward, y left, z up), origin at the trunk's centre of mass"
@@ -106,18 +107,22 @@ class BatVehicle(Vehicle):
         return f"level forward flight at {float(self.flight_speed):.2f} m/s"
 
 
-def _check(p):
+def check(p):
+    """The physical checks (NumPy; scalars or arrays); the full parameter dict, defaults filled."""
     q = with_defaults(DEFAULTS, p, "bat")
     for name, value in q.items():
         if name == "rotational":
             continue
-        v = float(value)
-        if not np.isfinite(v):
-            raise ValueError(f"bat: {name} must be finite, got {value}")
-        if name != "bone_offset_chord" and v <= 0 and name not in ("drag_coefficient_2",):
-            raise ValueError(f"bat: {name} must be positive, got {value}")
-    if not q["wing_mass_fraction"] < 1:
-        raise ValueError(f"bat: wing_mass_fraction must be below 1, got {q['wing_mass_fraction']}")
+        bad = first_bad(value, np.isfinite)
+        if bad is not None:
+            raise ValueError(f"bat: {name} must be finite, got {bad}")
+        if name not in ("bone_offset_chord", "drag_coefficient_2"):
+            bad = first_bad(value, lambda x: x > 0)
+            if bad is not None:
+                raise ValueError(f"bat: {name} must be positive, got {bad}")
+    bad = first_bad(q["wing_mass_fraction"], lambda x: x < 1)
+    if bad is not None:
+        raise ValueError(f"bat: wing_mass_fraction must be below 1, got {bad}")
     return q
 
 
@@ -135,9 +140,13 @@ def as_kinematics(kinematics) -> WingKinematics:
 
 def trunk(mass_g=DEFAULTS["mass_g"], wing_mass_fraction=DEFAULTS["wing_mass_fraction"],
           length=DEFAULTS["trunk_length_m"]):
-    """The trunk alone: ``(mass kg, inertia about its CoM (3, 3) kg·m²)`` (an ellipsoid on x)."""
-    mass = 1e-3 * float(mass_g) * (1.0 - float(wing_mass_fraction))
-    part, _ = ellipsoid_of_revolution("trunk", mass, float(length), 0.0)
+    """The trunk alone: ``(mass kg, inertia about its CoM (3, 3) kg·m²)`` (an ellipsoid on x;
+    traceable)."""
+    if xp(mass_g, wing_mass_fraction, length) is np:
+        mass_g, wing_mass_fraction, length = (float(x) for x in (mass_g, wing_mass_fraction,
+                                                                  length))
+    mass = 1e-3 * mass_g * (1.0 - wing_mass_fraction)
+    part, _ = ellipsoid_of_revolution("trunk", mass, length, 0.0)
     return part.mass, part.inertia
 
 
@@ -145,14 +154,21 @@ def _surface(kin: WingKinematics, aero: AeroModel) -> Surface:
     coef = np.asarray(kin.coefficients, dtype=float)
     n = coef.shape[0]
     c_ref, w_ref = coef[:, 6, 0], coef[:, 7, 0]  # cycle-mean chord and width
-    seg = SegmentKinematics(coefficients=as_array(coef), span_fraction=as_array((np.arange(n) + 0.5) / n),
-                            reference_chord=as_array(c_ref), reference_width=as_array(w_ref))
-    seg.check("bat wing")
+    fields = dict(coefficients=coef, span_fraction=(np.arange(n) + 0.5) / n,
+                  reference_chord=c_ref, reference_width=w_ref)
+    SegmentKinematics(**fields).check("bat wing")  # on the NumPy values, inside a trace too
+    seg = SegmentKinematics(**{k: as_array(v) for k, v in fields.items()})
     return Surface(planform=Wing(r=as_array(np.zeros(n)), chord=as_array(c_ref),
                                  width=as_array(w_ref), pitch_axis=0.25),
                    hinge_b=as_array(np.zeros(3)), R_bs=as_array(np.eye(3)), kinematics=seg,
                    aero=aero, mass=as_array(0.0), pairing="mirror", params=(0, len(PARAM_NAMES)),
                    name="wing")
+
+
+@functools.lru_cache(maxsize=1)
+def _synthetic() -> WingKinematics:
+    """The default wing (its Fourier fit computed once per process)."""
+    return synthetic_kinematics()
 
 
 def _controls(frequency):
@@ -167,13 +183,12 @@ def _controls(frequency):
                         nominal=jnp.asarray(nominal), ranges=jnp.asarray(ranges),
                         limits=jnp.asarray(limits), A_left=jnp.asarray(eye),
                         b_left=jnp.asarray(zero), A_right=jnp.asarray(eye),
-                        b_right=jnp.asarray(zero))
+                        b_right=jnp.asarray(zero), active=tuple(range(n)))
 
 
-def vehicle(kinematics=None, **overrides) -> BatVehicle:
-    """The bat preset; ``overrides`` replace any key of :data:`DEFAULTS`."""
-    p = _check(overrides)
-    kin = as_kinematics(kinematics)
+def _assemble(p, kin: WingKinematics, built) -> BatVehicle:
+    """The bat of the full parameter dict ``p`` (traceable) and the wing ``kin`` (concrete)."""
+    x = jnp if any(xp(v) is jnp for v in p.values() if is_number(v)) else np
     mass = 1e-3 * p["mass_g"]
     weight = mass * GRAVITY
     disc = np.pi * p["span_m"] ** 2 / 4.0
@@ -184,25 +199,46 @@ def vehicle(kinematics=None, **overrides) -> BatVehicle:
     n = kin.n_segments
     wing_mass = 0.5 * p["wing_mass_fraction"] * mass
     masses = np.asarray(kin.masses) if kin.masses is not None else bone_masses(n, wing_mass)
+    keep = np.ones(n, bool) if kin.masses is None else np.asarray(kin.masses) > 0
     coef = np.asarray(kin.coefficients)
-    offset = np.zeros((n, 3))
-    offset[:, 0] = p["bone_offset_chord"] * coef[:, 6, 0]
+    offset = x.stack([p["bone_offset_chord"] * coef[:, 6, 0], 0.0 * coef[:, 6, 0],
+                      0.0 * coef[:, 6, 0]], axis=1)
     # whole-bat inertia with the bones at their cycle-mean points (both wings)
     t_mass, t_inertia = trunk(p["mass_g"], p["wing_mass_fraction"], p["trunk_length_m"])
     parts = [Part("trunk", t_mass, np.zeros(3), t_inertia)]
     parts += [point_mass(f"bone{k}", masses[k], coef[k, :3, 0] * [1.0, sgn, 1.0])
-              for k in range(n) for sgn in (1.0, -1.0) if masses[k] > 0]
+              for k in range(n) for sgn in (1.0, -1.0) if keep[k]]
     _, _, inertia = assemble(parts)
+    # the bat is mirror-symmetric: (I + S I S)/2, S = diag(1, −1, 1), leaves every entry as it
+    # is but I_xy, I_yz, which it makes exactly 0 (a traced assembly sums in another order and
+    # leaves ~1e-18 of round-off there, which would couple roll and yaw)
+    mirror = np.diag([1.0, -1.0, 1.0])
+    inertia = 0.5 * (inertia + mirror @ inertia @ mirror)
     total = t_mass + 2 * masses.sum()
     bones = BoneMasses(masses=as_array(masses), offset_g=as_array(offset),
                        body_mass=as_array(t_mass), body_inertia=as_array(t_inertia))
     info = VehicleInfo(title=TITLE, body_axes=BODY_AXES, sections=SECTIONS,
                        trim_inputs=("frequency_hz", "amplitude_scale", "twist_rad"))
-    built = origin("bat", p) if kinematics is None else None
-    out = BatVehicle(name="bat", mass=as_array(total), inertia_b=as_array(inertia),
-                     attitude_wb=as_array(np.eye(3)), surfaces=(_surface(kin, aero),),
-                     controls=_controls(kin.frequency_hz), info=info, wing_masses=bones,
-                     flight_speed=as_array(p["flight_speed"]), origin=built)
+    return BatVehicle(name="bat", mass=as_array(total), inertia_b=as_array(inertia),
+                      attitude_wb=as_array(np.eye(3)), surfaces=(_surface(kin, aero),),
+                      controls=_controls(kin.frequency_hz), info=info, wing_masses=bones,
+                      flight_speed=as_array(p["flight_speed"]), origin=built)
+
+
+def build(p, n_strips: int = 0) -> BatVehicle:
+    """The bat with the default (synthetic) wing from the full parameter dict ``p`` (pure
+    ``jax.numpy``; no checks; ``n_strips`` unused: one strip per segment of the wing)."""
+    del n_strips
+    q = {k: (as_array(v) if is_number(v) else v) for k, v in p.items()}
+    return _assemble(q, _synthetic(), origin("bat", q))
+
+
+def vehicle(kinematics=None, **overrides) -> BatVehicle:
+    """The bat preset; ``overrides`` replace any key of :data:`DEFAULTS`."""
+    p = check(overrides)
+    if kinematics is None:
+        return build_compiled(build, p, 0).check()  # build records the origin
+    out = _assemble(p, as_kinematics(kinematics), None)
     out.check()
     return out
 

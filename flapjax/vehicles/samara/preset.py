@@ -57,11 +57,11 @@ from flapjax.aero.inflow import MomentumInflow
 from flapjax.aero.scaled import Scaled
 from flapjax.controls import ControlSpace
 from flapjax.geometry import mass as massprops
-from flapjax.geometry.planform import Wing
+from flapjax.geometry.planform import Wing, concrete
 from flapjax.kinematics.revolving import RevolvingKinematics
 from flapjax.metadata import VehicleInfo
 from flapjax.vehicle import AbstractThruster, Surface, Vehicle, as_array
-from flapjax.vehicles.parameters import origin
+from flapjax.vehicles.parameters import build_compiled, first_bad, is_number, origin
 from flapjax.vehicles.samara import SECTIONS, TITLE
 
 DEG = np.pi / 180.0
@@ -164,6 +164,10 @@ class TipPropellers(AbstractThruster):
         return jnp.stack([zero, zero, zero, zero, zero, -self.r_m * (t1 + t2)])
 
 
+_POSITIVE = ("r_tip", "chord_root", "chord_tip", "wing_mass", "motor_mass", "body_mass",
+             "body_radius", "body_height", "r_m", "rho", "spin_rate", "lift_scale", "drag_scale")
+
+
 def check_positive(name, value):
     value = float(value)
     if not (np.isfinite(value) and value > 0):
@@ -171,23 +175,38 @@ def check_positive(name, value):
     return value
 
 
+def check(p):
+    """The physical checks (NumPy; scalars or arrays); the full parameter dict, defaults filled."""
+    unknown = set(p) - set(DEFAULTS)
+    if unknown:
+        raise ValueError(
+            f"unknown samara parameter(s) {sorted(unknown)}; valid: {', '.join(DEFAULTS)}"
+        )
+    p = {**DEFAULTS, **p}
+    for key in _POSITIVE:
+        bad = first_bad(p[key], lambda x: np.isfinite(x) & (x > 0))
+        if bad is not None:
+            raise ValueError(f"samara: {key} must be positive and finite, got {float(bad)!r}")
+    bad = first_bad(p["r_root"], lambda x: np.isfinite(x) & (x >= 0))
+    if bad is not None:
+        raise ValueError(f"samara: r_root must be ≥ 0, got {bad!r} m")
+    root, tip = np.broadcast_arrays(np.asarray(p["r_root"], float), np.asarray(p["r_tip"], float))
+    if np.any(root >= tip):
+        k = int(np.flatnonzero((root >= tip).reshape(-1))[0])
+        r, t = (p["r_root"], p["r_tip"]) if root.ndim == 0 else (
+            float(root.reshape(-1)[k]), float(tip.reshape(-1)[k]))
+        raise ValueError(f"samara: r_root = {r!r} m must be smaller than r_tip = {t!r} m")
+    bad = first_bad(p["blade_pitch_deg"], lambda x: (x > -90.0) & (x < 90.0))
+    if bad is not None:
+        raise ValueError(f"samara: blade_pitch_deg must lie in (-90, 90) deg, got {bad!r}")
+    for key in ("body_offset", "kappa_p"):
+        if first_bad(p[key], np.isfinite) is not None:
+            raise ValueError("samara: body_offset and kappa_p must be finite")
+    return p
+
+
 def _check_params(p):
-    for key in ("r_tip", "chord_root", "chord_tip", "wing_mass", "motor_mass", "body_mass",
-                "body_radius", "body_height", "r_m", "rho", "spin_rate", "lift_scale",
-                "drag_scale"):
-        check_positive(key, p[key])
-    if not (np.isfinite(p["r_root"]) and p["r_root"] >= 0):
-        raise ValueError(f"samara: r_root must be ≥ 0, got {p['r_root']!r} m")
-    if p["r_root"] >= p["r_tip"]:
-        raise ValueError(
-            f"samara: r_root = {p['r_root']!r} m must be smaller than r_tip = {p['r_tip']!r} m"
-        )
-    if not -90.0 < p["blade_pitch_deg"] < 90.0:
-        raise ValueError(
-            f"samara: blade_pitch_deg must lie in (-90, 90) deg, got {p['blade_pitch_deg']!r}"
-        )
-    if not (np.isfinite(p["body_offset"]) and np.isfinite(p["kappa_p"])):
-        raise ValueError("samara: body_offset and kappa_p must be finite")
+    check({k: v for k, v in p.items() if k in DEFAULTS})
 
 
 def planform(p, n_strips: int) -> Wing:
@@ -202,18 +221,24 @@ def planform(p, n_strips: int) -> Wing:
                 width=jnp.asarray(0.5 * w * span), pitch_axis=p["pitch_axis"])
 
 
+def _traced(p) -> bool:
+    return not concrete(*[v for v in p.values() if is_number(v)])
+
+
 def _wing_part(name, p, sign, n=64):
     """A wing as a plate along ±y (mass per span ∝ chord), inertia about its own CoM."""
+    xn = jnp if _traced(p) else np
     x, w = np.polynomial.legendre.leggauss(n)
     s = 0.5 * (x + 1.0)
     r = p["r_root"] + (p["r_tip"] - p["r_root"]) * s
     c = p["chord_root"] + (p["chord_tip"] - p["chord_root"]) * s
-    dm = p["wing_mass"] * (w * c) / np.sum(w * c)
+    dm = p["wing_mass"] * (w * c) / xn.sum(w * c)
     y = sign * r
-    com = np.array([0.0, np.sum(dm * y) / p["wing_mass"], 0.0])
-    iyy = np.sum(dm * c**2) / 12.0  # chordwise extent (x)
-    ixx = np.sum(dm * (y - com[1]) ** 2)
-    inertia = np.diag([ixx, iyy, ixx + iyy])
+    y_com = xn.sum(dm * y) / p["wing_mass"]
+    com = xn.stack([0.0 * y_com, y_com, 0.0 * y_com])
+    iyy = xn.sum(dm * c**2) / 12.0  # chordwise extent (x)
+    ixx = xn.sum(dm * (y - com[1]) ** 2)
+    inertia = xn.diag(xn.stack([ixx, iyy, ixx + iyy]))
     return massprops.Part(name, p["wing_mass"], com, inertia)
 
 
@@ -226,19 +251,20 @@ def component_model(p, wings: str = "plates"):
     """
     if wings not in ("plates", "hub"):
         raise ValueError(f"samara: wings must be 'plates' or 'hub', got {wings!r}")
-    rad, h = p["body_radius"], p["body_height"]
+    xn = jnp if _traced(p) else np
+    rad, h, zero = p["body_radius"], p["body_height"], 0.0 * p["body_offset"]
+    i_t = p["body_mass"] * (3 * rad**2 + h**2) / 12.0
     body = massprops.Part(
-        "body", p["body_mass"], np.array([0.0, 0.0, -p["body_offset"]]),
-        np.diag([p["body_mass"] * (3 * rad**2 + h**2) / 12.0] * 2
-                + [0.5 * p["body_mass"] * rad**2]),
+        "body", p["body_mass"], xn.stack([zero, zero, -p["body_offset"]]),
+        xn.diag(xn.stack([i_t, i_t, 0.5 * p["body_mass"] * rad**2])),
     )
     parts = [
         body,
         *((_wing_part("wing 1", p, +1.0), _wing_part("wing 2", p, -1.0)) if wings == "plates"
-          else (massprops.point_mass(f"wing {k}", p["wing_mass"], [0.0, 0.0, 0.0])
+          else (massprops.point_mass(f"wing {k}", p["wing_mass"], [zero, zero, zero])
                 for k in (1, 2))),
-        massprops.point_mass("motor 1", p["motor_mass"], [0.0, p["r_m"], 0.0]),
-        massprops.point_mass("motor 2", p["motor_mass"], [0.0, -p["r_m"], 0.0]),
+        massprops.point_mass("motor 1", p["motor_mass"], [zero, p["r_m"], zero]),
+        massprops.point_mass("motor 2", p["motor_mass"], [zero, -p["r_m"], zero]),
     ]
     return massprops.assemble(parts)
 
@@ -247,59 +273,65 @@ def controls(p) -> ControlSpace:
     """``(spin_rate, thrust, d_thrust)`` → per-wing ``(pitch, frequency)``."""
     a = np.zeros((2, 3))
     a[1, 0] = 1.0 / (2.0 * np.pi)
-    b = np.array([p["blade_pitch_deg"] * DEG, 0.0])
+    pitch = jnp.asarray(p["blade_pitch_deg"] * DEG)
+    b = jnp.stack([pitch, 0.0 * pitch])
+    spin = jnp.asarray(p["spin_rate"])
     return ControlSpace(
         names=("spin_rate", "thrust", "d_thrust"),
         units=("rad/s", "N", "N"),
-        nominal=jnp.asarray([p["spin_rate"], 0.5 * PUBLISHED["C_Q"] * p["spin_rate"] ** 2
-                             / (2 * p["r_m"]), 0.0]),
+        nominal=jnp.stack([spin, 0.5 * PUBLISHED["C_Q"] * spin**2 / (2 * p["r_m"]), 0.0 * spin]),
         ranges=jnp.asarray([[10.0, 40.0], [0.0, 0.1], [-0.05, 0.05]]),
         limits=jnp.asarray([[0.0, 1.0e3], [-1.0, 1.0], [-2.0, 2.0]]),
         A_left=jnp.asarray(a), b_left=jnp.asarray(b),
         A_right=jnp.asarray(a), b_right=jnp.asarray(b),
+        active=tuple(int(i) for i in np.flatnonzero(np.abs(a).sum(1))),
     )
 
 
-def vehicle(n_strips: int = 20, **overrides) -> Vehicle:
-    """The samara preset.  ``overrides`` replace any key of ``DEFAULTS`` (SI, degrees named)."""
-    unknown = set(overrides) - set(DEFAULTS)
-    if unknown:
-        raise ValueError(
-            f"unknown samara parameter(s) {sorted(unknown)}; valid: {', '.join(DEFAULTS)}"
-        )
-    p = {**DEFAULTS, **overrides}
-    _check_params(p)
-    mass, com, inertia = component_model(p)
-    i_d = 0.5 * (inertia[0, 0] + inertia[1, 1])  # revolution average in the non-spinning frame
+def build(p, n_strips: int = 20) -> Vehicle:
+    """The samara from the full parameter dict ``p`` (pure ``jax.numpy``; no checks)."""
     # the published fit as it stands: on the rotor the flow meets the blade at 7–13° in hover,
     # far from 0° and 90° where the lift closure of the symmetric fits acts (it would take up
-    # to 0.05 off C_L at these angles)
+    # to 0.05 off C_L at these angles); unwrapped at scales of exactly 1 (read before any
+    # conversion: build_compiled keeps them concrete)
+    unscaled = all(concrete(p[k]) and float(p[k]) == 1.0 for k in ("lift_scale", "drag_scale"))
+    p = {k: (as_array(v) if is_number(v) else v) for k, v in p.items()}
+    mass, com, inertia = component_model(p)
+    i_d = 0.5 * (inertia[0, 0] + inertia[1, 1])  # revolution average in the non-spinning frame
     coefficients = SamaraFlatPlate(closure_power=0)
-    if (p["lift_scale"], p["drag_scale"]) != (1.0, 1.0):
-        coefficients = Scaled(coefficients, as_array(p["lift_scale"]), as_array(p["drag_scale"]))
+    if not unscaled:
+        coefficients = Scaled(coefficients, p["lift_scale"], p["drag_scale"])
     aero = AeroModel(coefficients, rho=p["rho"],
                      inflow=MomentumInflow(n_blades=2) if p["inflow"] else None)
     blade = Surface(
         planform=planform(p, n_strips),
-        hinge_b=as_array(-com),
+        hinge_b=-com,
         R_bs=as_array(np.eye(3)),
         kinematics=RevolvingKinematics(),
         aero=aero,
-        mass=as_array(p["wing_mass"]),
+        mass=p["wing_mass"],
         pairing="rotor",
         name="blade",
     )
     return Vehicle(
         name="samara",
-        mass=as_array(mass),
-        inertia_b=as_array(np.diag([i_d, i_d, inertia[2, 2]])),
+        mass=mass,
+        inertia_b=jnp.diag(jnp.stack([i_d, i_d, inertia[2, 2]])),
         attitude_wb=as_array(np.eye(3)),
         surfaces=(blade,),
         controls=controls(p),
-        thrusters=TipPropellers(r_m=as_array(p["r_m"]), kappa_p=as_array(p["kappa_p"])),
+        thrusters=TipPropellers(r_m=p["r_m"], kappa_p=p["kappa_p"]),
         info=INFO,
         origin=origin("samara", p, options=(("n_strips", n_strips),)),
-    ).check()
+    )
+
+
+def vehicle(n_strips: int = 20, **overrides) -> Vehicle:
+    """The samara preset.  ``overrides`` replace any key of ``DEFAULTS`` (SI, degrees named)."""
+    if n_strips < 1:
+        raise ValueError(f"samara: n_strips must be ≥ 1, got {n_strips}")
+    return build_compiled(build, check(overrides), int(n_strips),  # build records the origin
+                          structural=("lift_scale", "drag_scale")).check()
 
 
 def spinning_inertia(**overrides):
