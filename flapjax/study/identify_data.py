@@ -28,9 +28,9 @@ in the world frame, :func:`flapjax.frames.rotmat_to_euler_zyx`), and either the
 controls as data variables along ``time`` (each held from its sample to the
 next: :class:`~flapjax.control.base.Schedule`; controls not given stay nominal)
 or ``controller=`` (the law that flew it).  The flight starts at the first
-sample's pose, otherwise at rest with every actuator on its steady state
-(:func:`flapjax.initial_state`), unless ``data.attrs["y0"]`` gives the whole
-state.  The model is :func:`flapjax.fly` of the rebuilt vehicle, one control interval
+sample's pose, at rest, with every actuator on its steady state (the state
+:func:`flapjax.initial_state` gives, moved there), unless ``data.attrs["y0"]``
+gives the whole state.  The model is :func:`flapjax.fly` of the rebuilt vehicle, one control interval
 per sample (forward-mode adjoint, so the fit's Jacobian is ``jax.jacfwd`` through
 the flight); a CSV with a ``time[s]`` column is read as a trajectory.
 """
