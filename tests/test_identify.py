@@ -264,6 +264,9 @@ def test_the_published_dickinson_fits_are_refitted_from_samples_of_their_curves(
     assert noisy.residual_rms["C_L"] == pytest.approx(0.02, rel=0.5)
     with pytest.raises(ValueError, match=r"^free: closure_power is not a float field"):
         fit_coefficients(start, alpha, c_l, c_d, free=("closure_power",))
+    with pytest.raises(ValueError, match=r"^alpha, c_l and c_d must be samples of one length, "
+                                         r"got 19, 18, 19$"):
+        fit_coefficients(start, alpha, c_l[:-1], c_d)
 
 
 @pytest.mark.slow

@@ -114,10 +114,11 @@ def fit_coefficients(model: AbstractCoefficients, alpha, c_l, c_d, *, free=None,
     angles of attack ``alpha`` (rad); ``sigma``: ``(σ_L, σ_D)``, or ``None`` to estimate them
     (module docstring).  Starts from ``model``'s own values."""
     alpha = np.asarray(alpha, dtype=float).ravel()
-    data = np.stack([np.asarray(c_l, dtype=float).ravel(), np.asarray(c_d, dtype=float).ravel()])
-    if data.shape != (2, alpha.size) or alpha.size == 0:
+    c_l, c_d = (np.asarray(c, dtype=float).ravel() for c in (c_l, c_d))
+    if not alpha.size == c_l.size == c_d.size or alpha.size == 0:
         raise ValueError(f"alpha, c_l and c_d must be samples of one length, got {alpha.size}, "
-                         f"{np.size(c_l)}, {np.size(c_d)}")
+                         f"{c_l.size}, {c_d.size}")
+    data = np.stack([c_l, c_d])
     for name, row in (("alpha", alpha), ("c_l", data[0]), ("c_d", data[1])):
         bad = np.flatnonzero(~np.isfinite(row))
         if bad.size:
