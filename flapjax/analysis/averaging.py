@@ -204,12 +204,11 @@ def _opt(x):
 
 
 def _history(vehicle, u, v_b, w_b, phase):
-    phase = np.asarray(phase, dtype=float)
+    ts = jnp.asarray(phase) * vehicle.period(u)
     if not vehicle.has_states:
-        return wrench_history(vehicle, jnp.asarray(phase) * vehicle.period(u), u, v_b, w_b)
+        return wrench_history(vehicle, ts, u, v_b, w_b)
     total = actuated_history(vehicle, u, phase, v_b, w_b)
     if vehicle.thrusters is not None:
-        ts = jnp.asarray(phase) * vehicle.period(u)
         total = total + jax.vmap(lambda t: vehicle.thrusters.wrench(vehicle, t, u, v_b, w_b))(ts)
     return total
 

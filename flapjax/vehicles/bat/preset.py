@@ -188,7 +188,7 @@ def _controls(frequency):
 
 def _assemble(p, kin: WingKinematics, built) -> BatVehicle:
     """The bat of the full parameter dict ``p`` (traceable) and the wing ``kin`` (concrete)."""
-    x = jnp if any(xp(v) is jnp for v in p.values() if is_number(v)) else np
+    x = xp(*[v for v in p.values() if is_number(v)])
     mass = 1e-3 * p["mass_g"]
     weight = mass * GRAVITY
     disc = np.pi * p["span_m"] ** 2 / 4.0

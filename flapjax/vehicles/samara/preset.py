@@ -221,13 +221,14 @@ def planform(p, n_strips: int) -> Wing:
                 width=jnp.asarray(0.5 * w * span), pitch_axis=p["pitch_axis"])
 
 
-def _traced(p) -> bool:
-    return not concrete(*[v for v in p.values() if is_number(v)])
+def _xp(p):
+    """``jax.numpy`` for a traced parameter dict, NumPy for a concrete one."""
+    return massprops.xp(*[v for v in p.values() if is_number(v)])
 
 
 def _wing_part(name, p, sign, n=64):
     """A wing as a plate along ±y (mass per span ∝ chord), inertia about its own CoM."""
-    xn = jnp if _traced(p) else np
+    xn = _xp(p)
     x, w = np.polynomial.legendre.leggauss(n)
     s = 0.5 * (x + 1.0)
     r = p["r_root"] + (p["r_tip"] - p["r_root"]) * s
@@ -251,7 +252,7 @@ def component_model(p, wings: str = "plates"):
     """
     if wings not in ("plates", "hub"):
         raise ValueError(f"samara: wings must be 'plates' or 'hub', got {wings!r}")
-    xn = jnp if _traced(p) else np
+    xn = _xp(p)
     rad, h, zero = p["body_radius"], p["body_height"], 0.0 * p["body_offset"]
     i_t = p["body_mass"] * (3 * rad**2 + h**2) / 12.0
     body = massprops.Part(
