@@ -8,6 +8,10 @@ uses the default Gauss rule at 64 samples, which is more accurate than 256
 uniform samples for this model (see tests/test_averaging.py).
 
     python benchmarks/effectiveness.py [--points 10000] [--baseline-points 100]
+
+The sweeps run over every local device (one per core on CPU, flapjax's
+default; ``FLAPJAX_CPU_DEVICES=1`` for one) and, for comparison in the same
+run, on one device.
 """
 
 from __future__ import annotations
@@ -88,12 +92,17 @@ def main():
     ng = 64
     flapjax.sweep_batch(v, us[:256], ng, chunk=args.chunk)
     t_g = best_of(lambda: flapjax.sweep_batch(v, us, ng, chunk=args.chunk), repeat=3)
+    flapjax.sweep_batch(v, us[:256], ng, chunk=args.chunk, devices=())
+    t_g1 = best_of(lambda: flapjax.sweep_batch(v, us, ng, chunk=args.chunk, devices=()),
+                   repeat=3)
     flapjax.control_effectiveness(v, u0, ng)
     t_ge = best_of(lambda: flapjax.control_effectiveness(v, u0, ng).matrix, repeat=7, number=20)
     print()
     print(f"default Gauss rule, {ng} samples/beat (error < 1e-11 relative for this model)")
     print(f"  effectiveness matrix           {t_ge * 1e3:9.3f} ms")
-    print(f"  sweep                          {args.points / t_g:9.0f} averages/s")
+    print(f"  sweep, {len(jax.local_devices())} devices (the default)     "
+          f"{args.points / t_g:9.0f} averages/s")
+    print(f"  sweep, one device              {args.points / t_g1:9.0f} averages/s")
 
 
 if __name__ == "__main__":

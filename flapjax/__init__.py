@@ -7,10 +7,13 @@ Data flow (every stage a pure function of explicit inputs)::
      array, SI)    per wing         summed per wing          in body frame B    jacfwd, sweep
 
 Importing flapjax enables JAX's float64 mode (``jax_enable_x64``): every
-result is computed in double precision.  With ``FLAPJAX_CACHE_DIR`` set, it
-also keeps compiled programs there (JAX's persistent compilation cache), so a
-second process — a notebook, a script, the command line — reuses them.  Conventions (frames, signs, units)
-are stated once, in :mod:`flapjax.frames`.
+result is computed in double precision.  On a CPU it also asks JAX for one
+device per core, over which batched work splits its rows
+(:func:`flapjax.config.default_cpu_devices`; ``FLAPJAX_CPU_DEVICES=1`` for one).
+With ``FLAPJAX_CACHE_DIR`` set, it also keeps compiled programs there (JAX's
+persistent compilation cache), so a second process — a notebook, a script, the
+command line — reuses them.  Conventions (frames, signs, units) are stated
+once, in :mod:`flapjax.frames`.
 
 The public names below are loaded on first use (PEP 562 ``__getattr__``), so
 ``import flapjax`` and the command line's ``--help`` do not import JAX; x64 is
@@ -26,6 +29,7 @@ import types
 from flapjax import config as _config  # os and sys only: importing it loads no JAX
 
 _config.enable_x64()
+_config.default_cpu_devices()
 if os.environ.get("FLAPJAX_CACHE_DIR"):
     _config.enable_compilation_cache(os.environ["FLAPJAX_CACHE_DIR"])
 

@@ -69,24 +69,44 @@ def test_bad_grid_rows_are_named(hawkmoth):
 
 @pytest.mark.slow
 def test_sharded_sweep_over_two_cpu_devices_matches():
+    """Two CPU devices (``FLAPJAX_CPU_DEVICES=2``): the default sweep splits its rows over both
+    and equals the one-device sweep."""
     code = textwrap.dedent("""
-        import jax
-        jax.config.update("jax_num_cpu_devices", 2)
-        import numpy as np, flapjax
+        import numpy as np, flapjax, jax
         v = flapjax.vehicle("hawkmoth")
         assert len(jax.devices()) == 2
         rng = np.random.default_rng(0)
         us = np.asarray(v.controls.nominal) + np.deg2rad(rng.uniform(-5, 5, (10, 12)))
-        a = flapjax.sweep_batch(v, us, 16, chunk=3, devices=jax.devices())
-        b = flapjax.sweep_batch(v, us, 16, chunk=10)
+        a = flapjax.sweep_batch(v, us, 16, chunk=3)
+        b = flapjax.sweep_batch(v, us, 16, chunk=10, devices=())
         np.testing.assert_allclose(a, b, rtol=1e-13)
         print("ok")
     """)
-    env = {**os.environ, "JAX_PLATFORMS": "cpu"}
+    env = {**os.environ, "JAX_PLATFORMS": "cpu", "FLAPJAX_CPU_DEVICES": "2"}
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env,
                          timeout=300)
     assert out.returncode == 0, out.stderr[-2000:]
     assert "ok" in out.stdout
+
+
+def _devices_after_import(**env):
+    code = "import flapjax, jax; print(len(jax.devices('cpu')))"
+    env = {k: v for k, v in os.environ.items()
+           if k not in ("FLAPJAX_CPU_DEVICES", "JAX_NUM_CPU_DEVICES", "XLA_FLAGS")} | env
+    return subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env,
+                          timeout=120)
+
+
+def test_importing_flapjax_gives_one_cpu_device_per_core_unless_told():
+    from flapjax.config import cpu_cores
+
+    assert _devices_after_import().stdout.split() == [str(cpu_cores())]
+    assert _devices_after_import(FLAPJAX_CPU_DEVICES="1").stdout.split() == ["1"]
+    assert _devices_after_import(FLAPJAX_CPU_DEVICES="3").stdout.split() == ["3"]
+    assert _devices_after_import(JAX_NUM_CPU_DEVICES="3").stdout.split() == ["3"]  # the user's
+    bad = _devices_after_import(FLAPJAX_CPU_DEVICES="two")
+    assert bad.returncode != 0
+    assert "FLAPJAX_CPU_DEVICES must be a positive integer, got 'two'" in bad.stderr
 
 
 @pytest.mark.parametrize("chunk", [1, 3, 10])

@@ -107,3 +107,11 @@ def default_chunk() -> int:
     which need the width.
     """
     return 1 if jax.default_backend() == "cpu" else 256
+
+
+def batch_devices() -> tuple:
+    """The devices a batched map splits its rows over by default: every local device of the
+    default backend when there are several (on CPU, one per core: see
+    :func:`flapjax.config.default_cpu_devices`), else none (one device, no sharding)."""
+    devices = tuple(jax.local_devices())
+    return devices if len(devices) > 1 else ()

@@ -6,8 +6,9 @@ array with ``jax.lax.map(..., batch_size=chunk)``: each chunk is vectorised by
 bounded whatever ``m`` (measured: a plain ``vmap`` of 10⁴ blade-element
 Jacobians asked XLA for 17 GB; chunks of a few hundred stay well under 1 GB).
 On CPU the default chunk is a single row, the fastest there.
-With several devices the rows are split across them by ``jax.shard_map`` and
-each device maps its own share in chunks.  :func:`sweep` is the one-input
+With several devices (by default every local device: on CPU flapjax asks XLA
+for one per core, :mod:`flapjax.config`) the rows are split across them by
+``jax.shard_map`` and each device maps its own share in chunks.  :func:`sweep` is the one-input
 version along a named input with the others at nominal.
 """
 
@@ -96,7 +97,9 @@ def sweep_batch(
 
     ``chunk``: rows per vectorised step (default
     :func:`~flapjax.analysis.dispatch.default_chunk`: 1 on CPU, 256 on accelerators).
-    ``devices``: a list of JAX devices to shard the rows over (default: one).
+    ``devices``: the JAX devices to shard the rows over (default
+    :func:`~flapjax.analysis.dispatch.batch_devices`: all local devices, one per
+    core on CPU; ``()`` for one device).
     ``progress``: optional callable ``progress(done, total)``; the grid is then
     evaluated in blocks so the caller can report.
     ``velocity_b``: the body's steady velocity (m/s, B; default at rest), e.g. the
@@ -108,7 +111,7 @@ def sweep_batch(
     chunk = dispatch.default_chunk() if chunk is None else int(chunk)
     if chunk < 1:
         raise ValueError(f"chunk must be ≥ 1, got {chunk}")
-    devices = tuple(devices or ())
+    devices = dispatch.batch_devices() if devices is None else tuple(devices)
     n_dev = max(len(devices), 1)
     block = us.shape[0] if progress is None else chunk * n_dev * 16
     out = []

@@ -19,6 +19,7 @@ import sys
 from pathlib import Path
 
 from flapjax.cli.common import CLIError, add_vehicle_arg, load_vehicle, positive_int, progress_bar
+from flapjax.config import set_cpu_devices
 from flapjax.text import dumps as strict_dumps
 from flapjax.text import table
 
@@ -54,7 +55,8 @@ def register(sub):
     p.add_argument("--chunk", type=positive_int, default=None,
                    help="points per committed chunk (default: measured, see README)")
     p.add_argument("--cpu-devices", type=positive_int, default=None, metavar="N",
-                   help="split the host CPU into N JAX devices (XLA_FLAGS)")
+                   help="split the host CPU into N JAX devices (default: one per core; "
+                        "env FLAPJAX_CPU_DEVICES)")
     p.add_argument("--num-processes", type=positive_int, default=None,
                    help="processes sharing the study (env FLAPJAX_NUM_PROCESSES)")
     p.add_argument("--process-id", type=int, default=None,
@@ -120,9 +122,8 @@ def cmd_study(args):
     if not args.out.parent.is_dir():
         raise CLIError(f"--out {args.out}: folder {args.out.parent} does not exist")
     n_proc, pid, coord = _distributed(args)
-    if args.cpu_devices:
-        flags = os.environ.get("XLA_FLAGS", "")
-        os.environ["XLA_FLAGS"] = f"{flags} --xla_force_host_platform_device_count={args.cpu_devices}"
+    if args.cpu_devices and not set_cpu_devices(args.cpu_devices):
+        raise CLIError(f"--cpu-devices {args.cpu_devices}: JAX has already started its devices")
     if n_proc > 1:
         import jax
 

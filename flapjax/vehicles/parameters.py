@@ -207,6 +207,37 @@ def first_bad(value, ok):
     return float(a.reshape(-1)[np.flatnonzero(~np.broadcast_to(good, a.shape).reshape(-1))[0]])
 
 
+def with_defaults(defaults: dict, overrides: dict, what: str) -> dict:
+    """``defaults`` updated by ``overrides``; ``ValueError`` naming any unknown key."""
+    unknown = sorted(set(overrides) - set(defaults))
+    if unknown:
+        raise ValueError(f"unknown {what} parameter(s) {unknown}; valid: {', '.join(defaults)}")
+    return {**defaults, **overrides}
+
+
+def require(preset: str, p: dict, keys, ok, what: str, unit: str = "") -> None:
+    """``ValueError`` "``preset``: KEY must ``what``, got VALUE" for the first of ``keys``
+    whose value (scalar or array, NumPy) fails ``ok``; ``unit`` follows the value."""
+    for key in keys:
+        bad = first_bad(p[key], ok)
+        if bad is not None:
+            raise ValueError(f"{preset}: {key} must {what}, got {bad!r}{unit}")
+
+
+def positive(x):
+    return np.isfinite(x) & (x > 0)
+
+
+def require_mass_above_wings(preset: str, p: dict) -> None:
+    """The body ``mass`` must exceed the two wings' ``2 wing_mass`` (kg; scalars or arrays)."""
+    m, w = np.broadcast_arrays(np.asarray(p["mass"], float), 2 * np.asarray(p["wing_mass"], float))
+    if np.any(m <= w):
+        k = np.flatnonzero((m <= w).reshape(-1))[0]
+        mass = p["mass"] if m.ndim == 0 else float(m.reshape(-1)[k])
+        raise ValueError(f"{preset}: mass {mass!r} kg must exceed the two wings' "
+                         f"{float(w.reshape(-1)[k]):.6g} kg")
+
+
 def build_compiled(build, p: dict, n_strips: int, structural=()):
     """``build(p, n_strips)`` of a traceable preset, run as one compiled program.
 

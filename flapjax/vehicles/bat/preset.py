@@ -53,8 +53,8 @@ from flapjax.metadata import VehicleInfo
 from flapjax.vehicle import GRAVITY, Surface, Vehicle, as_array
 from flapjax.vehicles.bat.data import WingKinematics, load_kinematics
 from flapjax.vehicles.bat.inertia import BoneMasses
-from flapjax.vehicles.bat.synthetic import bone_masses, synthetic_kinematics, with_defaults
-from flapjax.vehicles.parameters import build_compiled, first_bad, is_number, origin
+from flapjax.vehicles.bat.synthetic import bone_masses, synthetic_kinematics
+from flapjax.vehicles.parameters import build_compiled, is_number, origin, require, with_defaults
 
 TITLE = "Bat (Cynopterus brachyotis): articulated segment wings, forward flight"
 BODY_AXES = "body axes (x forward, y left, z up), origin at the trunk's centre of mass"
@@ -110,19 +110,11 @@ class BatVehicle(Vehicle):
 def check(p):
     """The physical checks (NumPy; scalars or arrays); the full parameter dict, defaults filled."""
     q = with_defaults(DEFAULTS, p, "bat")
-    for name, value in q.items():
-        if name == "rotational":
-            continue
-        bad = first_bad(value, np.isfinite)
-        if bad is not None:
-            raise ValueError(f"bat: {name} must be finite, got {bad}")
-        if name not in ("bone_offset_chord", "drag_coefficient_2"):
-            bad = first_bad(value, lambda x: x > 0)
-            if bad is not None:
-                raise ValueError(f"bat: {name} must be positive, got {bad}")
-    bad = first_bad(q["wing_mass_fraction"], lambda x: x < 1)
-    if bad is not None:
-        raise ValueError(f"bat: wing_mass_fraction must be below 1, got {bad}")
+    numbers = [name for name in q if name != "rotational"]
+    require("bat", q, numbers, np.isfinite, "be finite")
+    require("bat", q, [n for n in numbers if n not in ("bone_offset_chord", "drag_coefficient_2")],
+            lambda x: x > 0, "be positive")
+    require("bat", q, ("wing_mass_fraction",), lambda x: x < 1, "be below 1")
     return q
 
 

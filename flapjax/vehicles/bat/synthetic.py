@@ -30,6 +30,7 @@ import numpy as np
 
 from flapjax.kinematics.segments import CHANNELS, fit_series
 from flapjax.vehicles.bat.data import WingKinematics
+from flapjax.vehicles.parameters import with_defaults
 
 DEFAULTS = {
     "n_segments": 10,
@@ -50,14 +51,6 @@ DEFAULTS = {
     "harmonics": 5,
     "samples": 64,
 }
-
-
-def with_defaults(defaults: dict, overrides: dict, what: str) -> dict:
-    """``defaults`` updated by ``overrides``; ``ValueError`` naming any unknown key."""
-    unknown = sorted(set(overrides) - set(defaults))
-    if unknown:
-        raise ValueError(f"unknown {what} parameter(s) {unknown}; valid: {', '.join(defaults)}")
-    return {**defaults, **overrides}
 
 
 def _check(p):

@@ -62,10 +62,13 @@ from flapjax.vehicle import Surface, Vehicle, as_array
 from flapjax.vehicles.hawkmoth import SECTIONS, TITLE
 from flapjax.vehicles.parameters import (
     build_compiled,
-    first_bad,
     is_number,
     origin,
+    positive,
+    require,
+    require_mass_above_wings,
     unsteady_variant,
+    with_defaults,
 )
 
 DEG = np.pi / 180.0
@@ -150,32 +153,14 @@ _POSITIVE = ("mass", "wing_mass", "wing_length", "wing_area", "frequency", "rho"
 
 def check(p):
     """The physical checks (NumPy; scalars or arrays); the full parameter dict, defaults filled."""
-    unknown = set(p) - set(DEFAULTS)
-    if unknown:
-        raise ValueError(
-            f"unknown hawkmoth parameter(s) {sorted(unknown)}; valid: {', '.join(DEFAULTS)}"
-        )
-    p = {**DEFAULTS, **p}
-    for key in _POSITIVE:
-        bad = first_bad(p[key], lambda x: np.isfinite(x) & (x > 0))
-        if bad is not None:
-            raise ValueError(f"hawkmoth: {key} must be positive and finite, got {bad!r}")
-    for key in ("body_axis_angle_deg", "stroke_plane_angle_deg"):
-        bad = first_bad(p[key], lambda x: np.isfinite(x) & (x > -90.0) & (x < 90.0))
-        if bad is not None:
-            raise ValueError(f"hawkmoth: {key} must lie in (-90, 90) deg, got {bad!r}")
-    for key in ("head_mass", "thorax_mass", "abdomen_mass", "head_length", "thorax_length",
-                "abdomen_length", "tissue_density", "lift_scale", "drag_scale"):
-        bad = first_bad(p[key], lambda x: np.isfinite(x) & (x > 0))
-        if bad is not None:
-            raise ValueError(f"hawkmoth: {key} must be positive and finite, got {bad!r}")
-    m, w = np.broadcast_arrays(np.asarray(p["mass"], float), 2 * np.asarray(p["wing_mass"], float))
-    if np.any(m <= w):
-        k = np.flatnonzero((m <= w).reshape(-1))[0]
-        mass = p["mass"] if m.ndim == 0 else float(m.reshape(-1)[k])
-        raise ValueError(
-            f"hawkmoth: mass {mass!r} kg must exceed the two wings' {float(w.reshape(-1)[k]):.6g} kg"
-        )
+    p = with_defaults(DEFAULTS, p, "hawkmoth")
+    require("hawkmoth", p, _POSITIVE, positive, "be positive and finite")
+    require("hawkmoth", p, ("body_axis_angle_deg", "stroke_plane_angle_deg"),
+            lambda x: np.isfinite(x) & (x > -90.0) & (x < 90.0), "lie in (-90, 90) deg")
+    require("hawkmoth", p, ("head_mass", "thorax_mass", "abdomen_mass", "head_length",
+                            "thorax_length", "abdomen_length", "tissue_density", "lift_scale",
+                            "drag_scale"), positive, "be positive and finite")
+    require_mass_above_wings("hawkmoth", p)
     check_beta(p["r2_hat"])
     return p
 

@@ -57,10 +57,13 @@ from flapjax.metadata import VehicleInfo
 from flapjax.vehicle import Surface, Vehicle, as_array
 from flapjax.vehicles.parameters import (
     build_compiled,
-    first_bad,
     is_number,
     origin,
+    positive,
+    require,
+    require_mass_above_wings,
     unsteady_variant,
+    with_defaults,
 )
 
 DEG = np.pi / 180.0
@@ -129,33 +132,15 @@ PARAMETERS = dict(
 
 def check(p):
     """The physical checks (NumPy; scalars or arrays); the full parameter dict, defaults filled."""
-    unknown = set(p) - set(DEFAULTS)
-    if unknown:
-        raise ValueError(f"unknown robobee parameter(s) {sorted(unknown)}; valid: "
-                         f"{', '.join(DEFAULTS)}")
-    p = {**DEFAULTS, **p}
-    for key in _POSITIVE:
-        bad = first_bad(p[key], lambda x: np.isfinite(x) & (x > 0))
-        if bad is not None:
-            raise ValueError(f"robobee: {key} must be positive and finite, got {bad!r}")
-    for key in _NONNEGATIVE + ("stroke_plane_height",):
-        nonneg = key in _NONNEGATIVE
-        bad = first_bad(p[key], lambda x, nonneg=nonneg: np.isfinite(x) & ((x >= 0) | (not nonneg)))
-        if bad is not None:
-            raise ValueError(f"robobee: {key} must be finite{' and ≥ 0' * nonneg}, got {bad!r}")
-    bad = first_bad(p["pitch_axis"], lambda x: (x >= 0.0) & (x <= 1.0))
-    if bad is not None:
-        raise ValueError(f"robobee: pitch_axis must lie on the chord (0..1), got {bad!r}")
-    bad = first_bad(p["max_stroke_deg"], lambda x: x < 90.0)
-    if bad is not None:
-        raise ValueError(f"robobee: max_stroke_deg must be below 90 deg (the wing would enter "
-                         f"the body), got {bad!r}")
-    m, w = np.broadcast_arrays(np.asarray(p["mass"], float), 2 * np.asarray(p["wing_mass"], float))
-    if np.any(m <= w):
-        k = np.flatnonzero((m <= w).reshape(-1))[0]
-        mass = p["mass"] if m.ndim == 0 else float(m.reshape(-1)[k])
-        raise ValueError(f"robobee: mass {mass!r} kg must exceed the wings' "
-                         f"{float(w.reshape(-1)[k]):.3g} kg")
+    p = with_defaults(DEFAULTS, p, "robobee")
+    require("robobee", p, _POSITIVE, positive, "be positive and finite")
+    require("robobee", p, _NONNEGATIVE, lambda x: np.isfinite(x) & (x >= 0), "be finite and ≥ 0")
+    require("robobee", p, ("stroke_plane_height",), np.isfinite, "be finite")
+    require("robobee", p, ("pitch_axis",), lambda x: (x >= 0.0) & (x <= 1.0),
+            "lie on the chord (0..1)")
+    require("robobee", p, ("max_stroke_deg",), lambda x: x < 90.0,
+            "be below 90 deg (the wing would enter the body)")
+    require_mass_above_wings("robobee", p)
     check_beta(p["r2_hat"])
     return p
 

@@ -61,7 +61,14 @@ from flapjax.geometry.planform import Wing, concrete
 from flapjax.kinematics.revolving import RevolvingKinematics
 from flapjax.metadata import VehicleInfo
 from flapjax.vehicle import AbstractThruster, Surface, Vehicle, as_array
-from flapjax.vehicles.parameters import build_compiled, first_bad, is_number, origin
+from flapjax.vehicles.parameters import (
+    build_compiled,
+    is_number,
+    origin,
+    positive,
+    require,
+    with_defaults,
+)
 from flapjax.vehicles.samara import SECTIONS, TITLE
 
 DEG = np.pi / 180.0
@@ -177,31 +184,18 @@ def check_positive(name, value):
 
 def check(p):
     """The physical checks (NumPy; scalars or arrays); the full parameter dict, defaults filled."""
-    unknown = set(p) - set(DEFAULTS)
-    if unknown:
-        raise ValueError(
-            f"unknown samara parameter(s) {sorted(unknown)}; valid: {', '.join(DEFAULTS)}"
-        )
-    p = {**DEFAULTS, **p}
-    for key in _POSITIVE:
-        bad = first_bad(p[key], lambda x: np.isfinite(x) & (x > 0))
-        if bad is not None:
-            raise ValueError(f"samara: {key} must be positive and finite, got {float(bad)!r}")
-    bad = first_bad(p["r_root"], lambda x: np.isfinite(x) & (x >= 0))
-    if bad is not None:
-        raise ValueError(f"samara: r_root must be ≥ 0, got {bad!r} m")
+    p = with_defaults(DEFAULTS, p, "samara")
+    require("samara", p, _POSITIVE, positive, "be positive and finite")
+    require("samara", p, ("r_root",), lambda x: np.isfinite(x) & (x >= 0), "be ≥ 0", " m")
     root, tip = np.broadcast_arrays(np.asarray(p["r_root"], float), np.asarray(p["r_tip"], float))
     if np.any(root >= tip):
         k = int(np.flatnonzero((root >= tip).reshape(-1))[0])
         r, t = (p["r_root"], p["r_tip"]) if root.ndim == 0 else (
             float(root.reshape(-1)[k]), float(tip.reshape(-1)[k]))
         raise ValueError(f"samara: r_root = {r!r} m must be smaller than r_tip = {t!r} m")
-    bad = first_bad(p["blade_pitch_deg"], lambda x: (x > -90.0) & (x < 90.0))
-    if bad is not None:
-        raise ValueError(f"samara: blade_pitch_deg must lie in (-90, 90) deg, got {bad!r}")
-    for key in ("body_offset", "kappa_p"):
-        if first_bad(p[key], np.isfinite) is not None:
-            raise ValueError("samara: body_offset and kappa_p must be finite")
+    require("samara", p, ("blade_pitch_deg",), lambda x: (x > -90.0) & (x < 90.0),
+            "lie in (-90, 90) deg")
+    require("samara", p, ("body_offset", "kappa_p"), np.isfinite, "be finite")
     return p
 
 
