@@ -15,10 +15,12 @@ _DEVICE_FLAG = "--xla_force_host_platform_device_count"
 
 
 def _set(option: str, env: str, value) -> None:
+    """``option`` set to ``value``: through JAX's config once JAX is loaded, else through its
+    environment variable ``env`` (read when JAX loads); a later call wins either way."""
     if "jax" in sys.modules:
         sys.modules["jax"].config.update(option, value)
     else:
-        os.environ.setdefault(env, str(value))
+        os.environ[env] = str(value)
 
 
 def enable_x64() -> None:

@@ -146,7 +146,14 @@ def test_trim_power_derivative_in_wing_length_matches_central_differences():
 def test_hover_eigenvalue_derivative_in_hinge_stiffness_matches_central_differences():
     from flapjax.study.gradients import hover_eigenvalue
 
-    # forward mode: the actuators' steady-state shooting has a while loop reverse mode
-    # cannot transpose
-    _check_derivative(hover_eigenvalue, flapjax.vehicle("robobee"), "hinge_stiffness", 1e-5,
-                      1e-5, derivative=jax.jacfwd)
+    # forward mode (the actuators' steady-state shooting has a while loop reverse mode cannot
+    # transpose), and one compiled program: the jvp's primal values at x0 ± h give the central
+    # difference, its tangent at x0 the derivative
+    v, name = flapjax.vehicle("robobee"), "hinge_stiffness"
+    x0 = v.origin.values[name]
+    value_and_slope = jax.jit(lambda x: jax.jvp(lambda y: hover_eigenvalue(v, {name: y}, N),
+                                                (x,), (jnp.ones_like(x),)))
+    h = 1e-5 * float(x0)
+    (plus, _), (minus, _), (_, g) = (value_and_slope(x) for x in (x0 + h, x0 - h, x0))
+    assert np.isfinite(g) and abs(g) > 0
+    np.testing.assert_allclose(g, (plus - minus) / (2 * h), rtol=1e-5)

@@ -39,18 +39,21 @@ _MAKERS = {"wrench": _wrench_fn, "effectiveness": _effectiveness_fn}
 def map_sharded(fn, xs, chunk: int, devices=(), axis: str = "batch"):
     """``fn`` of every row of the pytree ``xs`` (leading axis), ``chunk`` rows per vectorised step.
 
-    With several ``devices`` the rows are split over a one-axis
-    :class:`jax.sharding.Mesh` named ``axis`` by ``jax.shard_map`` (the row count
-    must be a multiple of the device count) and each device maps its share.
+    With several ``devices`` the rows are split into one block per device, the blocks laid
+    along a :class:`jax.sharding.Mesh` axis named ``axis`` (the row count must be a multiple
+    of the device count), and each device maps its own block: XLA partitions the ``vmap``
+    over the blocks by its sharding.  (No ``shard_map``: the solvers inside ``fn`` compare
+    their operands' types, which a manual axis would set apart.)
     """
     if len(devices) < 2:
         return jax.lax.map(fn, xs, batch_size=chunk)
-    mesh = jax.make_mesh((len(devices),), (axis,), devices=devices,
-                         axis_types=(jax.sharding.AxisType.Auto,))
-    return jax.shard_map(
-        lambda x: jax.lax.map(fn, x, batch_size=chunk),
-        mesh=mesh, in_specs=PartitionSpec(axis), out_specs=PartitionSpec(axis),
-    )(xs)
+    n = len(devices)
+    mesh = jax.make_mesh((n,), (axis,), devices=devices, axis_types=(jax.sharding.AxisType.Auto,))
+    spread = jax.sharding.NamedSharding(mesh, PartitionSpec(axis))
+    blocks = jax.tree.map(
+        lambda x: jax.lax.with_sharding_constraint(x.reshape(n, -1, *x.shape[1:]), spread), xs)
+    out = jax.vmap(lambda b: jax.lax.map(fn, b, batch_size=chunk))(blocks)
+    return jax.tree.map(lambda y: y.reshape(-1, *y.shape[2:]), out)
 
 
 def _map_rows(vehicle, us, v_b, quantity, n_samples, method, chunk, devices):

@@ -45,7 +45,9 @@ import optimistix as optx
 
 from flapjax import status as st
 from flapjax.analysis.averaging import averaged_wrench, tethered_wrench_series
+from flapjax.analysis.dispatch import batch_devices
 from flapjax.analysis.effectiveness import WRENCH_NAMES, WRENCH_UNITS
+from flapjax.analysis.sweep import map_sharded
 from flapjax.study.identify_data import (  # noqa: F401  (the data's readers, re-exported)
     FLIGHT_NAMES,
     FLIGHT_UNITS,
@@ -200,8 +202,11 @@ def _value(model, x0):
 
 
 @eqx.filter_jit
-def _batch(model, x0, forces):
-    return jax.vmap(lambda y: _value(eqx.tree_at(lambda m: m.data, model, y), x0))(forces)
+def _batch(model, x0, forces, devices):
+    """The fit of each of ``forces`` (leading axis), vectorised, split over ``devices``."""
+    per_device = forces.shape[0] // max(len(devices), 1)
+    return map_sharded(lambda y: _value(eqx.tree_at(lambda m: m.data, model, y), x0), forces,
+                       per_device, devices, axis="draw")
 
 
 def monte_carlo(vehicle, data, free, forces, *, weights, n_samples=None, controller=None,
@@ -209,7 +214,8 @@ def monte_carlo(vehicle, data, free, forces, *, weights, n_samples=None, control
     """The fit repeated on each table of ``forces`` ``(draws, *data shape)`` (the data's
     channels and units; a trajectory: its samples after the first) with fixed ``weights``,
     by ``jax.vmap`` of the solve: ``(draws, len(free))`` fitted values, to set a Monte
-    Carlo spread beside the Gauss–Newton standard errors.  ``start``: name → value to
+    Carlo spread beside the Gauss–Newton standard errors; the draws are split over the local
+    devices (:func:`~flapjax.analysis.dispatch.batch_devices`).  ``start``: name → value to
     start every fit from (default the vehicle's values; the reference fit's values save
     most of the iterations)."""
     build, base, names, _ = _parameters(vehicle, free)
@@ -220,8 +226,12 @@ def monte_carlo(vehicle, data, free, forces, *, weights, n_samples=None, control
         theta = jnp.asarray([float(start[n]) for n in names])
         x0 = jnp.where(jnp.asarray(model.positive), jnp.log(theta / model.scale), theta / model.scale)
     model = eqx.tree_at(lambda m: m.weights, model, jnp.asarray(_given_weights(weights, channels)))
-    xs = _batch(model, x0, jnp.asarray(forces, dtype=float))
-    return np.asarray(jax.vmap(model.theta)(xs))
+    forces = np.asarray(forces, dtype=float)
+    devices = batch_devices()
+    pad = -forces.shape[0] % max(len(devices), 1)  # a whole share per device: repeat the last
+    padded = np.concatenate([forces, np.repeat(forces[-1:], pad, axis=0)]) if pad else forces
+    xs = _batch(model, x0, jnp.asarray(padded), devices)
+    return np.asarray(jax.vmap(model.theta)(xs))[: forces.shape[0]]
 
 
 @eqx.filter_jit
