@@ -19,6 +19,7 @@ import equinox as eqx
 import jax.numpy as jnp
 import numpy as np
 
+from flapjax.arrays import host
 from flapjax.text import index_of
 
 _DISPLAY = {"rad": ("deg", 180.0 / np.pi), "rad/s": ("deg/s", 180.0 / np.pi)}
@@ -95,7 +96,7 @@ def check_controls(space: ControlSpace, u, name: str | None = None) -> np.ndarra
         want = f"({n},)" if u.ndim < 2 else f"(m, {n})"
         what = "control vector" if u.ndim < 2 else "control grid"
         raise ValueError(f"{what}{arg} must have shape {want}, got {u.shape}")
-    lim = np.asarray(space.limits)
+    lim = host(space.limits)
     ok = np.isfinite(u) & (lim[:, 0] < u) & (u < lim[:, 1])
     if ok.all():
         return u

@@ -43,6 +43,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from flapjax.aero.blade_element import AeroModel
+from flapjax.arrays import host
 from flapjax.controls import ControlSpace, check_controls
 from flapjax.geometry.planform import Wing
 from flapjax.kinematics.base import AbstractKinematics
@@ -245,11 +246,13 @@ class Vehicle(eqx.Module):
         sides = (("first member (left)", c.A_left, c.b_left),
                  ("second member (right)", c.A_right, c.b_right))
         for side, a, b in sides:
-            params = rows @ np.asarray(a).T + np.asarray(b)
-            for s in self.surfaces:
-                no_check = type(s.kinematics).check_params is AbstractKinematics.check_params
-                if no_check or (side.startswith("second") and not s.paired):
-                    continue
+            checked = [s for s in self.surfaces
+                       if type(s.kinematics).check_params is not AbstractKinematics.check_params
+                       and (s.paired or not side.startswith("second"))]
+            if not checked:
+                continue
+            params = rows @ host(a).T + host(b)
+            for s in checked:
                 for k, p in enumerate(params):
                     row = "" if u.ndim == 1 else f", row {k}"
                     s.kinematics.check_params(np.asarray(s.take(p)),

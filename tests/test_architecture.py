@@ -19,7 +19,7 @@ MAX_LINES = 400
 
 #: Layers, lowest first.  A module belongs to the layer of its longest matching prefix.
 LAYERS = (
-    ("flapjax.config", "flapjax.frames", "flapjax.text", "flapjax.status"),
+    ("flapjax.config", "flapjax.arrays", "flapjax.frames", "flapjax.text", "flapjax.status"),
     ("flapjax.geometry",),
     ("flapjax.kinematics", "flapjax.actuators"),
     ("flapjax.aero",),

@@ -171,7 +171,9 @@ def concrete_controls(vehicle, u):
         return vehicle.controls.nominal
     if isinstance(u, jax.core.Tracer) or isinstance(vehicle.controls.limits, jax.core.Tracer):
         return u
-    return vehicle.check_controls(u)
+    # through the class: an equinox Module builds a bound-method module on every method access
+    # (tens of µs, as much as the check itself on this per-call path)
+    return type(vehicle).check_controls(vehicle, u)
 
 
 def checked_controls(vehicle, u):
