@@ -39,21 +39,21 @@ _MAKERS = {"wrench": _wrench_fn, "effectiveness": _effectiveness_fn}
 def map_sharded(fn, xs, chunk: int, devices=(), axis: str = "batch"):
     """``fn`` of every row of the pytree ``xs`` (leading axis), ``chunk`` rows per vectorised step.
 
-    With several ``devices`` the rows are split into one block per device, the blocks laid
-    along a :class:`jax.sharding.Mesh` axis named ``axis`` (the row count must be a multiple
-    of the device count), and each device maps its own block: XLA partitions the ``vmap``
-    over the blocks by its sharding.  (No ``shard_map``: the solvers inside ``fn`` compare
-    their operands' types, which a manual axis would set apart.)
+    With several ``devices`` the rows are split over a one-axis
+    :class:`jax.sharding.Mesh` named ``axis`` by ``jax.shard_map`` (the row count
+    must be a multiple of the device count) and each device maps its share, with no
+    communication between them.  (The periodic steady state's solvers do not run under
+    ``shard_map``, so a vehicle with states is mapped on one device:
+    :func:`~flapjax.analysis.dispatch.batch_devices`.)
     """
     if len(devices) < 2:
         return jax.lax.map(fn, xs, batch_size=chunk)
-    n = len(devices)
-    mesh = jax.make_mesh((n,), (axis,), devices=devices, axis_types=(jax.sharding.AxisType.Auto,))
-    spread = jax.sharding.NamedSharding(mesh, PartitionSpec(axis))
-    blocks = jax.tree.map(
-        lambda x: jax.lax.with_sharding_constraint(x.reshape(n, -1, *x.shape[1:]), spread), xs)
-    out = jax.vmap(lambda b: jax.lax.map(fn, b, batch_size=chunk))(blocks)
-    return jax.tree.map(lambda y: y.reshape(-1, *y.shape[2:]), out)
+    mesh = jax.make_mesh((len(devices),), (axis,), devices=devices,
+                         axis_types=(jax.sharding.AxisType.Auto,))
+    return jax.shard_map(
+        lambda x: jax.lax.map(fn, x, batch_size=chunk),
+        mesh=mesh, in_specs=PartitionSpec(axis), out_specs=PartitionSpec(axis),
+    )(xs)
 
 
 def _map_rows(vehicle, us, v_b, quantity, n_samples, method, chunk, devices):
@@ -102,7 +102,7 @@ def sweep_batch(
     :func:`~flapjax.analysis.dispatch.default_chunk`: 1 on CPU, 256 on accelerators).
     ``devices``: the JAX devices to shard the rows over (default
     :func:`~flapjax.analysis.dispatch.batch_devices`: all local devices, one per
-    core on CPU; ``()`` for one device).
+    core on CPU, for a vehicle without states; ``()`` for one device).
     ``progress``: optional callable ``progress(done, total)``; the grid is then
     evaluated in blocks so the caller can report.
     ``velocity_b``: the body's steady velocity (m/s, B; default at rest), e.g. the
@@ -114,7 +114,7 @@ def sweep_batch(
     chunk = dispatch.default_chunk() if chunk is None else int(chunk)
     if chunk < 1:
         raise ValueError(f"chunk must be ≥ 1, got {chunk}")
-    devices = dispatch.batch_devices() if devices is None else tuple(devices)
+    devices = dispatch.batch_devices(vehicle, devices)
     n_dev = max(len(devices), 1)
     block = us.shape[0] if progress is None else chunk * n_dev * 16
     out = []

@@ -45,9 +45,7 @@ import optimistix as optx
 
 from flapjax import status as st
 from flapjax.analysis.averaging import averaged_wrench, tethered_wrench_series
-from flapjax.analysis.dispatch import batch_devices
 from flapjax.analysis.effectiveness import WRENCH_NAMES, WRENCH_UNITS
-from flapjax.analysis.sweep import map_sharded
 from flapjax.study.identify_data import (  # noqa: F401  (the data's readers, re-exported)
     FLIGHT_NAMES,
     FLIGHT_UNITS,
@@ -182,18 +180,34 @@ class _Model(eqx.Module):
             return jax.lax.map(lambda u: averaged_wrench(v, u, self.n_samples), self.us)
         return jax.lax.map(lambda u: tethered_wrench_series(v, u, self.phase), self.us)
 
-    def residual(self, x, args=None):
+    def weighed(self, predicted):
+        """The weighted residual of a prediction, flattened (a non-finite entry large)."""
         w = self.weights.reshape((1,) * (self.data.ndim - 1) + (6,))
-        r = ((self.predict(x) - self.data) * w).reshape(-1)
+        r = ((predicted - self.data) * w).reshape(-1)
         return jnp.where(jnp.isfinite(r), r, 1e10)
+
+    def residual(self, x, args=None):
+        return self.weighed(self.predict(x))
 
 
 @eqx.filter_jit
 def _solve(model, x0):
     solver = optx.LevenbergMarquardt(rtol=RTOL, atol=ATOL)
     sol = optx.least_squares(model.residual, solver, x0, max_steps=MAX_STEPS, throw=False)
-    jac = jax.jacfwd(model.residual)(sol.value)
-    return sol.value, sol.result, sol.stats["num_steps"], jac, model.predict(sol.value)
+    return sol.value, sol.result, sol.stats["num_steps"]
+
+
+@eqx.filter_jit
+def _linearised(model, x):
+    """``(∂r/∂x, r, prediction)`` at ``x`` from one forward pass: one compiled program for the
+    identifiability check at the start and for the fit's covariance at the solution."""
+    def f(z):
+        p = model.predict(z)
+        r = model.weighed(p)
+        return r, (r, p)
+
+    jac, (r, p) = jax.jacfwd(f, has_aux=True)(x)
+    return jac, r, p
 
 
 def _value(model, x0):
@@ -202,11 +216,8 @@ def _value(model, x0):
 
 
 @eqx.filter_jit
-def _batch(model, x0, forces, devices):
-    """The fit of each of ``forces`` (leading axis), vectorised, split over ``devices``."""
-    per_device = forces.shape[0] // max(len(devices), 1)
-    return map_sharded(lambda y: _value(eqx.tree_at(lambda m: m.data, model, y), x0), forces,
-                       per_device, devices, axis="draw")
+def _batch(model, x0, forces):
+    return jax.vmap(lambda y: _value(eqx.tree_at(lambda m: m.data, model, y), x0))(forces)
 
 
 def monte_carlo(vehicle, data, free, forces, *, weights, n_samples=None, controller=None,
@@ -214,8 +225,7 @@ def monte_carlo(vehicle, data, free, forces, *, weights, n_samples=None, control
     """The fit repeated on each table of ``forces`` ``(draws, *data shape)`` (the data's
     channels and units; a trajectory: its samples after the first) with fixed ``weights``,
     by ``jax.vmap`` of the solve: ``(draws, len(free))`` fitted values, to set a Monte
-    Carlo spread beside the Gauss–Newton standard errors; the draws are split over the local
-    devices (:func:`~flapjax.analysis.dispatch.batch_devices`).  ``start``: name → value to
+    Carlo spread beside the Gauss–Newton standard errors.  ``start``: name → value to
     start every fit from (default the vehicle's values; the reference fit's values save
     most of the iterations)."""
     build, base, names, _ = _parameters(vehicle, free)
@@ -226,17 +236,8 @@ def monte_carlo(vehicle, data, free, forces, *, weights, n_samples=None, control
         theta = jnp.asarray([float(start[n]) for n in names])
         x0 = jnp.where(jnp.asarray(model.positive), jnp.log(theta / model.scale), theta / model.scale)
     model = eqx.tree_at(lambda m: m.weights, model, jnp.asarray(_given_weights(weights, channels)))
-    forces = np.asarray(forces, dtype=float)
-    devices = batch_devices()
-    pad = -forces.shape[0] % max(len(devices), 1)  # a whole share per device: repeat the last
-    padded = np.concatenate([forces, np.repeat(forces[-1:], pad, axis=0)]) if pad else forces
-    xs = _batch(model, x0, jnp.asarray(padded), devices)
-    return np.asarray(jax.vmap(model.theta)(xs))[: forces.shape[0]]
-
-
-@eqx.filter_jit
-def _jacobian(model, x):
-    return jax.jacfwd(model.residual)(x)
+    xs = _batch(model, x0, jnp.asarray(forces, dtype=float))
+    return np.asarray(jax.vmap(model.theta)(xs))
 
 
 def _refuse_if_unidentifiable(jac, names, where: str) -> float:
@@ -345,25 +346,27 @@ def identify(vehicle, data, free, *, n_samples=None, weights=None, throw=True,
     else:
         w = _given_weights(weights, channels)
     model = eqx.tree_at(lambda m: m.weights, model, jnp.asarray(w))
-    _refuse_if_unidentifiable(_jacobian(model, x0), names, "at the starting values")
-    x, result, steps, jac, pred = _solve(model, x0)
+    _refuse_if_unidentifiable(_linearised(model, x0)[0], names, "at the starting values")
+    x, result, steps = _solve(model, x0)
+    jac, r, pred = _linearised(model, x)
     if weights is None:  # each channel weighted by its own residual noise, then refitted
         # (a factor common to every channel, such as n/(n − p), changes neither the fit nor
         # its covariance, which is scaled by the residual variance)
         sigma = _channel_rms(np.asarray(pred) - y)
         w = 1.0 / np.maximum(sigma, _noise_floor(y))
         model = eqx.tree_at(lambda mm: mm.weights, model, jnp.asarray(w))
-        x, result, steps2, jac, pred = _solve(model, x)
+        x, result, steps2 = _solve(model, x)
+        jac, r, pred = _linearised(model, x)
         steps = steps + steps2
-    return _result(model, names, units, theta0, x, result, steps, jac, pred, y, throw,
+    return _result(model, names, units, theta0, x, result, steps, jac, r, pred, y, throw,
                    channels, channel_units)
 
 
-def _result(model, names, units, theta0, x, result, steps, jac, pred, y, throw,
+def _result(model, names, units, theta0, x, result, steps, jac, r, pred, y, throw,
             channels=WRENCH_NAMES, channel_units=WRENCH_UNITS):
     jac = np.asarray(jac)
     cond = _refuse_if_unidentifiable(jac, names, "at the solution")
-    r = np.asarray(model.residual(x))
+    r = np.asarray(r)
     n, p = r.size, len(names)
     s2 = float(r @ r) / max(n - p, 1)
     cov_x = s2 * np.linalg.inv(jac.T @ jac)
