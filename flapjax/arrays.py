@@ -30,9 +30,9 @@ def host(x) -> np.ndarray:
     value.flags.writeable = False
     key = id(x)
 
-    def forget(dead):
-        if _HOST.get(key, (None,))[0] is dead:
-            del _HOST[key]
+    def forget(dead, table=_HOST):  # the table bound here: at exit the module's names are gone
+        if table.get(key, (None,))[0] is dead:
+            del table[key]
 
     if len(_HOST) >= _HOST_MAX:
         _HOST.clear()

@@ -109,22 +109,24 @@ def default_chunk() -> int:
     return 1 if jax.default_backend() == "cpu" else 256
 
 
-def batch_devices(vehicle, devices=None) -> tuple:
+def batch_devices(vehicle, devices=None, solves: bool = False) -> tuple:
     """The devices a batched map of ``vehicle`` splits its rows over (``()``: one device).
 
     ``None``: every local device of the default backend when there are several (on CPU,
-    one per core: :func:`flapjax.config.default_cpu_devices`), for a vehicle without
-    states.  A vehicle with states (actuators, unsteady strips) is mapped on one device:
-    its periodic steady state's solvers do not run under ``jax.shard_map`` (their while
-    loops and linear solves compare operand types that a manual mesh axis sets apart), so
-    asking for several devices for it is an error naming the vehicle.
+    one per core: :func:`flapjax.config.default_cpu_devices`), for rows without a solve.
+    Rows that solve — ``solves`` (a trim), or any analysis of a vehicle with states (its
+    periodic steady state) — are mapped on one device: optimistix's and lineax's solvers do
+    not run under ``jax.shard_map`` (they compare operand types that a manual mesh axis
+    sets apart), so asking for several devices for them is an error naming the vehicle.
     """
+    one = solves or vehicle.has_states
     if devices is not None:
         devices = tuple(devices)
-        if len(devices) > 1 and vehicle.has_states:
-            raise ValueError(
-                f"{vehicle.name}: a vehicle with states (its periodic steady state) is mapped "
-                f"on one device; got {len(devices)} devices (pass devices=() or leave it out)")
+        if len(devices) > 1 and one:
+            what = "a vehicle with states (its periodic steady state)" if vehicle.has_states \
+                else "a trim"
+            raise ValueError(f"{vehicle.name}: {what} is mapped on one device; got "
+                             f"{len(devices)} devices (pass devices=() or leave it out)")
         return devices
     local = tuple(jax.local_devices())
-    return local if len(local) > 1 and not vehicle.has_states else ()
+    return local if len(local) > 1 and not one else ()

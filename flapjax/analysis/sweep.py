@@ -42,9 +42,9 @@ def map_sharded(fn, xs, chunk: int, devices=(), axis: str = "batch"):
     With several ``devices`` the rows are split over a one-axis
     :class:`jax.sharding.Mesh` named ``axis`` by ``jax.shard_map`` (the row count
     must be a multiple of the device count) and each device maps its share, with no
-    communication between them.  (The periodic steady state's solvers do not run under
-    ``shard_map``, so a vehicle with states is mapped on one device:
-    :func:`~flapjax.analysis.dispatch.batch_devices`.)
+    communication between them.  (optimistix's and lineax's solves do not run under
+    ``shard_map``, so rows that solve — a trim, a vehicle with states — are mapped on one
+    device: :func:`~flapjax.analysis.dispatch.batch_devices`.)
     """
     if len(devices) < 2:
         return jax.lax.map(fn, xs, batch_size=chunk)
@@ -53,6 +53,7 @@ def map_sharded(fn, xs, chunk: int, devices=(), axis: str = "batch"):
     return jax.shard_map(
         lambda x: jax.lax.map(fn, x, batch_size=chunk),
         mesh=mesh, in_specs=PartitionSpec(axis), out_specs=PartitionSpec(axis),
+        check_vma=False,  # rows are independent: no collective, nothing to check
     )(xs)
 
 

@@ -71,7 +71,8 @@ class Plan:
         self.variables.leaves(design.points[:1], 0, self.cache)  # the preset checks the names
         self.positions = (self.variables.rebuild or array_positions(vehicle)
                           if self.variables.param_cols else ())
-        self.devices = dispatch.batch_devices(vehicle, devices) or tuple(jax.local_devices()[:1])
+        self.devices = (dispatch.batch_devices(vehicle, devices, solves=analysis == "trim")
+                        or tuple(jax.local_devices()[:1]))
         self.batch = dispatch.default_chunk() if batch is None else int(batch)
         if self.batch < 1:
             raise ValueError(f"batch must be ≥ 1, got {batch!r}")
