@@ -186,3 +186,18 @@ def test_sweep_batch_at_a_body_velocity_equals_the_single_averages(hawkmoth):
                                    rtol=1e-12, atol=1e-15)
     rest = flapjax.sweep_batch(hawkmoth, us, 16)
     assert np.max(np.abs(out - rest)) > 1e-4  # the velocity reaches the strips
+
+
+def test_rows_that_solve_are_refused_several_devices_naming_why():
+    robobee = flapjax.vehicle("robobee")
+    two = [jax.devices()[0]] * 2  # checked before any device is used
+    with pytest.raises(ValueError, match=r"^robobee: a vehicle with states .* on one device; "
+                                         r"got 2 devices"):
+        flapjax.sweep_batch(robobee, np.asarray(robobee.controls.nominal)[None], devices=two)
+    from flapjax.analysis.dispatch import batch_devices
+
+    moth = flapjax.vehicle("hawkmoth")
+    with pytest.raises(ValueError, match=r"^hawkmoth: a trim is mapped on one device"):
+        batch_devices(moth, two, solves=True)
+    assert batch_devices(moth, None, solves=True) == ()
+    assert batch_devices(robobee) == ()
