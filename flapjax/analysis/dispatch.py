@@ -12,18 +12,15 @@ costs one dictionary lookup before the jitted function runs.
 
 from __future__ import annotations
 
-import weakref
-
 import jax
 import numpy as np
 
 from flapjax import status as st
+from flapjax.arrays import ObjectCache
 
 _CACHE: dict = {}
-# id(vehicle) -> (weak reference, array leaves, structure key, {(fn, static): jitted});
-# an entry is used only while its weak reference still points at that very object
-_FLAT: dict = {}
-_FLAT_MAX = 256
+# vehicle -> (array leaves, structure key, {(fn, static): jitted}), while that vehicle lives
+_FLAT = ObjectCache(256)
 
 
 def _is_array(x) -> bool:
@@ -32,9 +29,9 @@ def _is_array(x) -> bool:
 
 def _flatten(vehicle):
     """``(array leaves, structure key, per-object jit table)`` of a vehicle."""
-    hit = _FLAT.get(id(vehicle))
-    if hit is not None and hit[0]() is vehicle:
-        return hit[1:]
+    hit = _FLAT.get(vehicle)
+    if hit is not None:
+        return hit
     leaves, treedef = jax.tree_util.tree_flatten(vehicle)
     mask = tuple(_is_array(x) for x in leaves)
     consts = tuple(x for x, a in zip(leaves, mask, strict=True) if not a)
@@ -42,20 +39,7 @@ def _flatten(vehicle):
     structure = (treedef, mask, consts)
     if any(isinstance(x, jax.core.Tracer) for x in arrays):
         return arrays, structure, {}  # a vehicle built inside a trace: never kept
-    key = id(vehicle)
-
-    def forget(dead):
-        if _FLAT.get(key, (None,))[0] is dead:
-            del _FLAT[key]
-
-    try:
-        ref = weakref.ref(vehicle, forget)
-    except TypeError:  # not weak-referenceable: do not remember it
-        return arrays, structure, {}
-    if len(_FLAT) >= _FLAT_MAX:
-        _FLAT.clear()
-    _FLAT[key] = (ref, arrays, structure, {})
-    return arrays, structure, _FLAT[key][3]
+    return _FLAT.put(vehicle, (arrays, structure, {}))
 
 
 def call(fn, vehicle, *args, static=(), recheck: bool = False):

@@ -38,7 +38,9 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from flapjax.geometry.mass import xp
 from flapjax.metadata import Origin
+from flapjax.vehicle import as_array
 from flapjax.vehicles import registry
 
 PROVENANCES = ("published", "chosen")
@@ -205,6 +207,17 @@ def first_bad(value, ok):
     if a.ndim == 0:
         return value
     return float(a.reshape(-1)[np.flatnonzero(~np.broadcast_to(good, a.shape).reshape(-1))[0]])
+
+
+def float_arrays(p: dict) -> dict:
+    """``p`` with every float parameter as a float64 array (a builder's traced leaves)."""
+    return {k: (as_array(v) if is_number(v) else v) for k, v in p.items()}
+
+
+def array_module(p: dict):
+    """``jax.numpy`` for a parameter dict with a traced number, else NumPy
+    (:func:`flapjax.geometry.mass.xp` of its float parameters)."""
+    return xp(*[v for v in p.values() if is_number(v)])
 
 
 def with_defaults(defaults: dict, overrides: dict, what: str) -> dict:

@@ -54,7 +54,14 @@ from flapjax.vehicle import GRAVITY, Surface, Vehicle, as_array
 from flapjax.vehicles.bat.data import WingKinematics, load_kinematics
 from flapjax.vehicles.bat.inertia import BoneMasses
 from flapjax.vehicles.bat.synthetic import bone_masses, synthetic_kinematics
-from flapjax.vehicles.parameters import build_compiled, is_number, origin, require, with_defaults
+from flapjax.vehicles.parameters import (
+    array_module,
+    build_compiled,
+    float_arrays,
+    origin,
+    require,
+    with_defaults,
+)
 
 TITLE = "Bat (Cynopterus brachyotis): articulated segment wings, forward flight"
 BODY_AXES = "body axes (x forward, y left, z up), origin at the trunk's centre of mass"
@@ -180,7 +187,7 @@ def _controls(frequency):
 
 def _assemble(p, kin: WingKinematics, built) -> BatVehicle:
     """The bat of the full parameter dict ``p`` (traceable) and the wing ``kin`` (concrete)."""
-    x = xp(*[v for v in p.values() if is_number(v)])
+    x = array_module(p)
     mass = 1e-3 * p["mass_g"]
     weight = mass * GRAVITY
     disc = np.pi * p["span_m"] ** 2 / 4.0
@@ -221,7 +228,7 @@ def build(p, n_strips: int = 0) -> BatVehicle:
     """The bat with the default (synthetic) wing from the full parameter dict ``p`` (pure
     ``jax.numpy``; no checks; ``n_strips`` unused: one strip per segment of the wing)."""
     del n_strips
-    q = {k: (as_array(v) if is_number(v) else v) for k, v in p.items()}
+    q = float_arrays(p)
     return _assemble(q, _synthetic(), origin("bat", q))
 
 

@@ -62,7 +62,7 @@ from flapjax.vehicle import Surface, Vehicle, as_array
 from flapjax.vehicles.hawkmoth import SECTIONS, TITLE
 from flapjax.vehicles.parameters import (
     build_compiled,
-    is_number,
+    float_arrays,
     origin,
     positive,
     require,
@@ -210,7 +210,7 @@ def _controls(frequency):
 def build(p, n_strips: int = 5) -> Vehicle:
     """The hawkmoth from the full parameter dict ``p`` (pure ``jax.numpy``; no checks)."""
     unscaled = _unit(p["lift_scale"]) and _unit(p["drag_scale"])  # before any conversion
-    p = {k: (as_array(v) if is_number(v) else v) for k, v in p.items()}
+    p = float_arrays(p)
     # a total-mass override scales the three segments alike (the wings keep their mass)
     segments = p["head_mass"] + p["thorax_mass"] + p["abdomen_mass"]
     k = (p["mass"] - 2 * p["wing_mass"]) / segments

@@ -57,7 +57,7 @@ from flapjax.metadata import VehicleInfo
 from flapjax.vehicle import Surface, Vehicle, as_array
 from flapjax.vehicles.parameters import (
     build_compiled,
-    is_number,
+    float_arrays,
     origin,
     positive,
     require,
@@ -180,7 +180,7 @@ def _controls(p, gain):
 
 def build(p, n_strips: int = 6) -> Vehicle:
     """The RoboBee from the full parameter dict ``p`` (pure ``jax.numpy``; no checks)."""
-    p = {k: (as_array(v) if is_number(v) else v) for k, v in p.items()}
+    p = float_arrays(p)
     aero = AeroModel(ThinPlate(p["lift_coefficient"], p["drag_coefficient_0"],
                                p["drag_coefficient_2"]), rho=p["rho"],
                      centre_of_pressure=LinearCentreOfPressure(), added_mass=True,

@@ -62,8 +62,9 @@ from flapjax.kinematics.revolving import RevolvingKinematics
 from flapjax.metadata import VehicleInfo
 from flapjax.vehicle import AbstractThruster, Surface, Vehicle, as_array
 from flapjax.vehicles.parameters import (
+    array_module,
     build_compiled,
-    is_number,
+    float_arrays,
     origin,
     positive,
     require,
@@ -199,10 +200,6 @@ def check(p):
     return p
 
 
-def _check_params(p):
-    check({k: v for k, v in p.items() if k in DEFAULTS})
-
-
 def planform(p, n_strips: int) -> Wing:
     """Linear-taper wing on Gauss–Legendre strips from ``r_root`` to ``r_tip``."""
     if n_strips < 1:
@@ -215,14 +212,9 @@ def planform(p, n_strips: int) -> Wing:
                 width=jnp.asarray(0.5 * w * span), pitch_axis=p["pitch_axis"])
 
 
-def _xp(p):
-    """``jax.numpy`` for a traced parameter dict, NumPy for a concrete one."""
-    return massprops.xp(*[v for v in p.values() if is_number(v)])
-
-
 def _wing_part(name, p, sign, n=64):
     """A wing as a plate along ±y (mass per span ∝ chord), inertia about its own CoM."""
-    xn = _xp(p)
+    xn = array_module(p)
     x, w = np.polynomial.legendre.leggauss(n)
     s = 0.5 * (x + 1.0)
     r = p["r_root"] + (p["r_tip"] - p["r_root"]) * s
@@ -246,7 +238,7 @@ def component_model(p, wings: str = "plates"):
     """
     if wings not in ("plates", "hub"):
         raise ValueError(f"samara: wings must be 'plates' or 'hub', got {wings!r}")
-    xn = _xp(p)
+    xn = array_module(p)
     rad, h, zero = p["body_radius"], p["body_height"], 0.0 * p["body_offset"]
     i_t = p["body_mass"] * (3 * rad**2 + h**2) / 12.0
     body = massprops.Part(
@@ -290,7 +282,7 @@ def build(p, n_strips: int = 20) -> Vehicle:
     # to 0.05 off C_L at these angles); unwrapped at scales of exactly 1 (read before any
     # conversion: build_compiled keeps them concrete)
     unscaled = all(concrete(p[k]) and float(p[k]) == 1.0 for k in ("lift_scale", "drag_scale"))
-    p = {k: (as_array(v) if is_number(v) else v) for k, v in p.items()}
+    p = float_arrays(p)
     mass, com, inertia = component_model(p)
     i_d = 0.5 * (inertia[0, 0] + inertia[1, 1])  # revolution average in the non-spinning frame
     coefficients = SamaraFlatPlate(closure_power=0)
@@ -331,6 +323,4 @@ def vehicle(n_strips: int = 20, **overrides) -> Vehicle:
 
 def spinning_inertia(**overrides):
     """Inertia ``diag(I_x, I_y, I_z)`` (kg·m²) in the spinning frame C (blade 1 along +y_c)."""
-    p = {**DEFAULTS, **overrides}
-    _check_params(p)
-    return component_model(p)[2]
+    return component_model(check(overrides))[2]
