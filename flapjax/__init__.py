@@ -29,7 +29,13 @@ import types
 from flapjax import config as _config  # os and sys only: importing it loads no JAX
 
 _config.enable_x64()
-_config.default_cpu_devices()
+try:
+    _config.default_cpu_devices()
+except ValueError as _err:
+    if os.path.basename(sys.argv[0] if sys.argv else "") == "flapjax":  # the command line
+        print(f"flapjax: error: {_err}", file=sys.stderr)  # its one-line errors, status 2
+        raise SystemExit(2) from None
+    raise
 if os.environ.get("FLAPJAX_CACHE_DIR"):
     _config.enable_compilation_cache(os.environ["FLAPJAX_CACHE_DIR"])
 

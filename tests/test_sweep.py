@@ -1,5 +1,6 @@
 import os
 import re
+import shutil
 import subprocess
 import sys
 import textwrap
@@ -107,6 +108,12 @@ def test_importing_flapjax_gives_one_cpu_device_per_core_unless_told():
     bad = _devices_after_import(FLAPJAX_CPU_DEVICES="two")
     assert bad.returncode != 0
     assert "FLAPJAX_CPU_DEVICES must be a positive integer, got 'two'" in bad.stderr
+    # the command line says it in its one line, no traceback
+    env = {**os.environ, "FLAPJAX_CPU_DEVICES": "0"}
+    cli = subprocess.run([shutil.which("flapjax"), "effectiveness", "hawkmoth"], capture_output=True,
+                         text=True, env=env, timeout=120)
+    assert cli.returncode == 2
+    assert cli.stderr.strip() == "flapjax: error: FLAPJAX_CPU_DEVICES must be a positive integer, got '0'"
 
 
 @pytest.mark.parametrize("chunk", [1, 3, 10])
