@@ -87,6 +87,38 @@ def test_vmap_of_the_builder_equals_concrete_builds(name, values):
             np.testing.assert_allclose(g, w, rtol=1e-13, atol=1e-300)
 
 
+def test_vmap_of_the_split_cycle_builder_equals_concrete_builds():
+    """The simple model's hover frequency is its closed form, traced like every other leaf."""
+    values = dict(mass=[24e-3, 25e-3, 27e-3], wing_length=[0.07, 0.075, 0.08],
+                  pitch_deg=[20.0, 25.0, 30.0], wing_mass=[0.0, 5e-5, 1e-4])
+    build, _ = vp.builder(flapjax.vehicle("split_cycle_mav", model="simple"))
+    batch = jax.vmap(build)({k: jnp.asarray(v) for k, v in values.items()})
+    for i in range(3):
+        one = flapjax.vehicle("split_cycle_mav", model="simple",
+                              **{k: v[i] for k, v in values.items()})
+        got = [a[i] if a.ndim else a for a in _arrays(batch)]
+        for g, w in zip(got, _arrays(one), strict=True):  # atol: rounding of zero products
+            np.testing.assert_allclose(g, w, rtol=1e-13, atol=1e-15 * np.abs(w).max())
+
+
+@pytest.mark.slow
+def test_the_split_cycle_hover_frequency_is_differentiable_through_its_trim():
+    """The blade-element model's ω₀ comes from a trim inside the builder: a batch of builds
+    equals concrete ones, and d ω₀ / d mass (the trim's implicit adjoint) equals central
+    differences of concrete builds."""
+    from flapjax.vehicles.split_cycle_mav.preset import hover_omega
+
+    build, _ = vp.builder(flapjax.vehicle("split_cycle_mav"))
+    omega = jax.jit(lambda p: build(p).controls.b_left[1])
+    masses = [24e-3, 25e-3, 27e-3]
+    batch = jax.vmap(omega)({"mass": jnp.asarray(masses)})
+    np.testing.assert_allclose(batch, [hover_omega(mass=m) for m in masses], rtol=1e-13)
+    g = jax.grad(lambda m: omega({"mass": m}))(25e-3)
+    h = 1e-5 * 25e-3
+    fd = (hover_omega(mass=25e-3 + h) - hover_omega(mass=25e-3 - h)) / (2 * h)
+    np.testing.assert_allclose(g, fd, rtol=1e-7)
+
+
 def test_checks_stay_outside_the_trace_with_their_messages():
     with pytest.raises(ValueError, match=r"^robobee: mass must be positive and finite, got -1$"):
         flapjax.vehicle("robobee", mass=-1)

@@ -140,15 +140,23 @@ def _parse_equations(vehicle, equations, free, index, attitude, u_base):
 
 
 def make_problem(vehicle, free=None, u_base=None, *, equations=None, n_samples=TRIM_SAMPLES,
-                 method="auto", tol=DEFAULT_TOL, max_steps=64) -> TrimProblem:
-    """Validate the options of :func:`hover_trim` into a :class:`TrimProblem`."""
+                 method="auto", tol=DEFAULT_TOL, max_steps=64, scale=None) -> TrimProblem:
+    """Validate the options of :func:`hover_trim` into a :class:`TrimProblem`.
+
+    ``scale``: the free variables' scales (default: the inputs' typical magnitudes,
+    :func:`flapjax.analysis.scales.input_scale`, which need a concrete vehicle).
+    """
     free, index, attitude = _parse_free(vehicle, free)
     u_base = vehicle.controls.nominal if u_base is None else u_base
     if not (tol > 0 and np.isfinite(tol)):
         raise ValueError(f"tol must be positive, got {tol!r}")
     if int(max_steps) < 1:
         raise ValueError(f"max_steps must be ≥ 1, got {max_steps!r}")
-    scale = tuple(float(s) for s in input_scale(vehicle, index)) + (ATTITUDE_SCALE,) * len(attitude)
+    if scale is None:
+        scale = tuple(float(s) for s in input_scale(vehicle, index)) + (ATTITUDE_SCALE,) * len(attitude)
+    scale = tuple(float(s) for s in scale)
+    if len(scale) != len(free):
+        raise ValueError(f"scale has {len(scale)} values for {len(free)} free variables {free}")
     return TrimProblem(
         free=free, input_index=index, attitude=attitude,
         equations=_parse_equations(vehicle, equations, free, index, attitude, u_base),

@@ -64,9 +64,15 @@ def ellipsoid_of_revolution(name, mass, length, position_x, *, radius=None, dens
 
 
 def box(name, mass, size, position):
-    """Uniform cuboid with edge lengths ``size = (l_x, l_y, l_z)`` (m) along the body axes."""
-    lx, ly, lz = (float(x) for x in size)
-    if not all(np.isfinite(x) and x > 0 for x in (lx, ly, lz)):
+    """Uniform cuboid with edge lengths ``size = (l_x, l_y, l_z)`` (m) along the body axes
+    (traceable: under a trace its values are not checked)."""
+    x = xp(mass, size, position)
+    if x is jnp:
+        lx, ly, lz = (jnp.asarray(c, float) for c in size)
+        inertia = mass / 12.0 * jnp.diag(jnp.stack([ly**2 + lz**2, lx**2 + lz**2, lx**2 + ly**2]))
+        return Part(name, mass, jnp.stack([jnp.asarray(c, float) for c in position]), inertia)
+    lx, ly, lz = (float(c) for c in size)
+    if not all(np.isfinite(c) and c > 0 for c in (lx, ly, lz)):
         raise ValueError(f"part {name!r}: box edges must be positive, got {size!r} m")
     inertia = mass / 12.0 * np.diag([ly**2 + lz**2, lx**2 + lz**2, lx**2 + ly**2])
     return Part(name, float(mass), np.asarray(position, dtype=float), inertia)

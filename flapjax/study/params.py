@@ -6,13 +6,14 @@ vehicle's own :class:`~flapjax.metadata.Origin` (the preset and parameters it
 was built from; a vehicle changed since is refused, naming the preset call
 that would build it).
 
-* A preset with a traceable builder (:mod:`flapjax.vehicles.parameters`: the
-  hawkmoth, the RoboBee) gets the parameter columns themselves: the preset's
+* A preset with a traceable builder (:mod:`flapjax.vehicles.parameters`: every
+  preset's, for its float parameters) gets the parameter columns themselves: the preset's
   ``check`` runs on them in NumPy, block by block (naming the first bad design
   point), and the traced function rebuilds each point's vehicle with the
   preset's ``build`` (:class:`Rebuild`), so a parameter study costs about what a
   control study costs.
-* Another preset builds in NumPy, so each distinct parameter row is built
+* A parameter that is not a float (the split-cycle MAV's ``wing_mass=None``, the
+  model's own) or a preset without a traceable builder: each distinct parameter row is built
   concretely (the preset checks its values) and the built vehicles' array
   leaves are stacked along the design axis; the traced function puts each
   point's row of leaves back (:func:`flapjax.study.compute.evaluate`).

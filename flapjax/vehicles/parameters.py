@@ -251,7 +251,7 @@ def require_mass_above_wings(preset: str, p: dict) -> None:
                          f"{float(w.reshape(-1)[k]):.6g} kg")
 
 
-def build_compiled(build, p: dict, n_strips: int, structural=()):
+def build_compiled(build, p: dict, n_strips: int, structural=(), options=()):
     """``build(p, n_strips)`` of a traceable preset, run as one compiled program.
 
     Run op by op, a builder dispatches a hundred small JAX operations, each compiled
@@ -262,16 +262,17 @@ def build_compiled(build, p: dict, n_strips: int, structural=()):
     ``structural``: scalar parameters whose concrete value the builder reads to choose
     the vehicle's structure (the hawkmoth's coefficient scales, unwrapped at exactly 1);
     they stay concrete, so the vehicle is the one the builder gives op by op.
+    ``options``: ``(name, value)`` pairs of further static keyword arguments of ``build``.
     """
     keys = tuple(p)
     fixed = {k: float(np.asarray(p[k])) for k in structural if np.size(p[k]) == 1}
     nums = {k: np.asarray(v, dtype=float) for k, v in p.items()
             if is_number(v) and k not in fixed}
     rest = tuple((k, fixed.get(k, v)) for k, v in p.items() if not is_number(v) or k in fixed)
-    return _build_program(build, keys, nums, rest, int(n_strips))
+    return _build_program(build, keys, nums, rest, int(n_strips), tuple(options))
 
 
 @eqx.filter_jit
-def _build_program(build, keys, nums, rest, n_strips):
+def _build_program(build, keys, nums, rest, n_strips, options):
     values = {**nums, **dict(rest)}
-    return build({k: values[k] for k in keys}, n_strips)
+    return build({k: values[k] for k in keys}, n_strips=n_strips, **dict(options))

@@ -73,22 +73,34 @@ attack through the flip.
 from __future__ import annotations
 
 import dataclasses
-import functools
 
 import equinox as eqx
+import jax
+import jax.numpy as jnp
 import numpy as np
 
 from flapjax.aero.blade_element import AeroModel
 from flapjax.aero.coefficients import ConstantCoefficients, Dickinson1999
 from flapjax.aero.scaled import Scaled
-from flapjax.analysis.trim import hover_trim
+from flapjax.analysis.trim import check as check_trim
+from flapjax.analysis.trim import make_problem
+from flapjax.analysis.trim_solve import solve
 from flapjax.controls import ControlSpace
 from flapjax.geometry import mass as massprops
-from flapjax.geometry.planform import rectangular
+from flapjax.geometry.planform import concrete, rectangular
 from flapjax.kinematics.split_cycle import SplitCycleKinematics
 from flapjax.metadata import VehicleInfo
 from flapjax.vehicle import GRAVITY, Surface, Vehicle, as_array
-from flapjax.vehicles.parameters import origin, unsteady_variant
+from flapjax.vehicles.parameters import (
+    build_compiled,
+    float_arrays,
+    origin,
+    positive,
+    require,
+    require_mass_above_wings,
+    unsteady_variant,
+    with_defaults,
+)
 
 DEG = np.pi / 180.0
 R_BP = np.array([[0.0, 0.0, 1.0], [0.0, -1.0, 0.0], [1.0, 0.0, 0.0]])  # publication → ours
@@ -137,28 +149,28 @@ TRIM_SAMPLES = 96  # Gauss on each half-stroke: 5e-13 of the weight off-hover
 
 def simple_coefficients(pitch_deg: float) -> tuple[float, float]:
     """``(C_L, C_D)`` of the simple model: ``dickinson1999`` at the rigid pitch angle."""
-    c_l, c_d = Dickinson1999().fit(np.asarray(pitch_deg * DEG))
+    c_l, c_d = _simple_coefficients(np.asarray(pitch_deg, dtype=float))
     return float(c_l), float(c_d)
 
 
-def _aero(model, p):
-    aero = _unscaled_aero(model, p)
-    if (p["lift_scale"], p["drag_scale"]) == (1.0, 1.0):
+def _simple_coefficients(pitch_deg):
+    return Dickinson1999().fit(pitch_deg * DEG)  # traceable
+
+
+def _aero(model, p, unscaled: bool):
+    if model == "simple":
+        c_l, c_d = _simple_coefficients(p["pitch_deg"])
+        aero = AeroModel(ConstantCoefficients(lift=c_l, drag=c_d), rho=p["rho"], rotational=False)
+    else:
+        aero = AeroModel(Dickinson1999(), rho=p["rho"])
+    if unscaled:
         return aero
     return eqx.tree_at(lambda a: a.coefficients, aero,
-                       Scaled(aero.coefficients, as_array(p["lift_scale"]),
-                              as_array(p["drag_scale"])))
-
-
-def _unscaled_aero(model, p):
-    if model == "simple":
-        c_l, c_d = simple_coefficients(p["pitch_deg"])
-        return AeroModel(ConstantCoefficients(lift=c_l, drag=c_d), rho=p["rho"], rotational=False)
-    return AeroModel(Dickinson1999(), rho=p["rho"])
+                       Scaled(aero.coefficients, p["lift_scale"], p["drag_scale"]))
 
 
 def _controls(omega0, p) -> ControlSpace:
-    """``u → (p_left, p_right)``: per-wing ``(A, ω₀ + Δω, δ, η, η, α₀)``."""
+    """``u → (p_left, p_right)``: per-wing ``(A, ω₀ + Δω, δ, η, η, α₀)`` (traceable in ``ω₀``)."""
     names = SplitCycleKinematics.param_names
     n_p = len(names)
     a_l, a_r = np.zeros((n_p, 6)), np.zeros((n_p, 6))
@@ -167,109 +179,138 @@ def _controls(omega0, p) -> ControlSpace:
         a[names.index("delta"), first + 1] = 1.0
         a[names.index("eta"), first + 2] = 1.0
         a[names.index("eta_next"), first + 2] = 1.0  # constant bias: a periodic wingbeat
-    b = np.zeros(n_p)
-    b[names.index("amplitude")] = p["amplitude"]
-    b[names.index("omega")] = omega0
-    b[names.index("alpha0")] = p["pitch_deg"] * DEG
+    e = np.eye(n_p)
+    b = (p["amplitude"] * e[names.index("amplitude")] + omega0 * e[names.index("omega")]
+         + p["pitch_deg"] * DEG * e[names.index("alpha0")])
     k = SPLIT_RANGE * omega0
-    per_wing = dict(
-        units=("rad/s", "rad/s", "rad"),
-        ranges=((-k, k), (-k, k), (-ETA_RANGE, ETA_RANGE)),
-        limits=((-omega0, omega0), (-0.5 * omega0, 0.5 * omega0), (-0.5 * np.pi, 0.5 * np.pi)),
-    )
-    return ControlSpace(
-        names=INPUTS, units=per_wing["units"] * 2, nominal=as_array(np.zeros(6)),
-        ranges=as_array(per_wing["ranges"] * 2), limits=as_array(per_wing["limits"] * 2),
-        A_left=as_array(a_l), b_left=as_array(b), A_right=as_array(a_r), b_right=as_array(b),
-    )
+    eta = ETA_RANGE * jnp.ones_like(omega0)
+    half = 0.5 * np.pi * jnp.ones_like(omega0)
+    ranges = jnp.stack([jnp.stack(r) for r in ((-k, k), (-k, k), (-eta, eta))] * 2)
+    limits = jnp.stack([jnp.stack(r) for r in ((-omega0, omega0), (-0.5 * omega0, 0.5 * omega0),
+                                                (-half, half))] * 2)
+    with jax.ensure_compile_time_eval():  # constants: the control map's matrices stay concrete
+        nominal, a_l, a_r = as_array(np.zeros(6)), as_array(a_l), as_array(a_r)
+    return ControlSpace(names=INPUTS, units=("rad/s", "rad/s", "rad") * 2, nominal=nominal,
+                        ranges=ranges, limits=limits, A_left=a_l, b_left=b, A_right=a_r, b_right=b)
 
 
-def _check(model, overrides) -> dict:
+def wing_mass_of(p, model: str):
+    """Each wing's mass (kg): ``p["wing_mass"]``, or the model's own where it is ``None``."""
+    if p["wing_mass"] is None:
+        return 0.0 if model == "simple" else WING_MASS
+    return p["wing_mass"]
+
+
+def check(p, model: str = "blade_element") -> dict:
+    """The physical checks (NumPy; scalars or arrays); the full parameter dict, defaults filled
+    (``wing_mass`` stays ``None`` where not given: the model's own)."""
     if model not in MODELS:
         raise ValueError(f"split_cycle_mav: unknown model {model!r}; valid models: "
                          f"{', '.join(MODELS)}")
-    unknown = set(overrides) - set(DEFAULTS)
-    if unknown:
-        raise ValueError(f"unknown split_cycle_mav parameter(s) {sorted(unknown)}; "
-                         f"valid: {', '.join(DEFAULTS)}")
-    p = {**DEFAULTS, **overrides}
-    if p["wing_mass"] is None:
-        p["wing_mass"] = 0.0 if model == "simple" else WING_MASS
-    for key in ("mass", "wing_length", "area_moment", "amplitude", "flip_sharpness", "rho",
-                "lift_scale", "drag_scale"):
-        if not (np.isfinite(p[key]) and p[key] > 0):
-            raise ValueError(f"split_cycle_mav: {key} must be positive and finite, got {p[key]!r}")
-    if not (np.isfinite(p["wing_mass"]) and p["wing_mass"] >= 0):
-        raise ValueError(f"split_cycle_mav: wing_mass must be ≥ 0, got {p['wing_mass']!r} kg")
-    if not 0.0 < p["pitch_deg"] < 90.0:
-        raise ValueError(f"split_cycle_mav: pitch_deg must lie in (0, 90), got {p['pitch_deg']!r}")
-    if p["mass"] <= 2 * p["wing_mass"]:
-        raise ValueError(f"split_cycle_mav: mass {p['mass']!r} kg must exceed the two wings' "
-                         f"{2 * p['wing_mass']:.6g} kg")
+    p = with_defaults(DEFAULTS, p, "split_cycle_mav")
+    require("split_cycle_mav", p, ("mass", "wing_length", "area_moment", "amplitude",
+                                   "flip_sharpness", "rho", "lift_scale", "drag_scale"),
+            positive, "be positive and finite")
+    if p["wing_mass"] is not None:
+        require("split_cycle_mav", p, ("wing_mass",), lambda x: np.isfinite(x) & (x >= 0),
+                "be ≥ 0", " kg")
+    require("split_cycle_mav", p, ("pitch_deg",), lambda x: (x > 0.0) & (x < 90.0),
+            "lie in (0, 90)")
+    require_mass_above_wings("split_cycle_mav", {**p, "wing_mass": wing_mass_of(p, model)})
     return p
 
 
-def _assemble(model, p, n_strips, omega0) -> Vehicle:
-    """The vehicle with hover frequency ``omega0`` (rad/s) in its control map."""
+def _assemble(model, p, n_strips, omega0, unscaled: bool) -> Vehicle:
+    """The vehicle with hover frequency ``omega0`` (rad/s) in its control map (traceable)."""
     wing_mass = p["wing_mass"]
-    size_b = np.abs(R_BP @ np.asarray(p["body_size_p"], dtype=float))
-    root_right_b = R_BP @ np.asarray(p["root_p"], dtype=float)
-    root_left_b = root_right_b * np.array([1.0, -1.0, 1.0])
-    parts = [massprops.box("body", p["mass"] - 2 * wing_mass, size_b, np.zeros(3))]
-    if wing_mass > 0:
-        parts += [massprops.point_mass("wing_l", wing_mass, root_left_b),
-                  massprops.point_mass("wing_r", wing_mass, root_right_b)]
+    size_b = [jnp.abs(sum(R_BP[i, j] * p["body_size_p"][j] for j in range(3))) for i in range(3)]
+    root_right_b = [sum(R_BP[i, j] * p["root_p"][j] for j in range(3)) for i in range(3)]
+    root_left_b = [root_right_b[0], -root_right_b[1], root_right_b[2]]
+    parts = [massprops.box("body", p["mass"] - 2 * wing_mass, size_b, jnp.zeros(3)),
+             massprops.point_mass("wing_l", wing_mass, root_left_b),
+             massprops.point_mass("wing_r", wing_mass, root_right_b)]
     _, com, inertia = massprops.assemble(parts)
-    hinge_b = root_left_b - com
+    hinge_b = jnp.stack(root_left_b) - com
     length = p["wing_length"]
     chord = 3.0 * p["area_moment"] / length**3
     wing = Surface(
         planform=rectangular(length, chord * length, n_strips=n_strips, pitch_axis=0.25),
-        hinge_b=as_array(hinge_b), R_bs=as_array(np.eye(3)),
+        hinge_b=hinge_b, R_bs=as_array(np.eye(3)),
         kinematics=SplitCycleKinematics(flip_sharpness=p["flip_sharpness"]),
-        aero=_aero(model, p), mass=as_array(wing_mass), pairing="mirror",
+        aero=_aero(model, p, unscaled), mass=wing_mass, pairing="mirror",
     )
     info = VehicleInfo(title=f"{TITLE} [{model}]", body_axes=BODY_AXES, trim_inputs=TRIM_FREE,
                        trim_equations=TRIM_EQUATIONS, sections=SECTIONS)
-    return Vehicle(name="split_cycle_mav", mass=as_array(p["mass"]), inertia_b=as_array(inertia),
+    return Vehicle(name="split_cycle_mav", mass=p["mass"], inertia_b=inertia,
                    attitude_wb=as_array(np.eye(3)), surfaces=(wing,),
-                   controls=_controls(omega0, p), info=info).check()
+                   controls=_controls(omega0, p), info=info)
 
 
-def omega_estimate(p) -> float:
-    """The simple model's hover frequency ``√(m g / (k_L A²))`` (rad/s): the trim's start."""
-    c_l, _ = simple_coefficients(p["pitch_deg"])
+def omega_estimate(p):
+    """The simple model's hover frequency ``√(m g / (k_L A²))`` (rad/s): the trim's start
+    (traceable; a float for concrete parameters)."""
+    c_l, _ = _simple_coefficients(p["pitch_deg"])
     k_l = 0.5 * p["rho"] * c_l * p["area_moment"]
-    return float(np.sqrt(p["mass"] * GRAVITY / (k_l * p["amplitude"] ** 2)))
+    omega = jnp.sqrt(p["mass"] * GRAVITY / (k_l * p["amplitude"] ** 2))
+    return omega if isinstance(omega, jax.core.Tracer) else float(omega)
 
 
-@functools.lru_cache(maxsize=16)
-def _hover_omega(model, n_strips, items) -> float:
-    p = dict(items)
+def _trim_scale() -> tuple[float, float]:
+    """The trim's scales of ``Δω_r, Δω_l`` (rad/s): half their sweep range at the published
+    vehicle's estimate.  Newton's iterates do not depend on them (it is affine invariant)."""
+    with jax.ensure_compile_time_eval():
+        k = SPLIT_RANGE * float(omega_estimate(DEFAULTS))
+    return (k, k)
+
+
+def trimmed(p, model: str = "blade_element", n_strips: int = 8):
+    """``(vehicle, trim)``: the vehicle at its hover frequency ``ω₀`` (traceable; no checks).
+
+    The simple model's ``ω₀`` is its closed form :func:`omega_estimate` (``L = k_L φ̇²`` and
+    the symmetric stroke ``A cos ωt`` give the mean lift ``k_L A² ω²`` exactly; its trim
+    agrees to 2e-15, ``tests/test_split_cycle.py``) and ``trim`` is ``None``.  The
+    blade-element model's is trimmed (:func:`flapjax.analysis.trim_solve.solve`, free
+    ``Δω_r, Δω_l``, equations ``Fz, Mx``, ``TRIM_SAMPLES``) from the vehicle at that
+    estimate, and is NaN where the trim fails (``trim.status`` says why); the trim's implicit
+    adjoint gives its derivatives in every parameter.
+    """
+    unscaled = _unit(p["lift_scale"]) and _unit(p["drag_scale"])  # before any conversion
+    p = float_arrays({**p, "wing_mass": wing_mass_of(p, model)})
     omega = omega_estimate(p)
-    if model == "simple":  # closed form: its trim agrees to 2e-15 (tests/test_split_cycle.py)
-        return omega
-    trim = hover_trim(_assemble(model, p, n_strips, omega), n_samples=TRIM_SAMPLES)
-    d_omega = np.asarray(trim.x)
-    return omega + float(d_omega.mean())
+    if model == "simple":
+        return _assemble(model, p, n_strips, jnp.asarray(omega), unscaled), None
+    first = _assemble(model, p, n_strips, jnp.asarray(omega), unscaled)
+    problem = make_problem(first, n_samples=TRIM_SAMPLES, scale=_trim_scale())
+    trim = solve(problem, first, first.controls.nominal, jnp.zeros(len(TRIM_FREE)))
+    omega = jnp.where(trim.converged, omega + jnp.mean(trim.x), jnp.nan)
+    return _assemble(model, p, n_strips, omega, unscaled), trim
+
+
+def build(p, model: str = "blade_element", n_strips: int = 8) -> Vehicle:
+    """The split-cycle MAV from the full parameter dict ``p`` (pure ``jax.numpy``; no checks):
+    :func:`trimmed`'s vehicle, its origin recorded."""
+    v, _ = trimmed(p, model, n_strips)
+    return dataclasses.replace(v, origin=origin(
+        "split_cycle_mav", p, options=(("model", model), ("n_strips", int(n_strips)))))
+
+
+def _unit(x) -> bool:
+    """A concrete scale of exactly 1 (the coefficient model unwrapped); a traced one is kept."""
+    return concrete(x) and float(x) == 1.0
 
 
 def hover_omega(model: str = "blade_element", n_strips: int = 8, **overrides) -> float:
-    """Hover wingbeat frequency ``ω₀`` (rad/s): found by :func:`flapjax.hover_trim`; for the
-    simple model its closed form :func:`omega_estimate` (``L = k_L φ̇²`` and the symmetric
-    stroke ``A cos ωt`` give the mean lift ``k_L A² ω²`` exactly), which builds without a solve."""
-    p = _check(model, overrides)
-    return _hover_omega(model, int(n_strips), tuple(sorted((k, _key(v)) for k, v in p.items())))
-
-
-def _key(v):
-    return tuple(v) if isinstance(v, (tuple, list, np.ndarray)) else v
+    """Hover wingbeat frequency ``ω₀`` (rad/s) of the preset: :func:`trimmed`'s."""
+    v = vehicle(model, n_strips, **overrides)
+    return float(v.controls.b_left[SplitCycleKinematics.param_names.index("omega")])
 
 
 def vehicle(model: str = "blade_element", n_strips: int = 8, *, unsteady=False,
             **overrides) -> Vehicle:
     """The split-cycle MAV, ``model`` ``"simple"`` or ``"blade_element"``; overrides of ``DEFAULTS`` (SI).
 
+    Built as one compiled program (:func:`flapjax.vehicles.parameters.build_compiled`), its
+    trim included; a trim that fails raises :class:`flapjax.TrimError` naming its residual.
     The unsteady model keeps the quasi-steady model's hover frequency ω₀ in the control
     map, so both are compared at the same controls.
 
@@ -278,8 +319,11 @@ def vehicle(model: str = "blade_element", n_strips: int = 8, *, unsteady=False,
     """
     if unsteady is not False:
         return unsteady_variant(vehicle(model, n_strips, **overrides), unsteady)
-    p = _check(model, overrides)
-    v = _assemble(model, p, int(n_strips), hover_omega(model, n_strips, **overrides))
-    return dataclasses.replace(v, origin=origin(
-        "split_cycle_mav", {**DEFAULTS, **overrides},
-        options=(("model", model), ("n_strips", int(n_strips)))))
+    p = check(overrides, model)
+    v, trim = build_compiled(trimmed, p, int(n_strips), structural=("lift_scale", "drag_scale"),
+                             options=(("model", model),))
+    if trim is not None and not bool(trim.converged):
+        check_trim(trim, v)  # TrimError naming the residual
+    v = dataclasses.replace(v, origin=origin(
+        "split_cycle_mav", p, options=(("model", model), ("n_strips", int(n_strips)))))
+    return v.check()
