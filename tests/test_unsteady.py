@@ -218,6 +218,20 @@ def test_samara_hover_modes():
     assert us_.A[i, i] < qs.A[i, i]
     assert us_.eigenvalues[0].real < qs.eigenvalues[0].real
     assert qs.hover.omega_z == pytest.approx(us_.hover.omega_z, rel=1e-10)  # steady: same hover
+    # why the blade-element hover diverges where the lumped model's holds (modes docstring): the
+    # spin axis is the intermediate principal axis, and only the lumped model's rotational
+    # damping c, isotropic, acts about the blade's span; put on the strips' Jacobian it leaves
+    # no eigenvalue more than 1 /s above the lumped model's least-stable mode
+    from flapjax.vehicles.samara.preset import spinning_inertia
+
+    for inertia in (np.diag(np.asarray(us_v.inertia_b)), np.diag(np.asarray(spinning_inertia()))):
+        assert inertia[0] > inertia[2] > inertia[1]
+    lumped = modes.lumped_modes(6)
+    for m in (qs, us_):
+        assert m.eigenvalues[0].real > 10.0 and abs(m.eigenvalues[0].imag) == 0.0
+        damped = m.A.copy()
+        damped[i, i] -= modes.lumped_span_damping(6)
+        assert np.linalg.eigvals(damped).real.max() < lumped[1].real + 1.0
 
 
 @pytest.mark.slow

@@ -14,6 +14,30 @@ the vector field needs is the smallest rotation taking ``g_b`` to ``ẑ`` (the
 field depends on the attitude only through gravity; position and heading do
 not enter).  ``A = jax.jacfwd`` of that field; one eigenvalue is 0 (the
 constraint ``|g_b| = 1``).
+
+Why the blade-element hover diverges where the lumped model's holds (measured with 6
+strips; ``tests/test_unsteady.py``): the least-stable mode is real, +29.8 /s quasi-steady
+and +20.6 /s with the unsteady strips (the lumped model's least stable: −0.12 ± 21.7i /s),
+mostly rotation about blade 1's span (``omega_y``) with some ``omega_x``.
+
+* The spin axis is the *intermediate* principal axis of the whole vehicle
+  (:func:`~flapjax.vehicles.samara.preset.spinning_inertia`: ``I_x > I_z > I_y``, the
+  blade's span the thin axis), so the torque-free rigid body spinning at ``Ω*`` already
+  diverges, at ``Ω* √((I_x − I_z)(I_z − I_y) / (I_x I_y))`` = 10.9 /s.
+* The lumped model holds it with its rotational damping ``c`` (N·m·s), applied alike about
+  ``x`` and ``y``: about the span it is ``c / J_y`` = 432 /s.  That isotropy is a rotor's,
+  averaged over a revolution.  In the body frame of a single spinning blade, rotation about
+  the span is the blade's own pitching, which only the pitch-rate aerodynamics resists:
+  quasi-steady strips with the centre of pressure on the pitch axis give none (their
+  divergence, 29.8 /s, is faster than the torque-free body's), and Theodorsen's pitch-rate
+  moment and the ¾-chord downwash take 9 /s off it, not 30.
+* :func:`lumped_span_damping` is ``c / J_y``; subtracted from the strips' ``omega_y``
+  entry it leaves the largest real part at +0.67 /s (quasi-steady) and +0.46 /s (unsteady),
+  within 1 /s of the lumped model's least-stable mode.
+
+So the two models disagree in one physical assumption, the damping of the blade's
+rotation about its own span; the strip model does not have it, and says the bare vehicle
+needs its controller to hover.
 """
 
 from __future__ import annotations
@@ -97,4 +121,16 @@ def lumped_modes(n_strips: int = 20) -> np.ndarray:
     return ev[np.lexsort((ev.imag, -ev.real))]
 
 
-__all__ = ["HoverModes", "hover_modes", "lumped_modes", "reduced_field"]
+def lumped_span_damping(n_strips: int = 20) -> float:
+    """``c / J_y`` (1/s): the publication's lumped rotational damping about the blade's span,
+    per unit of the spinning vehicle's inertia about it (module docstring)."""
+    from flapjax.vehicles.samara.dynamics import flight_parameters
+    from flapjax.vehicles.samara.preset import spinning_inertia
+    from flapjax.vehicles.samara.preset import vehicle as samara_vehicle
+
+    j = spinning_inertia().diagonal()
+    prm = flight_parameters(samara_vehicle(n_strips), J=j)
+    return float(prm.c) / float(j[1])
+
+
+__all__ = ["HoverModes", "hover_modes", "lumped_modes", "lumped_span_damping", "reduced_field"]
