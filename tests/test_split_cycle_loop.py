@@ -239,3 +239,25 @@ def test_hover_multipliers_of_the_simple_loop_are_inside_the_unit_circle(simple_
     assert np.abs(lam[2]) < 1.0
     with pytest.raises(ValueError, match="within the hover"):
         cl.hover_multipliers(simple_model, settle=100)
+
+
+@pytest.mark.slow
+def test_the_enhanced_case_flies_unsteady_strips_from_its_quasi_steady_twins_start():
+    """The "enhanced" case: the controller of the quasi-steady design model, two wake states
+    per strip and wing, the run started on the quasi-steady twin's periodic motion with the
+    wake at rest; its mean lift at the design trim is the tethered unsteady average's."""
+    import flapjax
+
+    enhanced, twin = cl.model_for("enhanced"), cl.model_for("wing_inertia")
+    n_strips = len(enhanced.vehicle.surfaces[0].planform.r)
+    assert len(enhanced.state_names) == len(twin.state_names) + 2 * 2 * n_strips
+    np.testing.assert_array_equal(np.asarray(enhanced.controller.allocation),
+                                  np.asarray(twin.controller.allocation))
+    y0, y_twin = np.asarray(cl.start_state(enhanced)), np.asarray(cl.periodic_start(twin))
+    n = twin.n_flight
+    np.testing.assert_allclose(y0[:n], y_twin[:n], rtol=0, atol=1e-14)
+    assert np.all(y0[n:enhanced.n_flight] == 0.0)
+    np.testing.assert_allclose(y0[enhanced.n_flight:], y_twin[n:], rtol=0, atol=0)
+    ratio = (flapjax.averaged_wrench(vehicle("simple", unsteady=True))[2]
+             / flapjax.averaged_wrench(vehicle("simple"))[2])
+    assert 0.8 < float(ratio) < 0.87  # measured 0.834: the lag of the fitted lift

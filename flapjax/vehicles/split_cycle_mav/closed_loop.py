@@ -9,9 +9,15 @@ Evaluation cases (each the within-wingbeat model of :mod:`~flapjax.vehicles.spli
                    0.1 g wing's inertia and drag moment acting back on the motor
 ``flexible``       blade-element aerodynamics with 0.1 g wings and a passive pitch hinge on
                    each wing, ideal drive, adaptive steps
+``enhanced``       ``wing_inertia`` with unsteady strips (:class:`flapjax.aero.unsteady.Wagner`,
+                   two wake states per strip): the publication's "enhanced" evaluation
+                   model; the controller designed on the quasi-steady model
 =================  ===============================================================
 
-Every run starts hovering on the wingbeat's periodic motion (:func:`periodic_start`).
+Every run starts hovering on the wingbeat's periodic motion (:func:`periodic_start`); a
+case with unsteady strips starts on its quasi-steady twin's, its wake states at rest
+(:func:`start_state`): at the quasi-steady trim the unsteady wing does not balance the
+weight, so no wingbeat of it has the rest state as its mean.
 
 Tracking measures (sampled at the controller's instants, once per wingbeat):
 ``rms_error_m`` and ``max_error_m`` of ``|p − p_ref|`` (world position of the
@@ -30,6 +36,11 @@ attitude 1.1°; with the preset's 0.1 g wings the loop loses the hover (a real m
 1.08 of the wingbeat map, :func:`hover_multipliers`; critical near 0.062 g) and the flight
 ends at 7.8 s; ``flexible`` (pitch frequency 3 ω₀) ends at 0.36 s: at the rigid trim the
 flexing wing keeps 60 % of the lift (:mod:`~flapjax.vehicles.split_cycle_mav.flexible`).
+``enhanced`` ends at 1.26 s (the publication: "fair"): Wagner's lag of the fitted lift
+(the default ``lift="fitted"``) leaves 83.4 % of the weight at the simple model's trim, and
+the PD, which has no integral action, does not recover it (the simple model with its lift
+scaled by 0.834, ``lift_scale``, falls too, at 1.04 s from rest, while at full lift it holds);
+the lag alone, with massless wings, ends at 0.81 s from rest, so no wing mass makes it hold.
 
 The loop is :func:`flapjax.fly`'s: its intervals (:func:`flapjax.flight.run_intervals`, one
 wingbeat each, Tsit5 with fixed ``STEPS`` per wingbeat, adaptive with wing inertia) under
@@ -80,6 +91,8 @@ CASES = {
                          rtol=RTOL),
     "motor": dict(model="simple", motor=True, flexible=False),
     "flexible": dict(model="blade_element", motor=False, flexible=True, rtol=RTOL),
+    "enhanced": dict(model="simple", motor=False, flexible=False, wing_mass=WING_MASS,
+                     rtol=RTOL, unsteady=True),
 }
 STEPS = 32  # Tsit5 steps per wingbeat (fixed; the first step of an adaptive solve)
 SAVES = 8  # saved samples per wingbeat
@@ -107,8 +120,10 @@ def model_for(case: str = "simple", *, n_strips: int = 8, n_samples: int = 64,
             raise ValueError(f"split_cycle_mav closed loop: case {case!r} has massless wings; "
                              "wing_mass applies to 'wing_inertia' and 'flexible'")
         c = {**c, "wing_mass": float(wing_mass)}
-    v = vehicle(c["model"], n_strips=n_strips, **({"wing_mass": c["wing_mass"]} if "wing_mass" in c else {}))
-    return closed_loop_model(v, controller(v, n_samples=n_samples), motor=c["motor"],
+    mass = {"wing_mass": c["wing_mass"]} if "wing_mass" in c else {}
+    design = vehicle(c["model"], n_strips=n_strips, **mass)  # the control design model
+    v = vehicle(c["model"], n_strips=n_strips, unsteady=c.get("unsteady", False), **mass)
+    return closed_loop_model(v, controller(design, n_samples=n_samples), motor=c["motor"],
                              flexible=c["flexible"], body_airflow=c["model"] != "simple",
                              rtol=c.get("rtol"))
 
@@ -191,6 +206,23 @@ def periodic_start(model, *, steps: int = STEPS, saves: int = SAVES, tol: float 
             names=rb.CHART_NAMES, advice="raise max_iterations, or check the trim and the model",
             steps="iterations"))
     return y_rest.at[:rb.RIGID_SIZE].set(rb.boxplus(y_rest[:rb.RIGID_SIZE], fp.value))
+
+
+def start_state(model, *, steps: int = STEPS, saves: int = SAVES):
+    """The state a run starts from: :func:`periodic_start`; for a model whose wing has
+    unsteady strips, its quasi-steady twin's (the same vehicle and controller) with the wake
+    states at rest (module docstring)."""
+    if not model.dyn.vehicle.unsteady:
+        return periodic_start(model, steps=steps, saves=saves)
+    def steady(v):
+        return eqx.tree_at(lambda v: [s.aero.unsteady for s in v.surfaces], v,
+                           [None] * len(v.surfaces))
+
+    twin = eqx.tree_at(lambda m: (m.dyn.vehicle, m.vehicle), model,
+                       (steady(model.dyn.vehicle), steady(model.vehicle)))
+    y = periodic_start(twin, steps=steps, saves=saves)
+    wake = model.n_flight - twin.n_flight
+    return jnp.concatenate([y[:twin.n_flight], jnp.zeros(wake), y[twin.n_flight:]])
 
 
 def _voltages(model, ys, u_prev, info, t_a, t_b):
@@ -303,7 +335,7 @@ def fly(model, duration: float = DURATION, voltages=(None,), *, steps: int = STE
     failed — a vehicle that falls out of the model's range ends as ``nonfinite`` or
     ``max_steps_reached``) and ``t_fail`` (s, the failed wingbeat's start; ``inf`` if
     none).  ``progress(done_s, total_s)`` after each chunk.  ``y0``: the starting state;
-    default :func:`periodic_start` (hovering on the wingbeat's periodic motion), whose
+    default :func:`start_state` (hovering on the wingbeat's periodic motion), whose
     wingbeat mean, the rest state, is the controller's first sample.  A given ``y0`` is
     its own first sample.
     """
@@ -313,7 +345,7 @@ def fly(model, duration: float = DURATION, voltages=(None,), *, steps: int = STE
     n_beats = math.ceil(duration / model.period - 1e-9)
     rest = model.initial_state()
     if y0 is None:
-        y0, meas0 = periodic_start(model, steps=steps, saves=saves), rest
+        y0, meas0 = start_state(model, steps=steps, saves=saves), rest
     else:
         y0 = jnp.asarray(y0, dtype=float)
         if y0.shape != rest.shape:
@@ -379,7 +411,7 @@ def evaluation_cases(*, duration: float = DURATION, voltages=(5, 7, 12, None), p
     out = {}
     for label, case, mass in (("simple", "simple", None), ("wing_inertia", "wing_inertia", None),
                               ("wing_inertia 0.05 g", "wing_inertia", 0.5 * WING_MASS),
-                              ("flexible", "flexible", None)):
+                              ("flexible", "flexible", None), ("enhanced", "enhanced", None)):
         run = fly(model_for(case, wing_mass=mass), duration, progress=progress, **options)
         out[label] = measures(run)
     for v, m in saturation_study(voltages, duration=duration, progress=progress, **options).items():
