@@ -24,6 +24,10 @@ class ObjectCache:
         self._table: dict = {}  # id(obj) -> (weak reference, value)
         self._limit = limit
 
+    def __len__(self) -> int:
+        """How many live objects have a value kept."""
+        return len(self._table)
+
     def get(self, obj):
         """The value kept for ``obj`` itself, else ``None``."""
         hit = self._table.get(id(obj))
