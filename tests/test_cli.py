@@ -160,7 +160,10 @@ def check_report_is_strict_json(capsys, tmp_path, vehicle):
 # are compiled once for that file's own checks
 @pytest.mark.slow
 @pytest.mark.parametrize("vehicle", ["samara", "split_cycle_mav", "bat"])
-def test_every_report_file_is_strict_json(capsys, tmp_path, vehicle):
+def test_every_report_file_is_strict_json(capsys, tmp_path, monkeypatch, vehicle):
+    # the split-cycle report's manoeuvre flown for 2 s, not 20: the files, not the flight,
+    # are under test (the 20 s flights are the benchmark's and tests/test_split_cycle_loop.py's)
+    monkeypatch.setattr("flapjax.vehicles.split_cycle_mav.manoeuvre.DURATION", 2.0)
     check_report_is_strict_json(capsys, tmp_path, vehicle)
 
 
