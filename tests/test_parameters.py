@@ -117,6 +117,12 @@ def test_the_split_cycle_hover_frequency_is_differentiable_through_its_trim():
     h = 1e-5 * 25e-3
     fd = (hover_omega(mass=25e-3 + h) - hover_omega(mass=25e-3 - h)) / (2 * h)
     np.testing.assert_allclose(g, fd, rtol=1e-7)
+    # a study over the mass trims inside its batch (on one device: the build solves)
+    ds = flapjax.study(flapjax.vehicle("split_cycle_mav"), flapjax.grid(mass=masses[::2]),
+                       n_samples=N, progress=False)
+    for i, m in enumerate(masses[::2]):
+        w = flapjax.averaged_wrench(flapjax.vehicle("split_cycle_mav", mass=m), None, N)
+        np.testing.assert_allclose(ds["Fz"].values[i], w[2], rtol=1e-12)
 
 
 def test_checks_stay_outside_the_trace_with_their_messages():

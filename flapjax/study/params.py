@@ -233,6 +233,13 @@ class Rebuild:
     names: tuple[str, ...]
     options: tuple = ()
 
+    @property
+    def solves(self) -> bool:
+        """Whether the preset's build solves (the split-cycle MAV's trim for its hover
+        frequency: ``build_solves`` in the preset module), so its rows map on one device."""
+        mod = preset_parameters.module(self.preset)
+        return bool(getattr(mod, "build_solves", lambda **_: False)(**dict(self.options)))
+
     def __call__(self, vehicle, row):
         mod = preset_parameters.module(self.preset)
         values = {**dict(vehicle.origin.static), **vehicle.origin.values}

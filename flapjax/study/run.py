@@ -71,7 +71,9 @@ class Plan:
         self.variables.leaves(design.points[:1], 0, self.cache)  # the preset checks the names
         self.positions = (self.variables.rebuild or array_positions(vehicle)
                           if self.variables.param_cols else ())
-        self.devices = (dispatch.batch_devices(vehicle, devices, solves=analysis == "trim")
+        rebuild = self.variables.rebuild if self.variables.param_cols else None
+        solves = analysis == "trim" or (rebuild is not None and rebuild.solves)
+        self.devices = (dispatch.batch_devices(vehicle, devices, solves=solves)
                         or tuple(jax.local_devices()[:1]))
         self.batch = dispatch.default_chunk() if batch is None else int(batch)
         if self.batch < 1:

@@ -294,6 +294,11 @@ def build(p, model: str = "blade_element", n_strips: int = 8) -> Vehicle:
         "split_cycle_mav", p, options=(("model", model), ("n_strips", int(n_strips)))))
 
 
+def build_solves(model: str = "blade_element", n_strips: int = 8) -> bool:
+    """Whether :func:`build` solves (the blade-element model's trim), for the study's devices."""
+    return model != "simple"
+
+
 def _unit(x) -> bool:
     """A concrete scale of exactly 1 (the coefficient model unwrapped); a traced one is kept."""
     return concrete(x) and float(x) == 1.0
