@@ -3,13 +3,15 @@
 Per flapper (hawkmoth, RoboBee, split-cycle MAV): the mean wrench at the nominal
 controls, the dominant effectiveness entries, the hover trim, and the time of an
 average, an effectiveness matrix and 1 s of open-loop flight (after a warm-up call,
-same process).  For the hawkmoth also the two ways of meeting the fitted lift
+same process); with ``--modes`` also the hover modes (the averaged linear model at the
+trim) and the Floquet multipliers of the hover's periodic orbit, whose state carries the
+wake states of the unsteady strips.  For the hawkmoth also the two ways of meeting the fitted lift
 curve (``Wagner(lift="fitted")`` and ``"attached"``).  The samara: the hover
 eigenvalues of the blade-element spinning vehicle, quasi-steady and unsteady, beside
 the lumped model's.
 
     python benchmarks/unsteady.py [--vehicles hawkmoth robobee split_cycle_mav] [--samara]
-        [--strips N] [--no-flight] [--no-trim]
+        [--strips N] [--no-flight] [--no-trim] [--modes]
 """
 
 from __future__ import annotations
@@ -49,7 +51,17 @@ def dominant(matrix, names, k=4):
     return out
 
 
-def vehicle_rows(name, strips, flight, trim):
+def modes_row(v, trim):
+    """The averaged linear model's eigenvalues at ``trim`` (largest real part first) and the
+    Floquet multipliers of the hover orbit started there (largest modulus first)."""
+    lin = flapjax.linearize(v, trim)
+    ev = np.linalg.eigvals(np.asarray(lin.A))
+    orbit = flapjax.periodic_orbit(v, trim.u, attitude_wb=trim.attitude_wb)
+    mu = np.asarray(orbit.multipliers)
+    return {"eigenvalues": ev[np.argsort(-ev.real)], "multipliers": mu[np.argsort(-np.abs(mu))]}
+
+
+def vehicle_rows(name, strips, flight, trim, modes=False):
     kw = {} if strips is None else {"n_strips": strips}
     out = {}
     for label, unsteady in (("quasi-steady", False), ("unsteady", True)):
@@ -66,6 +78,8 @@ def vehicle_rows(name, strips, flight, trim):
                 tr, row["t_trim"] = timed(lambda v=v: flapjax.hover_trim(v))
                 x = np.asarray(tr.x).tolist()
                 row["trim"] = {k: round(xi, 6) for k, xi in zip(tr.free, x, strict=True)}
+                if modes:
+                    row.update(modes_row(v, tr))
             except Exception as err:  # a trim that fails is a result, not a crash
                 row["trim"] = f"failed: {type(err).__name__}: {str(err)[:160]}"
         out[label] = row
@@ -81,6 +95,12 @@ def print_vehicle(name, rows):
               + ", ".join(dominant(row["eff"].matrix, row["eff"].inputs)))
         if "trim" in row:
             print(f"  {'':13s} trim: {row['trim']}")
+        if "eigenvalues" in row:
+            ev, mu = row["eigenvalues"], row["multipliers"]
+            print(f"  {'':13s} hover eigenvalues (1/s): "
+                  + ", ".join(f"{z.real:+.3f}{z.imag:+.3f}j" for z in ev[:4]) + f" ({len(ev)} in all)")
+            print(f"  {'':13s} Floquet |mu|: " + ", ".join(f"{abs(z):.4f}" for z in mu[:4])
+                  + f" ({len(mu)} in all)")
         cost = f"average {row['t_avg']:.3g} s, effectiveness {row['t_eff']:.3g} s"
         if "t_fly" in row:
             cost += f", 1 s flight {row['t_fly']:.3g} s (z(1 s) = {row['z_1s']:+.4g} m)"
@@ -122,6 +142,12 @@ def samara_modes():
         a = m.A
         print(f"    A[omega_y, omega_y] = {a[names.index('omega_y'), names.index('omega_y')]:+.4g} /s, "
               f"A[omega_y, v_x] = {a[names.index('omega_y'), names.index('v_x')]:+.4g} /(m s)")
+        damped = np.array(a)
+        i = names.index("omega_y")
+        damped[i, i] -= samara.lumped_span_damping()
+        print(f"    with the lumped model's damping about the span (c / J_y = "
+              f"{samara.lumped_span_damping():.4g} /s) on omega_y: largest real part "
+              f"{np.linalg.eigvals(damped).real.max():+.3f} /s")
     print(f"  criterion: least-stable real part {m.eigenvalues[0].real:+.3f} /s against the "
           f"lumped {np.max(np.where(np.abs(lumped) > 1e-9, lumped.real, -np.inf)):+.3f} /s + 1 "
           "(the lumped model's zero, the |g| = 1 constraint, left out)")
@@ -135,10 +161,12 @@ def main():
     ap.add_argument("--no-flight", action="store_true")
     ap.add_argument("--no-trim", action="store_true")
     ap.add_argument("--lift-modes", action="store_true")
+    ap.add_argument("--modes", action="store_true", help="hover eigenvalues and Floquet multipliers")
     args = ap.parse_args()
     print("timings on this machine; contended CPUs inflate them")
     for name in args.vehicles:
-        print_vehicle(name, vehicle_rows(name, args.strips, not args.no_flight, not args.no_trim))
+        print_vehicle(name, vehicle_rows(name, args.strips, not args.no_flight, not args.no_trim,
+                                         args.modes))
     if args.lift_modes:
         lift_modes(args.strips)
     if args.samara:

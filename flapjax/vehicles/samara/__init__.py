@@ -55,7 +55,7 @@ _LAZY = {
         "hover_state", "vector_field"),
         "flapjax.vehicles.samara.dynamics"),
     **dict.fromkeys(("OnSpinning", "blade_element_step"), "flapjax.vehicles.samara.blade_loop"),
-    **dict.fromkeys(("HoverModes", "hover_modes", "lumped_modes"),
+    **dict.fromkeys(("HoverModes", "hover_modes", "lumped_modes", "lumped_span_damping"),
                     "flapjax.vehicles.samara.modes"),
     **dict.fromkeys((
         "DEFAULTS", "PUBLISHED", "TRIM_EQUATIONS", "TRIM_FREE", "TipPropellers",

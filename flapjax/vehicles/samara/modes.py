@@ -20,10 +20,11 @@ strips; ``tests/test_unsteady.py``): the least-stable mode is real, +29.8 /s qua
 and +20.6 /s with the unsteady strips (the lumped model's least stable: −0.12 ± 21.7i /s),
 mostly rotation about blade 1's span (``omega_y``) with some ``omega_x``.
 
-* The spin axis is the *intermediate* principal axis of the whole vehicle
-  (:func:`~flapjax.vehicles.samara.preset.spinning_inertia`: ``I_x > I_z > I_y``, the
-  blade's span the thin axis), so the torque-free rigid body spinning at ``Ω*`` already
-  diverges, at ``Ω* √((I_x − I_z)(I_z − I_y) / (I_x I_y))`` = 10.9 /s.
+* The spin axis is the *intermediate* principal axis (``I_x > I_z > I_y``, the blade's
+  span the thin axis: so are the body's ``inertia_b`` and the whole vehicle's
+  :func:`~flapjax.vehicles.samara.preset.spinning_inertia`, the lumped model's ``J``), so a
+  torque-free rigid body spinning at ``Ω*`` already diverges, at
+  ``Ω* √((I_x − I_z)(I_z − I_y) / (I_x I_y))``: 10.9 /s for ``J``.
 * The lumped model holds it with its rotational damping ``c`` (N·m·s), applied alike about
   ``x`` and ``y``: about the span it is ``c / J_y`` = 432 /s.  That isotropy is a rotor's,
   averaged over a revolution.  In the body frame of a single spinning blade, rotation about
