@@ -56,9 +56,16 @@ def modes_row(v, trim):
     Floquet multipliers of the hover orbit started there (largest modulus first)."""
     lin = flapjax.linearize(v, trim)
     ev = np.linalg.eigvals(np.asarray(lin.A))
-    orbit = flapjax.periodic_orbit(v, trim.u, attitude_wb=trim.attitude_wb)
-    mu = np.asarray(orbit.multipliers)
-    return {"eigenvalues": ev[np.argsort(-ev.real)], "multipliers": mu[np.argsort(-np.abs(mu))]}
+    out = {"eigenvalues": ev[np.argsort(-ev.real)]}
+    # the orbit closes six rigid rates: a vehicle whose trim frees fewer inputs frees them all
+    free = None if len(trim.free) >= 3 else v.controls.names
+    try:
+        orbit = flapjax.periodic_orbit(v, trim.u, attitude_wb=trim.attitude_wb, free=free)
+        mu = np.asarray(orbit.multipliers)
+        out["multipliers"] = mu[np.argsort(-np.abs(mu))]
+    except Exception as err:  # an orbit that does not close is a result, not a crash
+        out["multipliers"] = f"failed: {type(err).__name__}: {str(err)[:160]}"
+    return out
 
 
 def vehicle_rows(name, strips, flight, trim, modes=False):
@@ -78,10 +85,11 @@ def vehicle_rows(name, strips, flight, trim, modes=False):
                 tr, row["t_trim"] = timed(lambda v=v: flapjax.hover_trim(v))
                 x = np.asarray(tr.x).tolist()
                 row["trim"] = {k: round(xi, 6) for k, xi in zip(tr.free, x, strict=True)}
-                if modes:
-                    row.update(modes_row(v, tr))
             except Exception as err:  # a trim that fails is a result, not a crash
                 row["trim"] = f"failed: {type(err).__name__}: {str(err)[:160]}"
+            else:
+                if modes:
+                    row.update(modes_row(v, tr))
         out[label] = row
     return out
 
@@ -99,8 +107,8 @@ def print_vehicle(name, rows):
             ev, mu = row["eigenvalues"], row["multipliers"]
             print(f"  {'':13s} hover eigenvalues (1/s): "
                   + ", ".join(f"{z.real:+.3f}{z.imag:+.3f}j" for z in ev[:4]) + f" ({len(ev)} in all)")
-            print(f"  {'':13s} Floquet |mu|: " + ", ".join(f"{abs(z):.4f}" for z in mu[:4])
-                  + f" ({len(mu)} in all)")
+            print(f"  {'':13s} Floquet |mu|: " + (mu if isinstance(mu, str) else
+                  ", ".join(f"{abs(z):.4f}" for z in mu[:4]) + f" ({len(mu)} in all)"))
         cost = f"average {row['t_avg']:.3g} s, effectiveness {row['t_eff']:.3g} s"
         if "t_fly" in row:
             cost += f", 1 s flight {row['t_fly']:.3g} s (z(1 s) = {row['z_1s']:+.4g} m)"
