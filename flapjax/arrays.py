@@ -28,6 +28,10 @@ class ObjectCache:
         """How many live objects have a value kept."""
         return len(self._table)
 
+    def ids(self) -> set[int]:
+        """The ``id`` of each live object with a value kept."""
+        return set(self._table)
+
     def get(self, obj):
         """The value kept for ``obj`` itself, else ``None``."""
         hit = self._table.get(id(obj))

@@ -93,10 +93,10 @@ def test_jit_cache_follows_each_vehicle_object():
     np.testing.assert_allclose(w_b, 2.0 * w_a, rtol=1e-12)  # every force ∝ ρ
     np.testing.assert_allclose(flapjax.averaged_wrench(a, None, 16), w_a, rtol=0)
     assert dispatch._FLAT.get(b) is not None
-    kept = len(dispatch._FLAT)
+    key = id(b)
     del b
     gc.collect()
-    assert len(dispatch._FLAT) == kept - 1
+    assert key not in dispatch._FLAT.ids()  # (other collected objects may leave with it)
     n = len(dispatch._FLAT)
     lift = jax.jit(lambda rho: flapjax.averaged_wrench(a.replace(aero=eqx.tree_at(
         lambda m: m.rho, a.aero, rho)), None, 16)[2])
