@@ -117,6 +117,10 @@ def test_the_split_cycle_hover_frequency_is_differentiable_through_its_trim():
     h = 1e-5 * 25e-3
     fd = (hover_omega(mass=25e-3 + h) - hover_omega(mass=25e-3 - h)) / (2 * h)
     np.testing.assert_allclose(g, fd, rtol=1e-7)
+    # a trim that fails names the inputs against the limits of the vehicle it started from
+    with pytest.raises(flapjax.TrimError, match=r"beyond physical limits: d_omega_r") as err:
+        flapjax.vehicle("split_cycle_mav", lift_scale=0.01)
+    assert "nan" not in str(err.value)
     # a study over the mass trims inside its batch (on one device: the build solves)
     ds = flapjax.study(flapjax.vehicle("split_cycle_mav"), flapjax.grid(mass=masses[::2]),
                        n_samples=N, progress=False)

@@ -327,8 +327,10 @@ def vehicle(model: str = "blade_element", n_strips: int = 8, *, unsteady=False,
     p = check(overrides, model)
     v, trim = build_compiled(trimmed, p, int(n_strips), structural=("lift_scale", "drag_scale"),
                              options=(("model", model),))
-    if trim is not None and not bool(trim.converged):
-        check_trim(trim, v)  # TrimError naming the residual
+    if trim is not None and not bool(trim.converged):  # TrimError naming the residual and the
+        q = float_arrays({**p, "wing_mass": wing_mass_of(p, model)})  # inputs, at the estimate
+        unscaled = _unit(p["lift_scale"]) and _unit(p["drag_scale"])
+        check_trim(trim, _assemble(model, q, int(n_strips), jnp.asarray(omega_estimate(q)), unscaled))
     v = dataclasses.replace(v, origin=origin(
         "split_cycle_mav", p, options=(("model", model), ("n_strips", int(n_strips)))))
     return v.check()
