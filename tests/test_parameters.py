@@ -99,6 +99,10 @@ def test_vmap_of_the_split_cycle_builder_equals_concrete_builds():
         got = [a[i] if a.ndim else a for a in _arrays(batch)]
         for g, w in zip(got, _arrays(one), strict=True):  # atol: rounding of zero products
             np.testing.assert_allclose(g, w, rtol=1e-13, atol=1e-15 * np.abs(w).max())
+    # the closed form counts the lift scale: the nominal controls stay the hover
+    scaled = flapjax.vehicle("split_cycle_mav", model="simple", lift_scale=1.2)
+    np.testing.assert_allclose(flapjax.averaged_wrench(scaled, None, N)[2], scaled.weight,
+                               rtol=1e-12)
 
 
 @pytest.mark.slow

@@ -247,10 +247,10 @@ def _assemble(model, p, n_strips, omega0, unscaled: bool) -> Vehicle:
 
 
 def omega_estimate(p):
-    """The simple model's hover frequency ``√(m g / (k_L A²))`` (rad/s): the trim's start
-    (traceable; a float for concrete parameters)."""
+    """The simple model's hover frequency ``√(m g / (k_L A²))`` (rad/s), ``k_L`` with the
+    lift scale: the trim's start (traceable; a float for concrete parameters)."""
     c_l, _ = _simple_coefficients(p["pitch_deg"])
-    k_l = 0.5 * p["rho"] * c_l * p["area_moment"]
+    k_l = 0.5 * p["rho"] * c_l * p["lift_scale"] * p["area_moment"]
     omega = jnp.sqrt(p["mass"] * GRAVITY / (k_l * p["amplitude"] ** 2))
     return omega if isinstance(omega, jax.core.Tracer) else float(omega)
 
