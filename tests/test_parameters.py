@@ -101,12 +101,11 @@ def test_vmap_of_the_split_cycle_builder_equals_concrete_builds():
             np.testing.assert_allclose(g, w, rtol=1e-13, atol=1e-15 * np.abs(w).max())
     # the closed form counts the lift scale: the nominal controls stay the hover
     scaled = flapjax.vehicle("split_cycle_mav", model="simple", lift_scale=1.2)
-    np.testing.assert_allclose(flapjax.averaged_wrench(scaled, None, N)[2], scaled.weight,
-                               rtol=1e-12)
+    np.testing.assert_allclose(flapjax.averaged_wrench(scaled)[2], scaled.weight, rtol=1e-12)
 
 
 @pytest.mark.slow
-def test_the_split_cycle_hover_frequency_is_differentiable_through_its_trim():
+def test_the_split_cycle_hover_frequency_is_differentiable_through_its_trim(monkeypatch):
     """The blade-element model's ω₀ comes from a trim inside the builder: a batch of builds
     equals concrete ones, and d ω₀ / d mass (the trim's implicit adjoint) equals central
     differences of concrete builds."""
@@ -121,10 +120,16 @@ def test_the_split_cycle_hover_frequency_is_differentiable_through_its_trim():
     h = 1e-5 * 25e-3
     fd = (hover_omega(mass=25e-3 + h) - hover_omega(mass=25e-3 - h)) / (2 * h)
     np.testing.assert_allclose(g, fd, rtol=1e-7)
-    # a trim that fails names the inputs against the limits of the vehicle it started from
-    with pytest.raises(flapjax.TrimError, match=r"beyond physical limits: d_omega_r") as err:
-        flapjax.vehicle("split_cycle_mav", lift_scale=0.01)
+    # a trim that fails (here: one Newton step allowed; 5 strips, a program of its own) names
+    # its residual and the limits of the vehicle it started from, not the NaN it leaves
+    from flapjax.analysis.trim import make_problem
+    from flapjax.vehicles.split_cycle_mav import preset
+
+    monkeypatch.setattr(preset, "make_problem", lambda *a, **k: make_problem(*a, **k, max_steps=1))
+    with pytest.raises(flapjax.TrimError, match=r"failed \(status .*largest residual") as err:
+        flapjax.vehicle("split_cycle_mav", n_strips=5)
     assert "nan" not in str(err.value)
+    monkeypatch.undo()
     # a study over the mass trims inside its batch (on one device: the build solves)
     ds = flapjax.study(flapjax.vehicle("split_cycle_mav"), flapjax.grid(mass=masses[::2]),
                        n_samples=N, progress=False)
