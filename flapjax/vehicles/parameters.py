@@ -39,6 +39,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from flapjax.geometry.mass import xp
+from flapjax.geometry.planform import concrete
 from flapjax.metadata import Origin
 from flapjax.vehicle import as_array
 from flapjax.vehicles import registry
@@ -212,6 +213,12 @@ def first_bad(value, ok):
 def float_arrays(p: dict) -> dict:
     """``p`` with every float parameter as a float64 array (a builder's traced leaves)."""
     return {k: (as_array(v) if is_number(v) else v) for k, v in p.items()}
+
+
+def unscaled(p: dict) -> bool:
+    """Whether ``p``'s coefficient scales ``lift_scale`` and ``drag_scale`` are both concrete
+    and exactly 1 (the published fit, unwrapped); a traced scale is kept as a factor."""
+    return all(concrete(p[k]) and float(p[k]) == 1.0 for k in ("lift_scale", "drag_scale"))
 
 
 def array_module(p: dict):

@@ -55,7 +55,7 @@ from flapjax.aero.scaled import Scaled
 from flapjax.controls import symmetric_antisymmetric
 from flapjax.dynamics.wings import wing_mass_properties
 from flapjax.frames import euler_zyx_to_rotmat, rot_y
-from flapjax.geometry.planform import beta_planform, check_beta, concrete
+from flapjax.geometry.planform import beta_planform, check_beta
 from flapjax.kinematics.harmonic import HarmonicKinematics
 from flapjax.metadata import VehicleInfo
 from flapjax.vehicle import Surface, Vehicle, as_array
@@ -67,6 +67,7 @@ from flapjax.vehicles.parameters import (
     positive,
     require,
     require_mass_above_wings,
+    unscaled,
     unsteady_variant,
     with_defaults,
 )
@@ -209,7 +210,7 @@ def _controls(frequency):
 
 def build(p, n_strips: int = 5) -> Vehicle:
     """The hawkmoth from the full parameter dict ``p`` (pure ``jax.numpy``; no checks)."""
-    unscaled = _unit(p["lift_scale"]) and _unit(p["drag_scale"])  # before any conversion
+    bare = unscaled(p)  # before any conversion
     p = float_arrays(p)
     # a total-mass override scales the three segments alike (the wings keep their mass)
     segments = p["head_mass"] + p["thorax_mass"] + p["abdomen_mass"]
@@ -224,7 +225,7 @@ def build(p, n_strips: int = 5) -> Vehicle:
     R_b_long = rot_y(-p["body_axis_angle_deg"] * DEG)
     inertia = R_b_long @ inertia_long @ R_b_long.T
     coefficients = UsherwoodHawkmoth()
-    if not unscaled:
+    if not bare:
         coefficients = Scaled(coefficients, p["lift_scale"], p["drag_scale"])
     wing = Surface(
         planform=beta_planform(p["wing_length"], p["wing_area"], p["r2_hat"], n_strips=n_strips,
@@ -247,11 +248,6 @@ def build(p, n_strips: int = 5) -> Vehicle:
         info=INFO,
         origin=origin("hawkmoth", p, options=(("n_strips", n_strips),)),
     )
-
-
-def _unit(x) -> bool:
-    """A concrete scale of exactly 1 (the published fit, unwrapped); a traced one is kept."""
-    return concrete(x) and float(x) == 1.0
 
 
 def vehicle(n_strips: int = 5, *, unsteady=False, **overrides) -> Vehicle:

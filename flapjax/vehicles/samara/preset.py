@@ -57,7 +57,7 @@ from flapjax.aero.inflow import MomentumInflow
 from flapjax.aero.scaled import Scaled
 from flapjax.controls import ControlSpace
 from flapjax.geometry import mass as massprops
-from flapjax.geometry.planform import Wing, concrete
+from flapjax.geometry.planform import Wing
 from flapjax.kinematics.revolving import RevolvingKinematics
 from flapjax.metadata import VehicleInfo
 from flapjax.vehicle import AbstractThruster, Surface, Vehicle, as_array
@@ -68,6 +68,7 @@ from flapjax.vehicles.parameters import (
     origin,
     positive,
     require,
+    unscaled,
     with_defaults,
 )
 from flapjax.vehicles.samara import SECTIONS, TITLE
@@ -281,12 +282,12 @@ def build(p, n_strips: int = 20) -> Vehicle:
     # far from 0° and 90° where the lift closure of the symmetric fits acts (it would take up
     # to 0.05 off C_L at these angles); unwrapped at scales of exactly 1 (read before any
     # conversion: build_compiled keeps them concrete)
-    unscaled = all(concrete(p[k]) and float(p[k]) == 1.0 for k in ("lift_scale", "drag_scale"))
+    bare = unscaled(p)
     p = float_arrays(p)
     mass, com, inertia = component_model(p)
     i_d = 0.5 * (inertia[0, 0] + inertia[1, 1])  # revolution average in the non-spinning frame
     coefficients = SamaraFlatPlate(closure_power=0)
-    if not unscaled:
+    if not bare:
         coefficients = Scaled(coefficients, p["lift_scale"], p["drag_scale"])
     aero = AeroModel(coefficients, rho=p["rho"],
                      inflow=MomentumInflow(n_blades=2) if p["inflow"] else None)

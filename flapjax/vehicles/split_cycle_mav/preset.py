@@ -87,7 +87,7 @@ from flapjax.analysis.trim import make_problem
 from flapjax.analysis.trim_solve import solve
 from flapjax.controls import ControlSpace
 from flapjax.geometry import mass as massprops
-from flapjax.geometry.planform import concrete, rectangular
+from flapjax.geometry.planform import rectangular
 from flapjax.kinematics.split_cycle import SplitCycleKinematics
 from flapjax.metadata import VehicleInfo
 from flapjax.vehicle import GRAVITY, Surface, Vehicle, as_array
@@ -98,6 +98,7 @@ from flapjax.vehicles.parameters import (
     positive,
     require,
     require_mass_above_wings,
+    unscaled,
     unsteady_variant,
     with_defaults,
 )
@@ -144,6 +145,7 @@ TITLE = __doc__.splitlines()[0]
 SECTIONS = ("effectiveness", "sweep", "trim")
 ETA_RANGE = 0.175  # rad
 SPLIT_RANGE = 0.3  # of ω₀, for d_omega and delta
+_OMEGA = SplitCycleKinematics.param_names.index("omega")  # in a wing's parameter vector
 TRIM_SAMPLES = 96  # Gauss on each half-stroke: 5e-13 of the weight off-hover
 
 
@@ -274,22 +276,32 @@ def trimmed(p, model: str = "blade_element", n_strips: int = 8):
     estimate, and is NaN where the trim fails (``trim.status`` says why); the trim's implicit
     adjoint gives its derivatives in every parameter.
     """
-    unscaled = _unit(p["lift_scale"]) and _unit(p["drag_scale"])  # before any conversion
-    p = float_arrays({**p, "wing_mass": wing_mass_of(p, model)})
-    omega = omega_estimate(p)
+    first = _estimated(p, model, n_strips)
     if model == "simple":
-        return _assemble(model, p, n_strips, jnp.asarray(omega), unscaled), None
-    first = _assemble(model, p, n_strips, jnp.asarray(omega), unscaled)
+        return first, None
     problem = make_problem(first, n_samples=TRIM_SAMPLES, scale=_trim_scale())
     trim = solve(problem, first, first.controls.nominal, jnp.zeros(len(TRIM_FREE)))
+    omega = first.controls.b_left[_OMEGA]
     omega = jnp.where(trim.converged, omega + jnp.mean(trim.x), jnp.nan)
-    return _assemble(model, p, n_strips, omega, unscaled), trim
+    return _estimated(p, model, n_strips, omega), trim
+
+
+def _estimated(p, model, n_strips, omega=None) -> Vehicle:
+    """The vehicle at hover frequency ``omega`` (default :func:`omega_estimate`), traceable."""
+    bare = unscaled(p)  # before any conversion
+    q = float_arrays({**p, "wing_mass": wing_mass_of(p, model)})
+    omega = jnp.asarray(omega_estimate(q)) if omega is None else omega
+    return _assemble(model, q, n_strips, omega, bare)
 
 
 def build(p, model: str = "blade_element", n_strips: int = 8) -> Vehicle:
     """The split-cycle MAV from the full parameter dict ``p`` (pure ``jax.numpy``; no checks):
     :func:`trimmed`'s vehicle, its origin recorded."""
     v, _ = trimmed(p, model, n_strips)
+    return _with_origin(v, p, model, n_strips)
+
+
+def _with_origin(v, p, model, n_strips) -> Vehicle:
     return dataclasses.replace(v, origin=origin(
         "split_cycle_mav", p, options=(("model", model), ("n_strips", int(n_strips)))))
 
@@ -299,15 +311,10 @@ def build_solves(model: str = "blade_element", n_strips: int = 8) -> bool:
     return model != "simple"
 
 
-def _unit(x) -> bool:
-    """A concrete scale of exactly 1 (the coefficient model unwrapped); a traced one is kept."""
-    return concrete(x) and float(x) == 1.0
-
-
 def hover_omega(model: str = "blade_element", n_strips: int = 8, **overrides) -> float:
     """Hover wingbeat frequency ``ω₀`` (rad/s) of the preset: :func:`trimmed`'s."""
     v = vehicle(model, n_strips, **overrides)
-    return float(v.controls.b_left[SplitCycleKinematics.param_names.index("omega")])
+    return float(v.controls.b_left[_OMEGA])
 
 
 def vehicle(model: str = "blade_element", n_strips: int = 8, *, unsteady=False,
@@ -327,10 +334,6 @@ def vehicle(model: str = "blade_element", n_strips: int = 8, *, unsteady=False,
     p = check(overrides, model)
     v, trim = build_compiled(trimmed, p, int(n_strips), structural=("lift_scale", "drag_scale"),
                              options=(("model", model),))
-    if trim is not None and not bool(trim.converged):  # TrimError naming the residual and the
-        q = float_arrays({**p, "wing_mass": wing_mass_of(p, model)})  # inputs, at the estimate
-        unscaled = _unit(p["lift_scale"]) and _unit(p["drag_scale"])
-        check_trim(trim, _assemble(model, q, int(n_strips), jnp.asarray(omega_estimate(q)), unscaled))
-    v = dataclasses.replace(v, origin=origin(
-        "split_cycle_mav", p, options=(("model", model), ("n_strips", int(n_strips)))))
-    return v.check()
+    if trim is not None and not bool(trim.converged):  # TrimError naming the residual, and the
+        check_trim(trim, _estimated(p, model, int(n_strips)))  # limits where the trim started
+    return _with_origin(v, p, model, n_strips).check()
