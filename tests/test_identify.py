@@ -65,6 +65,22 @@ def test_bad_force_tables_are_one_line_errors_naming_the_variable():
         flapjax.identify(moth, bare, ("lift_scale",))
 
 
+def test_rebuilds_of_equal_vehicles_are_one_static_key():
+    """The preset rebuild that :func:`flapjax.identify`'s jitted model holds as a static field
+    is equal (and equally hashed) for equal vehicles, so a second fit compiles nothing; a
+    vehicle built with another value or option is another key."""
+    from flapjax.vehicles import parameters as vp
+
+    one, two = (vp.builder(flapjax.vehicle("hawkmoth"))[0] for _ in range(2))
+    assert one == two and hash(one) == hash(two) and one is not two
+    assert one != vp.builder(flapjax.vehicle("hawkmoth", mass=1.7e-3))[0]
+    assert one != vp.builder(flapjax.vehicle("hawkmoth", n_strips=20))[0]
+    bee = vp.builder(flapjax.vehicle("robobee"))[0]
+    assert bee == vp.builder(flapjax.vehicle("robobee"))[0] and bee != one
+    v = one({"mass": 1.7e-3})
+    np.testing.assert_allclose(float(v.mass), 1.7e-3, rtol=1e-15)
+
+
 @pytest.mark.slow
 def test_hawkmoth_truth_recovery_and_an_unidentifiable_set_is_refused(tmp_path, capsys):
     truth = flapjax.vehicle("hawkmoth", lift_scale=1.1, drag_scale=0.93)

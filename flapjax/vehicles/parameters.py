@@ -157,11 +157,52 @@ def builder(vehicle):
     mod = module(preset)
     options = {k: v for k, v in static if k not in mod.DEFAULTS}
     base = {k: v for k, v in values.items() if k in mod.DEFAULTS}
+    return PresetBuild(preset, base, options), base
 
-    def build(new: dict):
-        return mod.build({**base, **new}, **options)
 
-    return build, base
+def _key(x):
+    """A hashable stand-in for a parameter or option value: arrays by shape and elements,
+    an unhashable object by identity."""
+    if isinstance(x, np.ndarray | jax.Array):
+        a = np.asarray(x)
+        return ("array", a.shape, tuple(a.ravel().tolist()))
+    if isinstance(x, tuple | list):
+        return (type(x).__name__, tuple(_key(e) for e in x))
+    try:
+        hash(x)
+    except TypeError:
+        return ("id", id(x))
+    return x
+
+
+class PresetBuild:
+    """``new values → Vehicle``: the preset's traceable ``build`` with ``base`` (every
+    parameter's value) updated by ``new``, structure fixed by ``options``.
+
+    Equal, and equally hashed, when preset, values and options are equal, so a jitted
+    function that holds it as a static field (:func:`flapjax.identify`'s model, the
+    gradients of :mod:`flapjax.study.gradients`) compiles once for two rebuilds of equal
+    vehicles rather than once per call.
+    """
+
+    __slots__ = ("preset", "base", "options", "_hash_key")
+
+    def __init__(self, preset: str, base: dict, options: dict):
+        self.preset, self.base, self.options = preset, dict(base), dict(options)
+        self._hash_key = (preset, tuple(sorted((k, _key(v)) for k, v in self.base.items())),
+                          tuple(sorted((k, _key(v)) for k, v in self.options.items())))
+
+    def __call__(self, new: dict):
+        return module(self.preset).build({**self.base, **new}, **self.options)
+
+    def __eq__(self, other):
+        return isinstance(other, PresetBuild) and self._hash_key == other._hash_key
+
+    def __hash__(self):
+        return hash(self._hash_key)
+
+    def __repr__(self):
+        return f"PresetBuild({self.preset!r})"
 
 
 def leaf_builder(vehicle, select):
