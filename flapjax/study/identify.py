@@ -3,18 +3,18 @@
 The data's layouts (force tables, force series, trajectories) and their
 readers are in :mod:`flapjax.study.identify_data`.
 
-The model of each sample is :func:`~flapjax.analysis.averaging.averaged_wrench`
-(a series: :func:`~flapjax.analysis.averaging.tethered_wrench_series`, on the
-actuators' periodic steady state where the vehicle has one)
-of the vehicle rebuilt by its preset's traceable builder
-(:mod:`flapjax.vehicles.parameters`) with the free parameters set.  The fit
-(:func:`identify`) is weighted least squares by ``optimistix.LevenbergMarquardt``
-on the residual ``w_c (model − data)``, in the logarithm of each free parameter
-that starts positive (it stays positive: a trial step cannot make a hinge
-stiffness or a damping negative) and in the parameter scaled by its starting
-value otherwise; the Jacobian used for the covariance is ``jax.jacfwd``
-of the residual at the solution (exact, through the actuators' periodic steady
-state where the vehicle has one).
+The model of each sample is :func:`~flapjax.analysis.averaging.averaged_wrench` (a
+series: :func:`~flapjax.analysis.averaging.tethered_wrench_series`, on the actuators'
+periodic steady state where the vehicle has one) of the vehicle rebuilt by its preset's
+traceable builder (:mod:`flapjax.vehicles.parameters`) with the free parameters set. The
+fit (:func:`identify`) is weighted least squares by Levenberg–Marquardt
+(:mod:`flapjax.study.least_squares`: iterated from the host on the one compiled
+linearisation that also gives the covariance) on the residual ``w_c (model − data)``, in
+the logarithm of each free parameter that starts positive (it stays positive: a trial
+step cannot make a hinge stiffness or a damping negative) and in the parameter scaled by
+its starting value otherwise; the Jacobian used for the covariance is ``jax.jacfwd`` of
+the residual at the solution (exact, through the actuators' periodic steady state where
+the vehicle has one).
 
 Weights and standard errors.  With ``weights=None`` each channel's noise level
 is estimated: a first fit weights every channel by ``1/RMS`` of its data; the
@@ -41,7 +41,6 @@ import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
-import optimistix as optx
 
 from flapjax import status as st
 from flapjax.analysis.averaging import averaged_wrench, tethered_wrench_series
@@ -57,6 +56,7 @@ from flapjax.study.identify_data import (  # noqa: F401  (the data's readers, re
     series_dataset,
     trajectory_dataset,
 )
+from flapjax.study.least_squares import levenberg_marquardt
 from flapjax.text import table
 from flapjax.vehicles import parameters as preset_parameters
 
@@ -191,13 +191,6 @@ class _Model(eqx.Module):
 
 
 @eqx.filter_jit
-def _solve(model, x0):
-    solver = optx.LevenbergMarquardt(rtol=RTOL, atol=ATOL)
-    sol = optx.least_squares(model.residual, solver, x0, max_steps=MAX_STEPS, throw=False)
-    return sol.value, sol.result, sol.stats["num_steps"]
-
-
-@eqx.filter_jit
 def _linearised(model, x):
     """``(∂r/∂x, r, prediction)`` at ``x`` from one forward pass: one compiled program for the
     identifiability check at the start and for the fit's covariance at the solution."""
@@ -210,21 +203,31 @@ def _linearised(model, x):
     return jac, r, p
 
 
-def _value(model, x0):
-    solver = optx.LevenbergMarquardt(rtol=RTOL, atol=ATOL)
-    return optx.least_squares(model.residual, solver, x0, max_steps=MAX_STEPS, throw=False).value
+def _fit(model, x0):
+    """``(x, result, steps)``: the fit from ``x0``, iterated from the host on
+    :func:`_linearised` (:mod:`flapjax.study.least_squares`)."""
+    def linearise(X):
+        jac, r, _ = _linearised(model, jnp.asarray(X[0]))
+        return jac[None], r[None]
+
+    X, results, steps = levenberg_marquardt(linearise, np.asarray(x0), rtol=RTOL, atol=ATOL,
+                                            max_steps=MAX_STEPS)
+    return jnp.asarray(X[0]), results[0], steps
 
 
 @eqx.filter_jit
-def _batch(model, x0, forces):
-    return jax.vmap(lambda y: _value(eqx.tree_at(lambda m: m.data, model, y), x0))(forces)
+def _linearised_batch(model, X, forces):
+    """:func:`_linearised`'s ``(∂r/∂x, r)`` at each row of ``X``, each with its own data."""
+    return jax.vmap(lambda x, y: _linearised(eqx.tree_at(lambda m: m.data, model, y), x)[:2])(
+        X, forces)
 
 
 def monte_carlo(vehicle, data, free, forces, *, weights, n_samples=None, controller=None,
                 start=None, flight_steps=None) -> np.ndarray:
     """The fit repeated on each table of ``forces`` ``(draws, *data shape)`` (the data's
     channels and units; a trajectory: its samples after the first) with fixed ``weights``,
-    by ``jax.vmap`` of the solve: ``(draws, len(free))`` fitted values, to set a Monte
+    every draw one problem of one batched fit (its linearisation ``jax.vmap``ped over the
+    draws): ``(draws, len(free))`` fitted values, to set a Monte
     Carlo spread beside the Gauss–Newton standard errors.  ``start``: name → value to
     start every fit from (default the vehicle's values; the reference fit's values save
     most of the iterations)."""
@@ -236,8 +239,11 @@ def monte_carlo(vehicle, data, free, forces, *, weights, n_samples=None, control
         theta = jnp.asarray([float(start[n]) for n in names])
         x0 = jnp.where(jnp.asarray(model.positive), jnp.log(theta / model.scale), theta / model.scale)
     model = eqx.tree_at(lambda m: m.weights, model, jnp.asarray(_given_weights(weights, channels)))
-    xs = _batch(model, x0, jnp.asarray(forces, dtype=float))
-    return np.asarray(jax.vmap(model.theta)(xs))
+    forces = jnp.asarray(forces, dtype=float)
+    xs, _, _ = levenberg_marquardt(lambda X: _linearised_batch(model, jnp.asarray(X), forces),
+                                   np.broadcast_to(np.asarray(x0), (forces.shape[0], x0.size)),
+                                   rtol=RTOL, atol=ATOL, max_steps=MAX_STEPS)
+    return np.asarray(jax.vmap(model.theta)(jnp.asarray(xs)))
 
 
 def _refuse_if_unidentifiable(jac, names, where: str) -> float:
@@ -347,7 +353,7 @@ def identify(vehicle, data, free, *, n_samples=None, weights=None, throw=True,
         w = _given_weights(weights, channels)
     model = eqx.tree_at(lambda m: m.weights, model, jnp.asarray(w))
     _refuse_if_unidentifiable(_linearised(model, x0)[0], names, "at the starting values")
-    x, result, steps = _solve(model, x0)
+    x, result, steps = _fit(model, x0)
     jac, r, pred = _linearised(model, x)
     if weights is None:  # each channel weighted by its own residual noise, then refitted
         # (a factor common to every channel, such as n/(n − p), changes neither the fit nor
@@ -355,7 +361,7 @@ def identify(vehicle, data, free, *, n_samples=None, weights=None, throw=True,
         sigma = _channel_rms(np.asarray(pred) - y)
         w = 1.0 / np.maximum(sigma, _noise_floor(y))
         model = eqx.tree_at(lambda mm: mm.weights, model, jnp.asarray(w))
-        x, result, steps2 = _solve(model, x)
+        x, result, steps2 = _fit(model, x)
         jac, r, pred = _linearised(model, x)
         steps = steps + steps2
     return _result(model, names, units, theta0, x, result, steps, jac, r, pred, y, throw,
