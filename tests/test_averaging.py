@@ -102,3 +102,23 @@ def test_jit_cache_follows_each_vehicle_object():
         lambda m: m.rho, a.aero, rho)), None, 16)[2])
     np.testing.assert_allclose(lift(2.45), w_b[2], rtol=1e-12)
     assert len(dispatch._FLAT) == n
+
+
+def test_a_body_at_rest_given_as_zeros_is_the_call_without_it(hawkmoth):
+    """``velocity_b = omega_b = 0`` given explicitly is the body at rest: the same compiled
+    program as leaving them out (a report passing the hover's reference velocity compiles
+    nothing new), and the averages of the strip path a traced zero takes, to rounding."""
+    import jax
+
+    from flapjax.analysis import dispatch
+
+    w = np.asarray(flapjax.averaged_wrench(hawkmoth, None, 16))
+    (jitted,) = [f for (fn, static), f in dispatch._flatten(hawkmoth)[2].items()
+                 if fn.__name__ == "_average" and static[0] == 16]
+    n = jitted._cache_size()
+    z = np.zeros(3)
+    again = flapjax.averaged_wrench(hawkmoth, None, 16, velocity_b=z, omega_b=z)
+    assert jitted._cache_size() == n
+    np.testing.assert_array_equal(np.asarray(again), w)
+    strips = jax.jit(lambda v: flapjax.averaged_wrench(hawkmoth, None, 16, velocity_b=v))(z)
+    np.testing.assert_allclose(np.asarray(strips), w, rtol=0, atol=1e-12 * np.abs(w).max())

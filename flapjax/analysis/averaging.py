@@ -202,7 +202,15 @@ def averaged_wrench(
 
 
 def _opt(x):
-    return None if x is None else jnp.asarray(x, dtype=float)
+    """A body velocity or rate as an analysis takes it: ``None`` for none, and for a concrete
+    all-zero vector too (the body at rest: the planform-moment path, and the program a call
+    without it compiled)."""
+    if x is None:
+        return None
+    x = jnp.asarray(x, dtype=float)
+    if not isinstance(x, jax.core.Tracer) and not np.any(np.asarray(x)):
+        return None
+    return x
 
 
 def _history(vehicle, u, v_b, w_b, phase):

@@ -15,12 +15,11 @@ version along a named input with the others at nominal.
 from __future__ import annotations
 
 import jax
-import jax.numpy as jnp
 import numpy as np
 from jax.sharding import PartitionSpec
 
 from flapjax.analysis import dispatch
-from flapjax.analysis.averaging import DEFAULT_SAMPLES, averaged_wrench, resolved_method
+from flapjax.analysis.averaging import DEFAULT_SAMPLES, _opt, averaged_wrench, resolved_method
 from flapjax.analysis.effectiveness import control_effectiveness
 
 
@@ -125,7 +124,7 @@ def sweep_batch(
         pad = rows - part.shape[0] + (-rows) % (n_dev * min(chunk, rows))
         padded = np.concatenate([part, np.repeat(part[-1:], pad, axis=0)]) if pad else part
         per_device = min(chunk, padded.shape[0] // n_dev)
-        v_b = None if velocity_b is None else jnp.asarray(velocity_b, dtype=float)
+        v_b = _opt(velocity_b)
         res = dispatch.call(_map_rows, vehicle, padded, v_b,
                             static=(quantity, int(n_samples), resolved_method(vehicle, method),
                                     per_device, devices))
