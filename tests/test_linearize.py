@@ -158,6 +158,12 @@ def test_stability_derivatives(hawkmoth, trim, model):
     np.testing.assert_allclose(nondimensionalise(sd.matrix, u_ref, ref["S_m2"], c,
                                                  ref["rho_kg_m3"]), sd.nondimensional)
     assert sd.unit("M_q") == "N*m/(rad/s)"
+    # read off the linear model's A (what the report does): the same derivatives and reference
+    read = stability_derivatives(hawkmoth, trim, linear=model)
+    assert np.max(np.abs(read.matrix - sd.matrix) / col) < 1e-12
+    assert read.reference == sd.reference
+    with pytest.raises(ValueError, match="a linear model about other controls"):
+        stability_derivatives(hawkmoth, np.asarray(trim.u) * 1.01, linear=model)
     with pytest.raises(ValueError, match="X_u"):
         sd["X_z"]
 

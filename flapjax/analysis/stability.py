@@ -173,10 +173,24 @@ def nondimensionalise(matrix, u_ref, area, c_bar, rho):
     return np.asarray(matrix) * motion[None, :] / out[:, None]
 
 
-def stability_derivatives(vehicle, trim=None, *, n_samples=None, method=None) -> StabilityDerivatives:
+def from_linear_model(vehicle, linear) -> np.ndarray:
+    """``(6, 6)`` ``∂⟨W⟩/∂(v_b, ω_b)`` read off the averaged model's ``A`` at hover
+    (:mod:`flapjax.analysis.linearize`): at rest ``ω_b × v_b`` and ``ω_b × J ω_b`` have zero
+    derivatives, so ``∂v̇_b/∂(v_b, ω_b) = (∂⟨F⟩/∂(v_b, ω_b))/m`` and
+    ``∂ω̇_b/∂(v_b, ω_b) = J⁻¹ ∂⟨M⟩/∂(v_b, ω_b)``."""
+    a = np.asarray(linear.A, dtype=float)
+    return np.vstack([float(vehicle.mass) * a[6:9, 6:12],
+                      np.asarray(vehicle.inertia_b, dtype=float) @ a[9:12, 6:12]])
+
+
+def stability_derivatives(vehicle, trim=None, *, n_samples=None, method=None,
+                          linear=None) -> StabilityDerivatives:
     """Stability derivatives at a trim (default :func:`~flapjax.analysis.trim.hover_trim`).
 
-    ``trim`` may be a converged ``TrimResult`` or a control vector (SI).
+    ``trim`` may be a converged ``TrimResult`` or a control vector (SI).  ``linear``: the
+    :class:`~flapjax.analysis.linearize.LinearModel` of this vehicle at this trim with the
+    same rule, if one is at hand: the derivatives are read off its ``A``
+    (:func:`from_linear_model`) instead of compiling their own Jacobian.
     """
     if trim is None:
         trim = hover_trim(vehicle)
@@ -192,8 +206,16 @@ def stability_derivatives(vehicle, trim=None, *, n_samples=None, method=None) ->
         u = checked_controls(vehicle, trim)
         n = DEFAULT_SAMPLES if n_samples is None else n_samples
         method = "auto" if method is None else method
-    d, u_ref = dispatch.call(_derivatives_and_speed, vehicle, jnp.asarray(u),
-                             static=(int(n), resolved_method(vehicle, method)), recheck=True)
+    static = (int(n), resolved_method(vehicle, method))
+    if linear is None:
+        d, u_ref = dispatch.call(_derivatives_and_speed, vehicle, jnp.asarray(u), static=static,
+                                 recheck=True)
+    else:
+        if linear.u_trim is None or not np.array_equal(np.asarray(linear.u_trim), np.asarray(u)):
+            raise ValueError("linear: a linear model about other controls "
+                             f"({linear.u_trim}) than the trim's ({np.asarray(u)})")
+        d = from_linear_model(vehicle, linear)
+        u_ref = dispatch.call(_mean_tip_speed, vehicle, jnp.asarray(u), static=static, recheck=True)
     area = float(vehicle.wing.area)
     radius = float(vehicle.wing.tip_radius)
     c_bar = area / radius

@@ -151,7 +151,7 @@ def _linear_docs(v, r):
 
     model = linearize(v, r)
     md = model.modes()
-    sd = stability_derivatives(v, r)
+    sd = stability_derivatives(v, r, linear=model)
     return model, md, sd
 
 
