@@ -206,11 +206,8 @@ def _linearised(model, x):
 def _fit(model, x0):
     """``(x, result, steps)``: the fit from ``x0``, iterated from the host on
     :func:`_linearised` (:mod:`flapjax.study.least_squares`)."""
-    def linearise(X):
-        jac, r, _ = _linearised(model, jnp.asarray(X[0]))
-        return jac[None], r[None]
-
-    X, results, steps = levenberg_marquardt(linearise, np.asarray(x0), rtol=RTOL, atol=ATOL,
+    lin = lambda X: tuple(a[None] for a in _linearised(model, jnp.asarray(X[0]))[:2])  # noqa: E731
+    X, results, steps = levenberg_marquardt(lin, np.asarray(x0), rtol=RTOL, atol=ATOL,
                                             max_steps=MAX_STEPS)
     return jnp.asarray(X[0]), results[0], steps
 
@@ -227,10 +224,9 @@ def monte_carlo(vehicle, data, free, forces, *, weights, n_samples=None, control
     """The fit repeated on each table of ``forces`` ``(draws, *data shape)`` (the data's
     channels and units; a trajectory: its samples after the first) with fixed ``weights``,
     every draw one problem of one batched fit (its linearisation ``jax.vmap``ped over the
-    draws): ``(draws, len(free))`` fitted values, to set a Monte
-    Carlo spread beside the Gauss–Newton standard errors.  ``start``: name → value to
-    start every fit from (default the vehicle's values; the reference fit's values save
-    most of the iterations)."""
+    draws): ``(draws, len(free))`` fitted values, to set a Monte Carlo spread beside the
+    Gauss–Newton standard errors.  ``start``: name → value to start every fit from (default
+    the vehicle's values; the reference fit's values save most of the iterations)."""
     build, base, names, _ = _parameters(vehicle, free)
     model, y, channels, _ = _model(vehicle, data, names, base, build, n_samples, controller,
                                    flight_steps)
