@@ -168,8 +168,12 @@ def start_carry(controller, reference, y0, t0, memory=None, measured=None):
     measurement (``measured``, default ``y0``), success and ``t_fail = inf``."""
     if memory is None and controller is not None:
         memory = controller.init(jnp.asarray(t0, float), y0, reference)
-    return (y0, memory, y0 if measured is None else measured, Status.successful,
-            jnp.asarray(jnp.inf))
+    carry = (y0, memory, y0 if measured is None else measured, Status.successful,
+             jnp.asarray(jnp.inf, dtype=float))
+    # every array a strongly typed JAX array, as the loop returns it: a weakly typed or NumPy
+    # leaf in the first carry would make a chunked flight compile its chunk twice
+    return jax.tree.map(lambda x: jnp.asarray(x, dtype=x.dtype)
+                        if isinstance(x, jax.Array | np.ndarray) else x, carry)
 
 
 def controls_function(model, u):

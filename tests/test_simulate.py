@@ -38,6 +38,19 @@ def test_custom_model_exact_solution_and_progress():
     assert calls and calls[-1][0] == pytest.approx(3.0)
 
 
+def test_a_chunked_flight_compiles_its_chunk_once():
+    """The first chunk's carry is typed as the loop returns it (no weakly typed leaf), so the
+    chunks after it reuse its compiled program."""
+    import sys
+
+    run_chunk = sys.modules["flapjax.simulate"]._run_chunk._cached
+    n = run_chunk._cache_size()
+    tr = simulate(Oscillator(omega=3.0), jnp.array([1.0, 0.0]), 2.0, u=jnp.zeros(1),
+                  control_dt=0.25, saves_per_interval=2, chunk_time=0.5)
+    assert tr.t[-1] == pytest.approx(2.0)
+    assert run_chunk._cache_size() == n + 1
+
+
 @pytest.mark.slow
 def test_horizon_not_a_multiple_of_the_interval():
     tr = simulate(Oscillator(), jnp.array([1.0, 0.0]), 1.3, u=jnp.zeros(1), control_dt=0.5,
