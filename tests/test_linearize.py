@@ -164,6 +164,8 @@ def test_stability_derivatives(hawkmoth, trim, model):
     assert read.reference == sd.reference
     with pytest.raises(ValueError, match="a linear model about other controls"):
         stability_derivatives(hawkmoth, np.asarray(trim.u) * 1.01, linear=model)
+    with pytest.raises(ValueError, match="linear must be the LinearModel"):
+        stability_derivatives(hawkmoth, trim, linear=model.A)
     with pytest.raises(ValueError, match="X_u"):
         sd["X_z"]
 

@@ -211,6 +211,9 @@ def stability_derivatives(vehicle, trim=None, *, n_samples=None, method=None,
         d, u_ref = dispatch.call(_derivatives_and_speed, vehicle, jnp.asarray(u), static=static,
                                  recheck=True)
     else:
+        if getattr(linear, "A", None) is None or np.shape(linear.A) != (12, 12):
+            raise ValueError(f"linear must be the LinearModel of flapjax.linearize (12 states), "
+                             f"got {type(linear).__name__}")
         if linear.u_trim is None or not np.array_equal(np.asarray(linear.u_trim), np.asarray(u)):
             raise ValueError("linear: a linear model about other controls "
                              f"({linear.u_trim}) than the trim's ({np.asarray(u)})")
