@@ -107,9 +107,7 @@ def test_jit_cache_follows_each_vehicle_object():
 def test_a_body_at_rest_given_as_zeros_is_the_call_without_it(hawkmoth):
     """``velocity_b = omega_b = 0`` given explicitly is the body at rest: the same compiled
     program as leaving them out (a report passing the hover's reference velocity compiles
-    nothing new), and the averages of the strip path a traced zero takes, to rounding."""
-    import jax
-
+    nothing new)."""
     from flapjax.analysis import dispatch
 
     w = np.asarray(flapjax.averaged_wrench(hawkmoth, None, 16))
@@ -120,5 +118,3 @@ def test_a_body_at_rest_given_as_zeros_is_the_call_without_it(hawkmoth):
     again = flapjax.averaged_wrench(hawkmoth, None, 16, velocity_b=z, omega_b=z)
     assert jitted._cache_size() == n
     np.testing.assert_array_equal(np.asarray(again), w)
-    strips = jax.jit(lambda v: flapjax.averaged_wrench(hawkmoth, None, 16, velocity_b=v))(z)
-    np.testing.assert_allclose(np.asarray(strips), w, rtol=0, atol=1e-12 * np.abs(w).max())

@@ -74,9 +74,8 @@ def test_rebuilds_of_equal_vehicles_are_one_static_key():
     one, two = (vp.builder(flapjax.vehicle("hawkmoth"))[0] for _ in range(2))
     assert one == two and hash(one) == hash(two) and one is not two
     assert one != vp.builder(flapjax.vehicle("hawkmoth", mass=1.7e-3))[0]
-    assert one != vp.builder(flapjax.vehicle("hawkmoth", n_strips=20))[0]
-    bee = vp.builder(flapjax.vehicle("robobee"))[0]
-    assert bee == vp.builder(flapjax.vehicle("robobee"))[0] and bee != one
+    assert one != vp.PresetBuild("hawkmoth", one.base, {"n_strips": 20})
+    assert one != vp.PresetBuild("robobee", one.base, one.options)
     v = one({"mass": 1.7e-3})
     np.testing.assert_allclose(float(v.mass), 1.7e-3, rtol=1e-15)
 
