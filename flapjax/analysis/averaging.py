@@ -207,10 +207,10 @@ def _opt(x):
     without it compiled)."""
     if x is None:
         return None
-    x = jnp.asarray(x, dtype=float)
-    if not isinstance(x, jax.core.Tracer) and not np.any(np.asarray(x)):
-        return None
-    return x
+    if isinstance(x, jax.core.Tracer):
+        return jnp.asarray(x, dtype=float)
+    x = np.asarray(x, dtype=float)
+    return jnp.asarray(x) if x.any() else None
 
 
 def _history(vehicle, u, v_b, w_b, phase):

@@ -33,15 +33,12 @@ TAU = 1e-3  # initial damping, relative to the largest diagonal element of JᵀJ
 def levenberg_marquardt(linearise: Callable, x0, *, rtol: float, atol: float,
                         max_steps: int):
     """``(X, results, steps)``: the minimisers ``X (d, p)`` of ``½‖r_i(x)‖²`` from ``x0``
-    (``(p,)`` shared, or ``(d, p)``), each problem's ``optimistix.RESULTS`` and the
+    (``(d, p)``; ``(p,)`` is one problem), each problem's ``optimistix.RESULTS`` and the
     number of iterates taken (the most over the batch).  ``linearise(X) -> (J, r)``
     with ``J (d, n, p)`` and ``r (d, n)``, NumPy or JAX arrays."""
     X = np.array(x0, dtype=float, ndmin=2)
     J, r = (np.asarray(a, dtype=float) for a in linearise(X))
-    d, p = X.shape[0], X.shape[1]
-    if X.shape[0] != J.shape[0]:
-        X = np.broadcast_to(X, (J.shape[0], p)).copy()
-        d = X.shape[0]
+    d, p = X.shape
     cost = 0.5 * np.sum(r * r, axis=1)
     mu = TAU * np.max(np.einsum("dnp,dnp->dp", J, J), axis=1)
     mu = np.where(mu > 0, mu, 1.0)
